@@ -1,0 +1,395 @@
+//! Consistent initial conditions (DESIGN.md §3), in three stages:
+//!
+//! 1. positions: Newton on `Φ(q, t0) = 0`, each step the smallest weighted change
+//!    `min |W^½ Δq|` with `Φ_q Δq = −Φ` over the coordinates the user did not fix
+//!    (weights: 1 for metres, `L²` for radians, `L` the model's length scale);
+//! 2. velocities: the smallest weighted change of the unstated components of `(v, ω)`
+//!    satisfying `Φ_q u = −Φ_t`, the stated ones kept exactly;
+//! 3. accelerations and multipliers from the index-1 system
+//!    `[M Φ_qᵀ; Φ_q 0] [q''; λ] = [Q; γ]`, `μ = 0`.
+//!
+//! It also checks `Φ_q` for rank deficiency and names the redundant constraints.
+//!
+//! Dense linear algebra is adequate here: this runs once per start or event, not per step.
+
+use crate::dae::Dae;
+use crate::layout::Layout;
+use crate::math::{Euler313, Mat3, Vec3};
+use crate::model::Model;
+use nalgebra::{DMatrix, DVector};
+
+/// Why a model could not be put into a consistent initial state.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum AssemblyError {
+    /// Newton on the position constraints did not converge.
+    #[error(
+        "the model cannot be assembled at t = {t} s: after {iterations} Newton iterations the \
+         largest constraint residuals are {}", list(.worst)
+    )]
+    NotAssembled {
+        /// Time, s.
+        t: f64,
+        /// Iterations done.
+        iterations: usize,
+        /// The worst constraints with their residual norm.
+        worst: Vec<(String, f64)>,
+    },
+    /// The constraint Jacobian is rank deficient.
+    #[error(
+        "redundant constraints: {} (each depends on the equations before it; remove them or \
+         replace the joint by one with fewer equations)", .equations.join(", ")
+    )]
+    Redundant {
+        /// "constraint (equation k)" for each dependent equation.
+        equations: Vec<String>,
+        /// The constraint names involved, deduplicated.
+        constraints: Vec<String>,
+    },
+    /// The stated initial velocities violate the velocity constraints.
+    #[error(
+        "the stated initial velocities violate the constraints {} (largest residual {residual:.3e}); \
+         state fewer velocity components", .constraints.join(", ")
+    )]
+    InconsistentVelocities {
+        /// Constraints whose velocity equation is not met.
+        constraints: Vec<String>,
+        /// Largest residual.
+        residual: f64,
+    },
+    /// The index-1 system for accelerations is singular.
+    #[error(
+        "the acceleration system is singular at t = {t} s (a body without mass or constraints that lock nothing consistently)"
+    )]
+    SingularAccelerations {
+        /// Time, s.
+        t: f64,
+    },
+}
+
+fn list(v: &[(String, f64)]) -> String {
+    v.iter()
+        .map(|(n, r)| format!("\"{n}\" ({r:.3e})"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Initial state vector before assembly: every body at its stated position and orientation,
+/// with `R_ref` chosen so that its Euler angles are `(0, π/2, 0)`.
+pub(crate) fn initial_references(model: &Model) -> Vec<Mat3> {
+    let home = Euler313::new(0.0, std::f64::consts::FRAC_PI_2, 0.0).matrix();
+    model
+        .bodies()
+        .iter()
+        .map(|b| b.orientation.matrix() * home.transpose())
+        .collect()
+}
+
+impl Dae<'_> {
+    /// The dense constraint Jacobian `Φ_q` (rows × 6 per body) at the current kinematics.
+    pub(crate) fn dense_jacobian(&self) -> DMatrix<f64> {
+        let l = self.layout;
+        let mut j = DMatrix::zeros(l.n_rows, 6 * l.n_bodies);
+        self.for_each_jacobian_entry(|row, b, col, v| j[(row, 6 * b + col)] += v);
+        j
+    }
+
+    fn weights(&self) -> DVector<f64> {
+        let l = self.model.length_scale();
+        DVector::from_fn(
+            6 * self.layout.n_bodies,
+            |i, _| if i % 6 < 3 { 1.0 } else { l },
+        )
+    }
+
+    fn worst_constraints(&self, values: &[f64]) -> Vec<(String, f64)> {
+        let mut w: Vec<(String, f64)> = (0..self.model.constraints().len())
+            .map(|c| {
+                let r = self.model.constraint_rows(c);
+                let n = values[r].iter().map(|v| v * v).sum::<f64>().sqrt();
+                (self.model.constraints()[c].name().to_string(), n)
+            })
+            .filter(|(_, n)| *n > 1e-9)
+            .collect();
+        w.sort_by(|a, b| b.1.total_cmp(&a.1));
+        w.truncate(5);
+        w
+    }
+
+    /// Stage 1: assemble positions in `y` (in place).
+    pub(crate) fn assemble_positions(
+        &mut self,
+        t: f64,
+        y: &mut [f64],
+    ) -> Result<(), AssemblyError> {
+        let l: Layout = self.layout;
+        let free = self.free_position_columns();
+        let w = self.weights();
+        let max_iter = 50;
+        for iter in 0..=max_iter {
+            self.update_kinematics(y);
+            self.update_constraints(t, false);
+            let norm = self.ws.phi.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if norm < 1e-12 {
+                return Ok(());
+            }
+            if iter == max_iter || !norm.is_finite() {
+                break;
+            }
+            let jac = self.dense_jacobian();
+            let cols: Vec<usize> = (0..6 * l.n_bodies).filter(|&c| free[c]).collect();
+            let js = DMatrix::from_fn(l.n_rows, cols.len(), |r, k| jac[(r, cols[k])] / w[cols[k]]);
+            let rhs = -DVector::from_column_slice(&self.ws.phi);
+            let Ok(z) = js.svd(true, true).solve(&rhs, 1e-12) else {
+                break;
+            };
+            for (k, &c) in cols.iter().enumerate() {
+                let b = c / 6;
+                y[l.q(b).start + c % 6] += z[k] / w[c];
+            }
+        }
+        Err(AssemblyError::NotAssembled {
+            t,
+            iterations: max_iter,
+            worst: self.worst_constraints(&self.ws.phi.clone()),
+        })
+    }
+
+    fn free_position_columns(&self) -> Vec<bool> {
+        let mut free = Vec::with_capacity(6 * self.layout.n_bodies);
+        for b in self.model.bodies() {
+            for i in 0..3 {
+                free.push(!b.fixed_position[i]);
+            }
+            for _ in 0..3 {
+                free.push(!b.fixed_orientation);
+            }
+        }
+        free
+    }
+
+    /// Rank check of `Φ_q` at the current kinematics: the equations that depend on earlier ones.
+    pub(crate) fn check_redundancy(&self) -> Result<(), AssemblyError> {
+        let jac = self.dense_jacobian();
+        let w = self.weights();
+        let mut basis: Vec<DVector<f64>> = Vec::new();
+        let mut equations = Vec::new();
+        let mut constraints: Vec<String> = Vec::new();
+        for r in 0..jac.nrows() {
+            let mut row = DVector::from_fn(jac.ncols(), |c, _| jac[(r, c)] / w[c]);
+            let norm0 = row.norm();
+            for q in &basis {
+                let d = q.dot(&row);
+                row.axpy(-d, q, 1.0);
+            }
+            // Re-orthogonalize once (classical Gram-Schmidt twice is enough).
+            for q in &basis {
+                let d = q.dot(&row);
+                row.axpy(-d, q, 1.0);
+            }
+            let norm = row.norm();
+            if norm <= 1e-8 * norm0.max(f64::MIN_POSITIVE) {
+                let c = self.model.constraint_of_row(r);
+                let name = self.model.constraints()[c].name().to_string();
+                let k = r - self.model.constraint_rows(c).start;
+                equations.push(format!("\"{name}\" (equation {})", k + 1));
+                if !constraints.contains(&name) {
+                    constraints.push(name);
+                }
+            } else {
+                basis.push(row / norm);
+            }
+        }
+        if equations.is_empty() {
+            Ok(())
+        } else {
+            Err(AssemblyError::Redundant {
+                equations,
+                constraints,
+            })
+        }
+    }
+
+    /// Stage 2: project the velocities of `y` (in place) onto `Φ_q u = −Φ_t`, keeping the
+    /// stated components of every body's `(v, ω)` (global).
+    pub(crate) fn project_velocities(
+        &mut self,
+        t: f64,
+        y: &mut [f64],
+    ) -> Result<(), AssemblyError> {
+        let l = self.layout;
+        self.update_kinematics(y);
+        self.update_constraints(t, false);
+        let jac = self.dense_jacobian();
+        // Map from (v, ω) to (v, e'): e' = B⁻¹ Aᵀ ω; its columns give J_ω = Φ_e B⁻¹ Aᵀ.
+        let nb = l.n_bodies;
+        let mut jw = jac.clone();
+        let mut rate_maps = Vec::with_capacity(nb);
+        for b in 0..nb {
+            let k = &self.ws.bodies[b];
+            let map = k.b.try_inverse().expect("B is regular: |sin θ| > 0.1") * k.a.transpose();
+            rate_maps.push(map);
+            for r in 0..l.n_rows {
+                let row = Vec3::new(
+                    jac[(r, 6 * b + 3)],
+                    jac[(r, 6 * b + 4)],
+                    jac[(r, 6 * b + 5)],
+                );
+                let new = map.transpose() * row;
+                for i in 0..3 {
+                    jw[(r, 6 * b + 3 + i)] = new[i];
+                }
+            }
+        }
+        let mut x = DVector::zeros(6 * nb);
+        let mut free = vec![true; 6 * nb];
+        for (b, body) in self.model.bodies().iter().enumerate() {
+            for i in 0..3 {
+                if let Some(v) = body.velocity[i] {
+                    x[6 * b + i] = v;
+                    free[6 * b + i] = false;
+                }
+                if let Some(w) = body.angular_velocity[i] {
+                    x[6 * b + 3 + i] = w;
+                    free[6 * b + 3 + i] = false;
+                }
+            }
+        }
+        let w = self.weights();
+        let target = -DVector::from_column_slice(&self.ws.phi_t);
+        let res = &target - &jw * &x;
+        let cols: Vec<usize> = (0..6 * nb).filter(|&c| free[c]).collect();
+        if !cols.is_empty() && l.n_rows > 0 {
+            let js = DMatrix::from_fn(l.n_rows, cols.len(), |r, k| jw[(r, cols[k])] / w[cols[k]]);
+            let z = js
+                .svd(true, true)
+                .solve(&res, 1e-12)
+                .expect("SVD with both factors");
+            for (k, &c) in cols.iter().enumerate() {
+                x[c] += z[k] / w[c];
+            }
+        }
+        let miss = &jw * &x - &target;
+        let scale = 1e-9 * (1.0 + x.amax());
+        if miss.amax() > scale {
+            let worst = self.worst_constraints(miss.as_slice());
+            return Err(AssemblyError::InconsistentVelocities {
+                constraints: worst.iter().map(|(n, _)| format!("\"{n}\"")).collect(),
+                residual: miss.amax(),
+            });
+        }
+        for b in 0..nb {
+            let u = l.u(b);
+            let omega = Vec3::new(x[6 * b + 3], x[6 * b + 4], x[6 * b + 5]);
+            let rates = rate_maps[b] * omega;
+            y[u.start..u.start + 3].copy_from_slice(&x.as_slice()[6 * b..6 * b + 3]);
+            y[u.start + 3..u.end].copy_from_slice(rates.as_slice());
+        }
+        Ok(())
+    }
+
+    /// Stage 3: momenta, multipliers and the derivative vector `yp` for the positions and
+    /// velocities in `y` (which must satisfy the position and velocity constraints).
+    pub(crate) fn solve_accelerations(
+        &mut self,
+        t: f64,
+        y: &mut [f64],
+        yp: &mut [f64],
+    ) -> Result<(), AssemblyError> {
+        let l = self.layout;
+        let nb = l.n_bodies;
+        let m = l.n_rows;
+        self.update_kinematics(y);
+        self.update_constraints(t, true);
+        self.update_forces(t);
+        let jac = self.dense_jacobian();
+        let n = 6 * nb;
+        let mut kkt = DMatrix::zeros(n + m, n + m);
+        let mut rhs = DVector::zeros(n + m);
+        for b in 0..nb {
+            let body = &self.model.bodies()[b];
+            let k = self.ws.bodies[b];
+            for i in 0..3 {
+                kkt[(6 * b + i, 6 * b + i)] = body.mass;
+                rhs[6 * b + i] = self.ws.force[b][i];
+            }
+            let mr = k.b.transpose() * body.inertia * k.b;
+            let b_dot = k.b_theta * k.e_dot.y + k.b_phi * k.e_dot.z;
+            let bias = b_dot.transpose() * (body.inertia * k.omega_body)
+                + k.b.transpose() * (body.inertia * k.b_dot_e_dot);
+            let f = self.d_t_d_e(b) + self.q_e(b) - bias;
+            for i in 0..3 {
+                for j in 0..3 {
+                    kkt[(6 * b + 3 + i, 6 * b + 3 + j)] = mr[(i, j)];
+                }
+                rhs[6 * b + 3 + i] = f[i];
+            }
+        }
+        for r in 0..m {
+            for c in 0..n {
+                kkt[(n + r, c)] = jac[(r, c)];
+                kkt[(c, n + r)] = jac[(r, c)];
+            }
+            rhs[n + r] = self.ws.gamma[r];
+        }
+        let sol = kkt
+            .lu()
+            .solve(&rhs)
+            .ok_or(AssemblyError::SingularAccelerations { t })?;
+        if !sol.iter().all(|v| v.is_finite()) {
+            return Err(AssemblyError::SingularAccelerations { t });
+        }
+        let lambda = &sol.as_slice()[n..];
+        y[l.lambda()].copy_from_slice(lambda);
+        y[l.mu()].fill(0.0);
+        yp[l.lambda()].fill(0.0);
+        yp[l.mu()].fill(0.0);
+        let jtl = jac.transpose() * DVector::from_column_slice(lambda);
+        for b in 0..nb {
+            let (q, u, g) = (l.q(b), l.u(b), l.gamma(b));
+            for i in 0..6 {
+                yp[q.start + i] = y[u.start + i];
+                yp[u.start + i] = sol[6 * b + i];
+            }
+            let gamma = self.momenta(b);
+            y[g.clone()].copy_from_slice(gamma.as_slice());
+            let d_gamma = self.d_t_d_e(b) + self.q_e(b)
+                - Vec3::new(jtl[6 * b + 3], jtl[6 * b + 4], jtl[6 * b + 5]);
+            yp[g].copy_from_slice(d_gamma.as_slice());
+        }
+        Ok(())
+    }
+
+    /// The state before assembly: stated positions, angles `(0, π/2, 0)` about each body's
+    /// reference rotation, zero velocities.
+    pub(crate) fn initial_guess(&self) -> Vec<f64> {
+        let l = self.layout;
+        let mut y = vec![0.0; l.len()];
+        for (b, body) in self.model.bodies().iter().enumerate() {
+            let q = l.q(b);
+            y[q.start..q.start + 3].copy_from_slice(body.position.as_slice());
+            y[q.start + 4] = std::f64::consts::FRAC_PI_2;
+        }
+        y
+    }
+
+    /// All three stages plus the redundancy check, from the model's stated initial state.
+    pub fn consistent_initial_state(
+        &mut self,
+        t: f64,
+    ) -> Result<(Vec<f64>, Vec<f64>), AssemblyError> {
+        let mut y = self.initial_guess();
+        let mut yp = vec![0.0; y.len()];
+        self.assemble_positions(t, &mut y)?;
+        // Assembly may have turned bodies far from θ = π/2: re-base them all.
+        for b in 0..self.layout.n_bodies {
+            self.rebase(b, &mut y);
+        }
+        self.update_kinematics(&y);
+        self.update_constraints(t, false);
+        self.check_redundancy()?;
+        self.project_velocities(t, &mut y)?;
+        self.solve_accelerations(t, &mut y, &mut yp)?;
+        Ok((y, yp))
+    }
+}

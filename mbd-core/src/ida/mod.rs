@@ -1,0 +1,475 @@
+//! Safe wrapper around SUNDIALS IDA (variable-order BDF for `F(t, y, y') = 0`).
+//!
+//! Implement [`DaeProblem`] for the system, build an [`Ida`] from a consistent
+//! initial state and call [`Ida::solve`] for each output time. IDA uses a dense
+//! matrix, a dense LU solver and its internal difference-quotient Jacobian.
+//! SUNDIALS' own printing is disabled; its messages end up in [`IdaError`].
+//!
+//! ```no_run
+//! use mbd_core::ida::{CallbackError, DaeProblem, Ida, IdaOptions};
+//!
+//! /// x' = v, v' = -x.
+//! struct Oscillator;
+//! impl DaeProblem for Oscillator {
+//!     fn len(&self) -> usize { 2 }
+//!     fn residual(&mut self, _t: f64, y: &[f64], yp: &[f64], r: &mut [f64])
+//!         -> Result<(), CallbackError> {
+//!         r[0] = yp[0] - y[1];
+//!         r[1] = yp[1] + y[0];
+//!         Ok(())
+//!     }
+//! }
+//! let mut ida = Ida::new(Oscillator, 0.0, &[1.0, 0.0], &[0.0, -1.0], &[true, true],
+//!                        &IdaOptions::default())?;
+//! ida.solve(1.0)?;
+//! println!("x(1) = {}", ida.y()[0]);
+//! # Ok::<(), mbd_core::ida::IdaError>(())
+//! ```
+
+mod callbacks;
+mod error;
+mod ffi;
+
+use std::ffi::{c_int, c_long};
+
+use sundials_sys as sys;
+
+pub use error::IdaError;
+
+use callbacks::{Failure, Origin, UserData};
+
+/// Error a user callback reports to IDA.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CallbackError {
+    /// IDA may recover, e.g. by retrying with a smaller step (residual only;
+    /// for root functions it is treated as fatal).
+    Recoverable,
+    /// Integration must stop; the message ends up in the returned [`IdaError`].
+    Fatal(String),
+}
+
+/// A DAE `F(t, y, y') = 0` of fixed size, with optional root (event) functions.
+pub trait DaeProblem {
+    /// Number of components of `y` (and of `y'` and the residual).
+    fn len(&self) -> usize;
+
+    /// Returns `true` if the problem has no components (never valid for IDA).
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Evaluates the residual `r = F(t, y, y')` at time `t` (s).
+    fn residual(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), CallbackError>;
+
+    /// Number of root functions `g_i(t, y, y')`. Default: none.
+    fn n_roots(&self) -> usize {
+        0
+    }
+
+    /// Evaluates the root functions into `g` (length `n_roots()`); IDA stops
+    /// where one of them changes sign.
+    fn roots(
+        &mut self,
+        _t: f64,
+        _y: &[f64],
+        _yp: &[f64],
+        _g: &mut [f64],
+    ) -> Result<(), CallbackError> {
+        Ok(())
+    }
+
+    /// Direction of root crossings to report, one per root: -1 decreasing,
+    /// +1 increasing, 0 both. Default: all 0.
+    fn root_directions(&self) -> Vec<i32> {
+        vec![0; self.n_roots()]
+    }
+}
+
+/// Integrator settings.
+#[derive(Debug, Clone)]
+pub struct IdaOptions {
+    /// Relative tolerance (dimensionless).
+    pub rtol: f64,
+    /// Absolute tolerance per component, in the component's unit; empty means
+    /// `1e-8` for every component, otherwise its length must equal the
+    /// problem length.
+    pub atol: Vec<f64>,
+    /// Largest step size, s. `None`: unlimited.
+    pub max_step: Option<f64>,
+    /// First step size to try, s. `None`: IDA estimates it.
+    pub init_step: Option<f64>,
+    /// Largest BDF order, 1..=5. `None`: 5.
+    pub max_order: Option<usize>,
+    /// Largest number of internal steps per `solve` call. `None`: IDA's
+    /// default (500); the `Default` options use 100 000.
+    pub max_num_steps: Option<usize>,
+    /// Leave algebraic components (`differential[i] == false`) out of the
+    /// local error test (IDASetSuppressAlg).
+    pub suppress_algebraic_error_test: bool,
+    /// Time IDA must not step past, s (consumed once reached; see
+    /// [`Ida::set_stop_time`]).
+    pub stop_time: Option<f64>,
+}
+
+impl Default for IdaOptions {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-6,
+            atol: Vec::new(),
+            max_step: None,
+            init_step: None,
+            max_order: None,
+            max_num_steps: Some(100_000),
+            suppress_algebraic_error_test: false,
+            stop_time: None,
+        }
+    }
+}
+
+/// Absolute tolerance used for every component when `IdaOptions::atol` is empty.
+pub const DEFAULT_ATOL: f64 = 1e-8;
+
+/// How a successful [`Ida::solve`] call ended. Times in s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepOutcome {
+    /// `tout` was reached.
+    Reached {
+        /// Time reached (= `tout`), s.
+        t: f64,
+    },
+    /// A root function crossed zero at `t`; see [`Ida::root_info`].
+    Root {
+        /// Time of the root, s.
+        t: f64,
+    },
+    /// The stop time was reached before `tout`.
+    StopTime {
+        /// The stop time, s.
+        t: f64,
+    },
+}
+
+/// Solver counters, cumulative since construction or the last [`Ida::reinit`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Statistics {
+    /// Internal steps taken.
+    pub steps: u64,
+    /// Residual evaluations by the integrator (excluding the Jacobian's).
+    pub residual_evals: u64,
+    /// Jacobian evaluations.
+    pub jacobian_evals: u64,
+    /// Residual evaluations for the difference-quotient Jacobian.
+    pub linear_residual_evals: u64,
+    /// Newton iterations.
+    pub newton_iterations: u64,
+    /// Newton convergence failures.
+    pub newton_failures: u64,
+    /// Local error test failures.
+    pub error_test_failures: u64,
+    /// BDF order used on the last step.
+    pub last_order: i32,
+    /// Size of the last step, s.
+    pub last_step: f64,
+    /// IDA's internal time, s (may be ahead of [`Ida::t`]).
+    pub current_time: f64,
+}
+
+/// An IDA integrator owning its problem `P`.
+pub struct Ida<P: DaeProblem> {
+    // Fields drop top to bottom, and the order is load-bearing: IDA memory
+    // holds pointers to the linear solver, the matrix and the user data, so it
+    // is freed first; every SUNDIALS object was created from the context, so
+    // the context goes last.
+    mem: ffi::IdaMem,
+    _linear_solver: ffi::LinearSolver,
+    _matrix: ffi::DenseMatrix,
+    y: ffi::NVector,
+    yp: ffi::NVector,
+    user: ffi::OwnedBox<UserData<P>>,
+    ctx: ffi::Context,
+    t: f64,
+    root_info: Vec<i32>,
+}
+
+fn check_len(expected: usize, found: usize) -> Result<(), IdaError> {
+    if expected == found {
+        Ok(())
+    } else {
+        Err(IdaError::DimensionMismatch { expected, found })
+    }
+}
+
+fn setup(ctx: &ffi::Context, function: &'static str, flag: c_int) -> Result<(), IdaError> {
+    if flag == 0 {
+        Ok(())
+    } else {
+        Err(IdaError::from_setup_flag(
+            function,
+            flag,
+            ctx.take_message(),
+        ))
+    }
+}
+
+impl<P: DaeProblem> Ida<P> {
+    /// Creates an integrator at time `t0` (s) from a consistent state
+    /// (`F(t0, y0, yp0) = 0`; no initial-condition correction is done).
+    ///
+    /// `differential[i]` is true for differential components (IDASetId 1.0)
+    /// and false for algebraic ones (0.0).
+    pub fn new(
+        problem: P,
+        t0: f64,
+        y0: &[f64],
+        yp0: &[f64],
+        differential: &[bool],
+        options: &IdaOptions,
+    ) -> Result<Self, IdaError> {
+        let n = problem.len();
+        if n == 0 {
+            return Err(IdaError::IllegalInput {
+                message: "the DAE has no components".into(),
+            });
+        }
+        check_len(n, y0.len())?;
+        check_len(n, yp0.len())?;
+        check_len(n, differential.len())?;
+        let atol = if options.atol.is_empty() {
+            vec![DEFAULT_ATOL; n]
+        } else {
+            check_len(n, options.atol.len())?;
+            options.atol.clone()
+        };
+        let n_roots = problem.n_roots();
+        let mut directions = problem.root_directions();
+        check_len(n_roots, directions.len())?;
+        let max_order = match options.max_order {
+            None => None,
+            Some(k @ 1..=5) => Some(k as c_int),
+            Some(k) => {
+                return Err(IdaError::IllegalInput {
+                    message: format!("max_order must be in 1..=5, got {k}"),
+                });
+            }
+        };
+
+        // Declaration order = reverse drop order on early return, as in `Ida`.
+        let ctx = ffi::Context::new()?;
+        let y = ffi::NVector::from_slice(y0, &ctx)?;
+        let yp = ffi::NVector::from_slice(yp0, &ctx)?;
+        let mut user = ffi::OwnedBox::new(UserData {
+            problem,
+            len: n,
+            n_roots,
+            failure: None,
+        });
+        let matrix = ffi::DenseMatrix::new(n, &ctx)?;
+        let linear_solver = ffi::LinearSolver::dense(&y, &matrix, &ctx)?;
+        let mut mem = ffi::IdaMem::new(&ctx)?;
+
+        mem.init(&mut user, t0, &y, &yp)
+            .map_err(|(function, flag)| {
+                IdaError::from_setup_flag(function, flag, ctx.take_message())
+            })?;
+        let atol = ffi::NVector::from_slice(&atol, &ctx)?;
+        setup(
+            &ctx,
+            "IDASVtolerances",
+            mem.set_tolerances(options.rtol, &atol),
+        )?;
+        setup(
+            &ctx,
+            "IDASetLinearSolver",
+            mem.set_linear_solver(&linear_solver, &matrix),
+        )?;
+        let id: Vec<f64> = differential
+            .iter()
+            .map(|&d| if d { 1.0 } else { 0.0 })
+            .collect();
+        setup(
+            &ctx,
+            "IDASetId",
+            mem.set_id(&ffi::NVector::from_slice(&id, &ctx)?),
+        )?;
+        if options.suppress_algebraic_error_test {
+            setup(&ctx, "IDASetSuppressAlg", mem.set_suppress_alg(true))?;
+        }
+        if let Some(h) = options.max_step {
+            setup(&ctx, "IDASetMaxStep", mem.set_max_step(h))?;
+        }
+        if let Some(h) = options.init_step {
+            setup(&ctx, "IDASetInitStep", mem.set_init_step(h))?;
+        }
+        if let Some(k) = max_order {
+            setup(&ctx, "IDASetMaxOrd", mem.set_max_order(k))?;
+        }
+        if let Some(steps) = options.max_num_steps {
+            let steps = c_long::try_from(steps).unwrap_or(c_long::MAX);
+            setup(&ctx, "IDASetMaxNumSteps", mem.set_max_num_steps(steps))?;
+        }
+        if let Some(t) = options.stop_time {
+            setup(&ctx, "IDASetStopTime", mem.set_stop_time(t))?;
+        }
+        if n_roots > 0 {
+            let count = c_int::try_from(n_roots).map_err(|_| IdaError::IllegalInput {
+                message: format!("too many root functions: {n_roots}"),
+            })?;
+            setup(&ctx, "IDARootInit", mem.root_init::<P>(count))?;
+            setup(
+                &ctx,
+                "IDASetRootDirection",
+                mem.set_root_direction(&mut directions),
+            )?;
+        }
+
+        Ok(Self {
+            mem,
+            _linear_solver: linear_solver,
+            _matrix: matrix,
+            y,
+            yp,
+            user,
+            ctx,
+            t: t0,
+            root_info: vec![0; n_roots],
+        })
+    }
+
+    /// Advances to `tout` (s) in IDA_NORMAL mode (interpolating at `tout`).
+    ///
+    /// Returns early with [`StepOutcome::Root`] when a root function crosses
+    /// zero (then [`root_info`](Self::root_info) tells which) or with
+    /// [`StepOutcome::StopTime`] at the stop time. Afterwards [`t`](Self::t),
+    /// [`y`](Self::y), [`yp`](Self::yp) hold the returned solution; after an
+    /// error they hold the solution at the time IDA got to.
+    pub fn solve(&mut self, tout: f64) -> Result<StepOutcome, IdaError> {
+        self.user.get_mut().failure = None;
+        let _stale = self.ctx.take_message();
+        let (flag, t) = self
+            .mem
+            .solve(&mut self.user, tout, self.t, &mut self.y, &mut self.yp);
+        self.t = t;
+        self.root_info.fill(0);
+        match flag {
+            sys::IDA_ROOT_RETURN => {
+                setup(
+                    &self.ctx,
+                    "IDAGetRootInfo",
+                    self.mem.root_info(&mut self.root_info),
+                )?;
+                Ok(StepOutcome::Root { t })
+            }
+            sys::IDA_TSTOP_RETURN => Ok(StepOutcome::StopTime { t }),
+            f if f >= 0 => Ok(StepOutcome::Reached { t }),
+            f => Err(self.solve_error(f, t)),
+        }
+    }
+
+    fn solve_error(&mut self, flag: c_int, t: f64) -> IdaError {
+        let message = self.ctx.take_message();
+        match self.user.get_mut().failure.take() {
+            Some(Failure::Panicked { t, message }) => IdaError::CallbackPanicked { t, message },
+            Some(Failure::Fatal {
+                origin: Origin::Residual,
+                t,
+                message,
+            }) => IdaError::ResidualFailed { t, message },
+            Some(Failure::Fatal {
+                origin: Origin::Roots,
+                t,
+                ..
+            }) => IdaError::RootFunctionFailed { t },
+            None => IdaError::from_solve_flag(flag, t, message),
+        }
+    }
+
+    /// Which roots fired at the last [`StepOutcome::Root`]: one entry per root
+    /// function, 0 none, +1 increasing, -1 decreasing. All 0 after any other
+    /// outcome.
+    pub fn root_info(&self) -> Vec<i32> {
+        self.root_info.clone()
+    }
+
+    /// Restarts from a new consistent state at `t0` (s), e.g. after an event
+    /// (IDAReInit). Options and root functions are kept; statistics restart
+    /// from zero. A stop time already reached must be set again.
+    pub fn reinit(&mut self, t0: f64, y0: &[f64], yp0: &[f64]) -> Result<(), IdaError> {
+        let n = self.user.get().len;
+        check_len(n, y0.len())?;
+        check_len(n, yp0.len())?;
+        self.y.as_mut_slice().copy_from_slice(y0);
+        self.yp.as_mut_slice().copy_from_slice(yp0);
+        setup(
+            &self.ctx,
+            "IDAReInit",
+            self.mem.reinit(t0, &self.y, &self.yp),
+        )?;
+        self.t = t0;
+        self.root_info.fill(0);
+        Ok(())
+    }
+
+    /// Time of the last returned solution, s.
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// State `y` at [`t`](Self::t).
+    pub fn y(&self) -> &[f64] {
+        self.y.as_slice()
+    }
+
+    /// Derivative `y'` at [`t`](Self::t).
+    pub fn yp(&self) -> &[f64] {
+        self.yp.as_slice()
+    }
+
+    /// The problem.
+    pub fn problem(&self) -> &P {
+        &self.user.get().problem
+    }
+
+    /// The problem, mutably (e.g. to change parameters at an event; call
+    /// [`reinit`](Self::reinit) afterwards if that makes the state jump).
+    pub fn problem_mut(&mut self) -> &mut P {
+        &mut self.user.get_mut().problem
+    }
+
+    /// Solver counters.
+    pub fn statistics(&self) -> Statistics {
+        let s = self.mem.stats();
+        let count = |c: c_long| u64::try_from(c).unwrap_or(0);
+        Statistics {
+            steps: count(s.steps),
+            residual_evals: count(s.residual_evals),
+            jacobian_evals: count(s.jacobian_evals),
+            linear_residual_evals: count(s.linear_residual_evals),
+            newton_iterations: count(s.newton_iterations),
+            newton_failures: count(s.newton_failures),
+            error_test_failures: count(s.error_test_failures),
+            last_order: s.last_order,
+            last_step: s.last_step,
+            current_time: s.current_time,
+        }
+    }
+
+    /// Sets the largest step size `h` (s); `0.0` means unlimited.
+    pub fn set_max_step(&mut self, h: f64) -> Result<(), IdaError> {
+        setup(&self.ctx, "IDASetMaxStep", self.mem.set_max_step(h))
+    }
+
+    /// Sets a time `t` (s) IDA must not step past; `solve` then returns
+    /// [`StepOutcome::StopTime`] there. It is consumed once reached.
+    pub fn set_stop_time(&mut self, t: f64) -> Result<(), IdaError> {
+        setup(&self.ctx, "IDASetStopTime", self.mem.set_stop_time(t))
+    }
+}
+
+#[cfg(test)]
+mod tests;

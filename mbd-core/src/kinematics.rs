@@ -1,0 +1,203 @@
+//! Position and velocity of every body and marker at one instant, derived from the state.
+//!
+//! Body `b` has coordinates `q = (r, e)`: the global position `r` of its centre of mass (m) and
+//! 3-1-3 angles `e = (psi, theta, phi)` (rad) relative to a constant reference rotation
+//! `R_ref`, so that its orientation is `A = R_ref * A313(e)`. Its body angular velocity is
+//! `omega' = B(theta, phi) e'`; the constant `R_ref` does not enter `omega'`.
+//!
+//! Derivatives used by every constraint and force (with `s'` a body-frame vector):
+//!
+//! ```text
+//! p = r + A s'                  ∂p/∂r = I,   ∂p/∂e = −A [s']ₓ B
+//! a = A a'                      ∂a/∂e = −A [a']ₓ B
+//! p'' = r'' − A [s']ₓ B e'' + A (Ḃe' × s' + ω' × (ω' × s'))     (the last term is the bias)
+//! ```
+
+use crate::body::{BodyRef, MarkerId};
+use crate::math::{Euler313, Mat3, Vec3, skew};
+use crate::model::Model;
+
+/// Kinematics of one rigid body (or ground) at one instant.
+#[derive(Debug, Clone, Copy)]
+pub struct BodyKin {
+    /// Centre of mass, global, m.
+    pub r: Vec3,
+    /// Velocity of the centre of mass, global, m/s.
+    pub v: Vec3,
+    /// Orientation `A = R_ref A313(e)`: body to global.
+    pub a: Mat3,
+    /// Euler angles relative to `R_ref`, rad.
+    pub e: Euler313,
+    /// Euler rates `e'`, rad/s.
+    pub e_dot: Vec3,
+    /// `B(theta, phi)` (zero for ground).
+    pub b: Mat3,
+    /// `dB/dtheta`.
+    pub b_theta: Mat3,
+    /// `dB/dphi`.
+    pub b_phi: Mat3,
+    /// Body-frame angular velocity `omega' = B e'`, rad/s.
+    pub omega_body: Vec3,
+    /// `Ḃ e'`, the part of the body angular acceleration not proportional to `e''`, rad/s².
+    pub b_dot_e_dot: Vec3,
+}
+
+impl BodyKin {
+    /// The fixed global frame: at rest, identity orientation, no angular coordinates.
+    pub fn ground() -> Self {
+        BodyKin {
+            r: Vec3::zeros(),
+            v: Vec3::zeros(),
+            a: Mat3::identity(),
+            e: Euler313::default(),
+            e_dot: Vec3::zeros(),
+            b: Mat3::zeros(),
+            b_theta: Mat3::zeros(),
+            b_phi: Mat3::zeros(),
+            omega_body: Vec3::zeros(),
+            b_dot_e_dot: Vec3::zeros(),
+        }
+    }
+
+    /// Kinematics of a body with reference rotation `r_ref`, coordinates `q = (r, e)` and
+    /// velocities `(v, e')`.
+    pub fn new(r_ref: &Mat3, q: &[f64], v: &[f64], e_dot: &[f64]) -> Self {
+        let e = Euler313::new(q[3], q[4], q[5]);
+        let e_dot = Vec3::new(e_dot[0], e_dot[1], e_dot[2]);
+        let b = e.omega_map_body();
+        let b_theta = e.omega_map_body_dtheta();
+        let b_phi = e.omega_map_body_dphi();
+        let b_dot = b_theta * e_dot.y + b_phi * e_dot.z;
+        BodyKin {
+            r: Vec3::new(q[0], q[1], q[2]),
+            v: Vec3::new(v[0], v[1], v[2]),
+            a: r_ref * e.matrix(),
+            e,
+            e_dot,
+            b,
+            b_theta,
+            b_phi,
+            omega_body: b * e_dot,
+            b_dot_e_dot: b_dot * e_dot,
+        }
+    }
+
+    /// Global angular velocity `omega = A omega'`, rad/s.
+    pub fn omega(&self) -> Vec3 {
+        self.a * self.omega_body
+    }
+
+    /// `∂(A s')/∂e = −A [s']ₓ B` for a body-frame vector `s'`.
+    pub fn d_rotated_d_angles(&self, s_body: &Vec3) -> Mat3 {
+        -self.a * skew(s_body) * self.b
+    }
+
+    /// Velocity of the rotated body vector: `d(A s')/dt = A (omega' × s')`.
+    pub fn rotated_rate(&self, s_body: &Vec3) -> Vec3 {
+        self.a * self.omega_body.cross(s_body)
+    }
+
+    /// Acceleration bias of a rotated body vector: `A (Ḃe' × s' + omega' × (omega' × s'))`.
+    pub fn rotated_bias(&self, s_body: &Vec3) -> Vec3 {
+        let w = &self.omega_body;
+        self.a * (self.b_dot_e_dot.cross(s_body) + w.cross(&w.cross(s_body)))
+    }
+}
+
+/// Kinematics of a marker: a point and three axes fixed to a body (or ground).
+#[derive(Debug, Clone, Copy)]
+pub struct MarkerKin<'k> {
+    /// Kinematics of the body the marker is on.
+    pub body: &'k BodyKin,
+    /// The body the marker is on.
+    pub body_ref: BodyRef,
+    /// Marker origin relative to the centre of mass, body frame, m.
+    pub s_body: Vec3,
+    /// Marker axes (columns x, y, z) in the body frame.
+    pub axes_body: Mat3,
+}
+
+impl MarkerKin<'_> {
+    /// Global position of the marker origin, m.
+    pub fn origin(&self) -> Vec3 {
+        self.body.r + self.body.a * self.s_body
+    }
+
+    /// Global velocity of the marker origin, m/s.
+    pub fn velocity(&self) -> Vec3 {
+        self.body.v + self.body.rotated_rate(&self.s_body)
+    }
+
+    /// Marker axis `k` (0 = x, 1 = y, 2 = z), unit vector in the global frame.
+    pub fn axis(&self, k: usize) -> Vec3 {
+        self.body.a * self.axes_body.column(k)
+    }
+
+    /// Time derivative of marker axis `k`, global, 1/s.
+    pub fn axis_rate(&self, k: usize) -> Vec3 {
+        self.body
+            .rotated_rate(&self.axes_body.column(k).into_owned())
+    }
+
+    /// Acceleration bias of the marker origin (see the module docs), m/s².
+    pub fn origin_bias(&self) -> Vec3 {
+        self.body.rotated_bias(&self.s_body)
+    }
+
+    /// Acceleration bias of axis `k`, 1/s².
+    pub fn axis_bias(&self, k: usize) -> Vec3 {
+        self.body
+            .rotated_bias(&self.axes_body.column(k).into_owned())
+    }
+
+    /// Gradient of `c · origin` with respect to the body coordinates `(r, e)`, for a constant
+    /// global vector `c`: `[c; (∂p/∂e)^T c]`.
+    pub fn origin_gradient(&self, c: &Vec3) -> [f64; 6] {
+        let g = self.body.d_rotated_d_angles(&self.s_body).transpose() * c;
+        [c.x, c.y, c.z, g.x, g.y, g.z]
+    }
+
+    /// Gradient of `c · axis(k)` with respect to the body coordinates `(r, e)`.
+    pub fn axis_gradient(&self, k: usize, c: &Vec3) -> [f64; 6] {
+        let a = self.axes_body.column(k).into_owned();
+        let g = self.body.d_rotated_d_angles(&a).transpose() * c;
+        [0.0, 0.0, 0.0, g.x, g.y, g.z]
+    }
+}
+
+/// The kinematics of the whole model at time `t`: what constraints and forces read.
+pub struct Kinematics<'a> {
+    /// Time, s.
+    pub t: f64,
+    /// The model (markers are looked up in it).
+    pub model: &'a Model,
+    /// Per-body kinematics, indexed by `BodyId`.
+    pub bodies: &'a [BodyKin],
+    /// Ground (all zero).
+    pub ground: &'a BodyKin,
+}
+
+impl<'a> Kinematics<'a> {
+    /// Kinematics of marker `id`.
+    pub fn marker(&self, id: MarkerId) -> MarkerKin<'a> {
+        let m = &self.model.markers()[id.0];
+        let body = match m.body {
+            BodyRef::Ground => self.ground,
+            BodyRef::Body(b) => &self.bodies[b.0],
+        };
+        MarkerKin {
+            body,
+            body_ref: m.body,
+            s_body: m.frame.origin,
+            axes_body: *m.frame.rotation.matrix(),
+        }
+    }
+
+    /// Kinematics of body `b` (or ground).
+    pub fn body(&self, b: BodyRef) -> &'a BodyKin {
+        match b {
+            BodyRef::Ground => self.ground,
+            BodyRef::Body(id) => &self.bodies[id.0],
+        }
+    }
+}

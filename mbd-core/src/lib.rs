@@ -1,0 +1,26 @@
+//! Core of the multibody framework: rigid bodies in 3-1-3 Euler coordinates, markers, the
+//! constraint and force-element traits, the stabilized index-2 constrained Lagrangian DAE,
+//! consistent initial conditions, and the safe SUNDIALS IDA wrapper that integrates it.
+//!
+//! `mbd-core` knows no joint or element by name: joints live in `mbd-joints`, elastic
+//! elements in `mbd-beams`, and a user's crate adds its own the same way.
+#![deny(unsafe_code)]
+#![warn(missing_docs)]
+#![warn(rustdoc::broken_intra_doc_links)]
+
+pub mod assembly;
+pub mod body;
+pub mod constraint;
+pub mod dae;
+pub mod force;
+pub mod ida;
+pub mod kinematics;
+pub mod layout;
+pub mod math;
+pub mod model;
+pub mod results;
+pub mod simulation;
+
+pub use body::{Body, BodyId, BodyRef, Marker, MarkerId};
+pub use model::{Model, ModelBuilder, ModelError};
+pub use simulation::{Simulation, SimulationError, SimulationOptions, Tolerances};

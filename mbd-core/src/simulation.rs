@@ -1,0 +1,524 @@
+//! Running a model: consistent start, IDA integration with re-basing, outputs.
+//!
+//! **Re-basing.** Every body is watched by an IDA root function `sin²θ − s²` (`s` = 0.1 by
+//! default). When it crosses, the body gets a new reference rotation such that its angles are
+//! `(0, π/2, 0)` again (orientation and angular velocity unchanged), the multipliers and
+//! derivatives are recomputed from the index-1 system, and IDA restarts from that consistent
+//! state. No orientation is ever singular for the integrator.
+
+use crate::assembly::AssemblyError;
+use crate::body::{BodyId, BodyRef};
+use crate::dae::Dae;
+use crate::ida::{Ida, IdaError, IdaOptions, Statistics, StepOutcome};
+use crate::kinematics::{BodyKin, Kinematics};
+use crate::math::{Euler313, Mat3, Rot3, Vec3};
+use crate::model::Model;
+use crate::results::ResultSink;
+
+/// Absolute tolerances per kind of unknown (DESIGN.md §6): IDA's Newton test weights every
+/// component, the algebraic ones included, so each kind gets a tolerance in its own unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// Relative tolerance (all components).
+    pub rtol: f64,
+    /// Positions, m.
+    pub position: f64,
+    /// Euler angles, rad.
+    pub angle: f64,
+    /// Velocities, m/s.
+    pub velocity: f64,
+    /// Euler rates, rad/s.
+    pub angle_rate: f64,
+    /// Momenta `Γ`, N m s.
+    pub momentum: f64,
+    /// Multipliers `λ`, N (or N m).
+    pub multiplier: f64,
+    /// GGL multipliers `μ` (velocity units).
+    pub ggl_multiplier: f64,
+}
+
+impl Tolerances {
+    /// Tolerances scaled to a model: length `L` from [`Model::length_scale`], speed from the
+    /// stated initial velocities (at least `sqrt(g L)` and 1e-3 m/s), forces from the total
+    /// weight and the centripetal loads of that speed, momenta from the largest inertia.
+    pub fn for_model(model: &Model, rtol: f64) -> Self {
+        let l = model.length_scale();
+        let g = model.gravity().norm();
+        let mut speed: f64 = (g * l).sqrt().max(1e-3);
+        let mut mass = 0.0;
+        let mut inertia: f64 = 0.0;
+        for b in model.bodies() {
+            let v = b
+                .velocity
+                .iter()
+                .map(|c| c.unwrap_or(0.0).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let w = b
+                .angular_velocity
+                .iter()
+                .map(|c| c.unwrap_or(0.0).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            speed = speed.max(v).max(w * l);
+            mass += b.mass;
+            inertia = inertia.max(b.inertia.abs().max());
+        }
+        let force = mass * (g + speed * speed / l);
+        let rate = speed / l;
+        Tolerances {
+            rtol,
+            position: rtol * l,
+            angle: rtol,
+            velocity: rtol * speed,
+            angle_rate: rtol * rate,
+            momentum: rtol * inertia.max(mass * l * l) * rate,
+            multiplier: rtol * force,
+            ggl_multiplier: rtol * speed,
+        }
+    }
+
+    fn vector(&self, dae: &Dae) -> Vec<f64> {
+        let l = dae.layout();
+        let mut atol = vec![0.0; l.len()];
+        for b in 0..l.n_bodies {
+            let (q, u, g) = (l.q(b), l.u(b), l.gamma(b));
+            atol[q.start..q.start + 3].fill(self.position);
+            atol[q.start + 3..q.end].fill(self.angle);
+            atol[u.start..u.start + 3].fill(self.velocity);
+            atol[u.start + 3..u.end].fill(self.angle_rate);
+            atol[g].fill(self.momentum);
+        }
+        atol[l.lambda()].fill(self.multiplier);
+        atol[l.mu()].fill(self.ggl_multiplier);
+        atol
+    }
+}
+
+/// How to integrate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulationOptions {
+    /// Start time, s.
+    pub t_start: f64,
+    /// Relative tolerance, used when `tolerances` is `None`.
+    pub rtol: f64,
+    /// Explicit tolerances; `None` = [`Tolerances::for_model`] with `rtol`.
+    pub tolerances: Option<Tolerances>,
+    /// Largest step, s.
+    pub max_step: Option<f64>,
+    /// Largest BDF order (1-5; 2 is the largest A-stable one).
+    pub max_order: Option<usize>,
+    /// Internal steps allowed between two outputs.
+    pub max_steps_per_output: usize,
+    /// `|sin θ|` below which a body is re-based.
+    pub rebase_threshold: f64,
+}
+
+impl Default for SimulationOptions {
+    fn default() -> Self {
+        SimulationOptions {
+            t_start: 0.0,
+            rtol: 1e-6,
+            tolerances: None,
+            max_step: None,
+            max_order: None,
+            max_steps_per_output: 100_000,
+            rebase_threshold: 0.1,
+        }
+    }
+}
+
+/// Why a run stopped early.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimulationError {
+    /// No consistent initial (or restart) state.
+    #[error("at t = {t} s: {source}")]
+    Assembly {
+        /// Time, s.
+        t: f64,
+        /// The cause.
+        #[source]
+        source: AssemblyError,
+    },
+    /// The integrator failed.
+    #[error("integration failed at t = {t} s: {source}")]
+    Integration {
+        /// Simulated time reached, s.
+        t: f64,
+        /// IDA's error.
+        #[source]
+        source: IdaError,
+    },
+    /// Writing results failed.
+    #[error("writing results failed at t = {t} s: {source}")]
+    Output {
+        /// Simulated time, s.
+        t: f64,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Kinematic state of one body.
+#[derive(Debug, Clone, Copy)]
+pub struct BodyState {
+    /// Centre of mass, global, m.
+    pub position: Vec3,
+    /// Orientation, body to global.
+    pub orientation: Rot3,
+    /// Velocity of the centre of mass, global, m/s.
+    pub velocity: Vec3,
+    /// Angular velocity, global, rad/s.
+    pub angular_velocity: Vec3,
+    /// Angular velocity, body frame, rad/s.
+    pub angular_velocity_body: Vec3,
+}
+
+/// Force and torque of a constraint on the body of its first marker (I), global frame; the
+/// torque is about the origin of marker I.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wrench {
+    /// Force, N.
+    pub force: Vec3,
+    /// Torque, N m.
+    pub torque: Vec3,
+}
+
+/// What a finished run reports.
+#[derive(Debug, Clone)]
+pub struct RunSummary {
+    /// Time reached, s.
+    pub t_end: f64,
+    /// IDA's counters (summed over restarts).
+    pub statistics: Statistics,
+    /// Re-basings done.
+    pub rebasings: usize,
+    /// Largest `|Φ|` seen at the outputs.
+    pub max_constraint_violation: f64,
+    /// Wall time of the integration, s.
+    pub wall_time_s: f64,
+}
+
+/// A model being integrated.
+pub struct Simulation<'m> {
+    ida: Ida<Dae<'m>>,
+    rebasings: usize,
+    /// Statistics of IDA runs before the last restart.
+    previous: Statistics,
+    scratch: (Vec<f64>, Vec<f64>),
+}
+
+impl<'m> Simulation<'m> {
+    /// Assemble a consistent initial state and set up IDA.
+    pub fn new(model: &'m Model, options: &SimulationOptions) -> Result<Self, SimulationError> {
+        let t0 = options.t_start;
+        let mut dae = Dae::new(model, options.rebase_threshold);
+        let (y, yp) = dae
+            .consistent_initial_state(t0)
+            .map_err(|source| SimulationError::Assembly { t: t0, source })?;
+        let tol = options
+            .tolerances
+            .unwrap_or_else(|| Tolerances::for_model(model, options.rtol));
+        let ida_options = IdaOptions {
+            rtol: tol.rtol,
+            atol: tol.vector(&dae),
+            max_step: options.max_step,
+            init_step: None,
+            max_order: options.max_order,
+            max_num_steps: Some(options.max_steps_per_output),
+            suppress_algebraic_error_test: true,
+            stop_time: None,
+        };
+        let id = dae.layout().differential();
+        let ida = Ida::new(dae, t0, &y, &yp, &id, &ida_options)
+            .map_err(|source| SimulationError::Integration { t: t0, source })?;
+        let n = y.len();
+        Ok(Simulation {
+            ida,
+            rebasings: 0,
+            previous: Statistics::default(),
+            scratch: (vec![0.0; n], vec![0.0; n]),
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &'m Model {
+        self.ida.problem().model()
+    }
+
+    /// Current time, s.
+    pub fn t(&self) -> f64 {
+        self.ida.t()
+    }
+
+    /// The state vector (see [`crate::layout`]).
+    pub fn y(&self) -> &[f64] {
+        self.ida.y()
+    }
+
+    /// Re-basings done so far.
+    pub fn rebasings(&self) -> usize {
+        self.rebasings
+    }
+
+    /// IDA's counters, summed over restarts.
+    pub fn statistics(&self) -> Statistics {
+        let s = self.ida.statistics();
+        let p = self.previous;
+        Statistics {
+            steps: s.steps + p.steps,
+            residual_evals: s.residual_evals + p.residual_evals,
+            jacobian_evals: s.jacobian_evals + p.jacobian_evals,
+            linear_residual_evals: s.linear_residual_evals + p.linear_residual_evals,
+            newton_iterations: s.newton_iterations + p.newton_iterations,
+            newton_failures: s.newton_failures + p.newton_failures,
+            error_test_failures: s.error_test_failures + p.error_test_failures,
+            ..s
+        }
+    }
+
+    /// Integrate to `t_out`, re-basing bodies as their roots fire.
+    pub fn advance_to(&mut self, t_out: f64) -> Result<(), SimulationError> {
+        loop {
+            let outcome = self
+                .ida
+                .solve(t_out)
+                .map_err(|source| SimulationError::Integration {
+                    t: self.ida.t(),
+                    source,
+                })?;
+            match outcome {
+                StepOutcome::Reached { .. } | StepOutcome::StopTime { .. } => return Ok(()),
+                StepOutcome::Root { t } => self.rebase(t)?,
+            }
+        }
+    }
+
+    fn rebase(&mut self, t: f64) -> Result<(), SimulationError> {
+        let (y, yp) = &mut self.scratch;
+        y.copy_from_slice(self.ida.y());
+        yp.copy_from_slice(self.ida.yp());
+        let dae = self.ida.problem_mut();
+        let l = dae.layout();
+        let limit = dae.rebase_threshold * 1.001;
+        for b in 0..l.n_bodies {
+            if y[l.q(b).start + 4].sin().abs() <= limit {
+                dae.rebase(b, y);
+                self.rebasings += 1;
+            }
+        }
+        dae.solve_accelerations(t, y, yp)
+            .map_err(|source| SimulationError::Assembly { t, source })?;
+        // IDAReInit zeroes IDA's counters: keep the running totals.
+        self.previous = self.statistics();
+        let (y, yp) = &self.scratch;
+        self.ida
+            .reinit(t, y, yp)
+            .map_err(|source| SimulationError::Integration { t, source })
+    }
+
+    fn body_kin(&self, b: usize) -> BodyKin {
+        let dae = self.ida.problem();
+        let l = dae.layout();
+        let y = self.ida.y();
+        BodyKin::new(
+            dae.reference(b),
+            &y[l.q(b)],
+            &y[l.u(b)][..3],
+            &y[l.u(b)][3..],
+        )
+    }
+
+    /// Position, orientation and velocities of body `id`.
+    pub fn body(&self, id: BodyId) -> BodyState {
+        let k = self.body_kin(id.0);
+        BodyState {
+            position: k.r,
+            orientation: Rot3::from_matrix_unchecked(k.a),
+            velocity: k.v,
+            angular_velocity: k.omega(),
+            angular_velocity_body: k.omega_body,
+        }
+    }
+
+    /// Total kinetic energy, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        let model = self.model();
+        (0..model.bodies().len())
+            .map(|b| {
+                let k = self.body_kin(b);
+                let body = &model.bodies()[b];
+                0.5 * body.mass * k.v.norm_squared()
+                    + 0.5 * k.omega_body.dot(&(body.inertia * k.omega_body))
+            })
+            .sum()
+    }
+
+    /// Potential energy of gravity, `−Σ m g·r`, J.
+    pub fn potential_energy(&self) -> f64 {
+        let model = self.model();
+        let g = model.gravity();
+        (0..model.bodies().len())
+            .map(|b| -model.bodies()[b].mass * g.dot(&self.body_kin(b).r))
+            .sum()
+    }
+
+    /// Total angular momentum about the global origin, N m s.
+    pub fn angular_momentum(&self) -> Vec3 {
+        let model = self.model();
+        (0..model.bodies().len())
+            .map(|b| {
+                let k = self.body_kin(b);
+                let body = &model.bodies()[b];
+                k.r.cross(&(body.mass * k.v)) + k.a * (body.inertia * k.omega_body)
+            })
+            .sum()
+    }
+
+    /// Largest `|Φ|` over all constraint equations at the current state.
+    pub fn constraint_violation(&mut self) -> f64 {
+        let t = self.ida.t();
+        self.scratch.0.copy_from_slice(self.ida.y());
+        let y = &self.scratch.0;
+        let dae = self.ida.problem_mut();
+        dae.update_kinematics(y);
+        dae.update_constraints(t, false);
+        dae.ws.phi.iter().fold(0.0, |a, v| a.max(v.abs()))
+    }
+
+    /// Reaction wrench of constraint `c` on the body of its first marker (see [`Wrench`]).
+    pub fn reaction(&mut self, c: usize) -> Wrench {
+        self.constraint_violation();
+        let y = &self.scratch.0;
+        let dae = self.ida.problem();
+        let model = dae.model();
+        let l = dae.layout();
+        let rows = model.constraint_rows(c);
+        let lambda = &y[l.lambda()][rows.clone()];
+        let markers = model.constraints()[c].markers();
+        let marker_i = markers[0];
+        let body_i = model.markers()[marker_i.0].body;
+        // The body whose generalized constraint force we read: I's, or else J's.
+        let (target, sign) = match body_i {
+            BodyRef::Body(b) => (b.0, 1.0),
+            BodyRef::Ground => match model.markers()[markers[1].0].body {
+                BodyRef::Body(b) => (b.0, -1.0),
+                BodyRef::Ground => unreachable!("validated: not all markers on ground"),
+            },
+        };
+        let mut g = [0.0; 6];
+        dae.for_each_jacobian_entry(|row, b, col, v| {
+            if b == target && rows.contains(&row) {
+                g[col] -= v * lambda[row - rows.start];
+            }
+        });
+        let k = &dae.ws.bodies[target];
+        let force = Vec3::new(g[0], g[1], g[2]);
+        let q_e = Vec3::new(g[3], g[4], g[5]);
+        let b_inv_t = k.b.transpose().try_inverse().unwrap_or_else(Mat3::zeros);
+        let torque_cm = k.a * (b_inv_t * q_e);
+        let kin = Kinematics {
+            t: self.ida.t(),
+            model,
+            bodies: &dae.ws.bodies,
+            ground: &dae.ws.ground,
+        };
+        let p_i = kin.marker(marker_i).origin();
+        if sign > 0.0 {
+            Wrench {
+                force,
+                torque: torque_cm - (p_i - k.r).cross(&force),
+            }
+        } else {
+            Wrench {
+                force: -force,
+                torque: -(torque_cm + (k.r - p_i).cross(&force)),
+            }
+        }
+    }
+
+    /// Names of the result channels: `time`; per body `x y z psi theta phi vx vy vz wx wy wz`
+    /// (3-1-3 angles of the orientation, rad; angular velocity global, rad/s); per constraint
+    /// `fx fy fz tx ty tz` (see [`Wrench`]).
+    pub fn channel_names(&self) -> Vec<String> {
+        let model = self.model();
+        let mut names = vec!["time".to_string()];
+        for b in model.bodies() {
+            for c in [
+                "x", "y", "z", "psi", "theta", "phi", "vx", "vy", "vz", "wx", "wy", "wz",
+            ] {
+                names.push(format!("{}.{c}", b.name));
+            }
+        }
+        for c in model.constraints() {
+            for k in ["fx", "fy", "fz", "tx", "ty", "tz"] {
+                names.push(format!("{}.{k}", c.name()));
+            }
+        }
+        names
+    }
+
+    /// Values of the channels at the current time, into `row`.
+    pub fn channel_values(&mut self, row: &mut Vec<f64>) {
+        row.clear();
+        row.push(self.t());
+        for b in 0..self.model().bodies().len() {
+            let s = self.body(BodyId(b));
+            let (e, _) = Euler313::from_rotation(&s.orientation);
+            row.extend(s.position.iter());
+            row.extend([e.psi, e.theta, e.phi]);
+            row.extend(s.velocity.iter());
+            row.extend(s.angular_velocity.iter());
+        }
+        for c in 0..self.model().constraints().len() {
+            let w = self.reaction(c);
+            row.extend(w.force.iter());
+            row.extend(w.torque.iter());
+        }
+    }
+
+    /// Integrate to `t_end`, recording every `output_step` into `sink`. On failure the rows
+    /// up to the last output time are in the sink, which is finished either way.
+    pub fn run(
+        &mut self,
+        t_end: f64,
+        output_step: f64,
+        sink: &mut dyn ResultSink,
+    ) -> Result<RunSummary, SimulationError> {
+        let start = std::time::Instant::now();
+        let out = |t: f64| move |source| SimulationError::Output { t, source };
+        sink.begin(&self.channel_names()).map_err(out(self.t()))?;
+        let mut row = Vec::new();
+        let mut max_violation: f64 = 0.0;
+        let t0 = self.t();
+        let n = ((t_end - t0) / output_step - 1e-9).ceil().max(0.0) as usize;
+        let mut result = Ok(());
+        for i in 0..=n {
+            if i > 0 {
+                let t = (t0 + i as f64 * output_step).min(t_end);
+                if let Err(e) = self.advance_to(t) {
+                    result = Err(e);
+                    break;
+                }
+            }
+            self.channel_values(&mut row);
+            max_violation = max_violation.max(self.constraint_violation());
+            if let Err(e) = sink.record(&row) {
+                result = Err(out(self.t())(e));
+                break;
+            }
+        }
+        let finished = sink.finish().map_err(out(self.t()));
+        result?;
+        finished?;
+        Ok(RunSummary {
+            t_end: self.t(),
+            statistics: self.statistics(),
+            rebasings: self.rebasings,
+            max_constraint_violation: max_violation,
+            wall_time_s: start.elapsed().as_secs_f64(),
+        })
+    }
+}

@@ -1,0 +1,171 @@
+//! Finite-difference checks of a constraint's derivatives: the analytic Jacobian `Φ_q`,
+//! `Φ_t` and the acceleration term `γ` against central differences of `Φ` itself.
+//!
+//! Use them in the tests of a user's own constraint exactly as the built-ins do:
+//!
+//! ```ignore
+//! let report = check::finite_differences(&model, 0, &states, 0.3);
+//! assert!(report.max_error() < 1e-7, "{report:?}");
+//! ```
+
+use mbd_core::constraint::{Constraint, JacobianBlocks};
+use mbd_core::kinematics::{BodyKin, Kinematics};
+use mbd_core::math::Mat3;
+use mbd_core::model::Model;
+
+/// Coordinates `q = (x, y, z, psi, theta, phi)`, velocities `u = (v, e')` and accelerations
+/// `a = q''` of one body, with an identity reference rotation.
+#[derive(Debug, Clone, Copy)]
+pub struct BodyMotion {
+    /// Coordinates, m and rad.
+    pub q: [f64; 6],
+    /// Their rates.
+    pub u: [f64; 6],
+    /// Their second derivatives.
+    pub a: [f64; 6],
+}
+
+/// Largest absolute differences between analytic and finite-difference values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FdReport {
+    /// `Φ_q`, over all entries.
+    pub jacobian: f64,
+    /// `Φ_t`.
+    pub phi_t: f64,
+    /// `γ`.
+    pub gamma: f64,
+}
+
+impl FdReport {
+    /// The largest of the three.
+    pub fn max_error(&self) -> f64 {
+        self.jacobian.max(self.phi_t).max(self.gamma)
+    }
+}
+
+fn eval_phi(
+    model: &Model,
+    c: &dyn Constraint,
+    t: f64,
+    bodies: &[BodyMotion],
+    tau: f64,
+) -> Vec<f64> {
+    let kin: Vec<BodyKin> = bodies
+        .iter()
+        .map(|b| {
+            let q: [f64; 6] =
+                std::array::from_fn(|k| b.q[k] + b.u[k] * tau + 0.5 * b.a[k] * tau * tau);
+            let u: [f64; 6] = std::array::from_fn(|k| b.u[k] + b.a[k] * tau);
+            BodyKin::new(&Mat3::identity(), &q, &u[..3], &u[3..])
+        })
+        .collect();
+    let ground = BodyKin::ground();
+    let k = Kinematics {
+        t: t + tau,
+        model,
+        bodies: &kin,
+        ground: &ground,
+    };
+    let mut phi = vec![0.0; c.n_equations()];
+    c.position(&k, &mut phi);
+    phi
+}
+
+/// Check constraint `index` of `model` at time `t` with the bodies in `bodies` (one per
+/// model body).
+pub fn finite_differences(model: &Model, index: usize, bodies: &[BodyMotion], t: f64) -> FdReport {
+    let c = model.constraints()[index].as_ref();
+    let n = c.n_equations();
+    let kin: Vec<BodyKin> = bodies
+        .iter()
+        .map(|b| BodyKin::new(&Mat3::identity(), &b.q, &b.u[..3], &b.u[3..]))
+        .collect();
+    let ground = BodyKin::ground();
+    let k = Kinematics {
+        t,
+        model,
+        bodies: &kin,
+        ground: &ground,
+    };
+    let markers = c.markers();
+    let mut blocks = vec![0.0; markers.len() * n * 6];
+    c.jacobian(&k, &mut JacobianBlocks::new(n, &mut blocks));
+    // Per body: the sum of the blocks of its markers.
+    let mut jac = vec![vec![[0.0; 6]; n]; bodies.len()];
+    for (m, id) in markers.iter().enumerate() {
+        if let Some(b) = model.markers()[id.0].body.id() {
+            for (r, row) in jac[b.0].iter_mut().enumerate() {
+                for (col, v) in row.iter_mut().enumerate() {
+                    *v += blocks[(m * n + r) * 6 + col];
+                }
+            }
+        }
+    }
+    let h = 1e-6;
+    let mut jac_err: f64 = 0.0;
+    for b in 0..bodies.len() {
+        for col in 0..6 {
+            let mut plus = bodies.to_vec();
+            let mut minus = bodies.to_vec();
+            plus[b].q[col] += h;
+            minus[b].q[col] -= h;
+            let (fp, fm) = (
+                eval_phi(model, c, t, &plus, 0.0),
+                eval_phi(model, c, t, &minus, 0.0),
+            );
+            for r in 0..n {
+                jac_err = jac_err.max(((fp[r] - fm[r]) / (2.0 * h) - jac[b][r][col]).abs());
+            }
+        }
+    }
+    // Φ_t: central difference in time at frozen coordinates.
+    let frozen: Vec<BodyMotion> = bodies
+        .iter()
+        .map(|b| BodyMotion {
+            q: b.q,
+            u: [0.0; 6],
+            a: [0.0; 6],
+        })
+        .collect();
+    let (fp, fm) = (
+        eval_phi(model, c, t, &frozen, h),
+        eval_phi(model, c, t, &frozen, -h),
+    );
+    let mut phi_t = vec![0.0; n];
+    c.phi_t(&k, &mut phi_t);
+    let phi_t_err = (0..n)
+        .map(|r| ((fp[r] - fm[r]) / (2.0 * h) - phi_t[r]).abs())
+        .fold(0.0, f64::max);
+    // γ = Φ_q a − Φ'' along q(τ) = q + u τ + a τ²/2; Φ'' by Richardson-extrapolated
+    // second differences (error O(h⁴)).
+    let second = |h: f64| -> Vec<f64> {
+        let (p, z, m) = (
+            eval_phi(model, c, t, bodies, h),
+            eval_phi(model, c, t, bodies, 0.0),
+            eval_phi(model, c, t, bodies, -h),
+        );
+        (0..n)
+            .map(|r| (p[r] - 2.0 * z[r] + m[r]) / (h * h))
+            .collect()
+    };
+    let (d1, d2) = (second(2e-3), second(1e-3));
+    let mut gamma = vec![0.0; n];
+    c.acceleration_rhs(&k, &mut gamma);
+    let mut gamma_err: f64 = 0.0;
+    for r in 0..n {
+        let phi_dd = (4.0 * d2[r] - d1[r]) / 3.0;
+        let phi_q_a: f64 = (0..bodies.len())
+            .map(|b| {
+                (0..6)
+                    .map(|col| jac[b][r][col] * bodies[b].a[col])
+                    .sum::<f64>()
+            })
+            .sum();
+        gamma_err = gamma_err.max((phi_q_a - phi_dd - gamma[r]).abs());
+    }
+    FdReport {
+        jacobian: jac_err,
+        phi_t: phi_t_err,
+        gamma: gamma_err,
+    }
+}

@@ -1,0 +1,175 @@
+//! Joints: named sets of primitives between marker I and marker J.
+//!
+//! | joint | primitives | equations | relative freedoms left |
+//! |---|---|---|---|
+//! | spherical | at-point | 3 | 3 rotations |
+//! | universal | at-point, z_i ⟂ z_j | 4 | 2 rotations |
+//! | revolute | at-point, z_i ⟂ x_j, z_i ⟂ y_j | 5 | rotation about z |
+//! | cylindrical | in-line, z_i ⟂ x_j, z_i ⟂ y_j | 4 | rotation about and slide along z |
+//! | translational | in-line, z_i ⟂ x_j, z_i ⟂ y_j, x_i ⟂ y_j | 5 | slide along z |
+//! | planar | in-plane, z_i ⟂ x_j, z_i ⟂ y_j | 3 | 2 slides in xy, rotation about z |
+//! | fixed | at-point, z_i ⟂ x_j, z_i ⟂ y_j, x_i ⟂ y_j | 6 | none |
+//!
+//! For the joints with axes, the z axes of I and J must be aligned at assembly (the
+//! perpendicularity equations are also satisfied with z_j = −z_i; assembly starts from the
+//! user's positions and stays on the branch they are nearest to).
+
+use crate::primitive::{Axis, Primitive};
+use mbd_core::MarkerId;
+use mbd_core::constraint::{Constraint, JacobianBlocks};
+use mbd_core::kinematics::Kinematics;
+
+/// A joint between markers I and J, built from primitives.
+#[derive(Debug, Clone)]
+pub struct Joint {
+    name: String,
+    kind: JointKind,
+    markers: [MarkerId; 2],
+    primitives: Vec<Primitive>,
+    n_equations: usize,
+}
+
+/// The kinds of joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Coincident points.
+    Spherical,
+    /// Coincident points, z axes perpendicular (a Hooke joint).
+    Universal,
+    /// Coincident points, parallel z axes.
+    Revolute,
+    /// J on the z axis of I, parallel z axes.
+    Cylindrical,
+    /// J on the z axis of I, parallel z axes, no rotation about z.
+    Translational,
+    /// J in the xy plane of I, parallel z axes.
+    Planar,
+    /// No relative motion.
+    Fixed,
+}
+
+impl JointKind {
+    /// The primitives that make up the joint.
+    pub fn primitives(self) -> Vec<Primitive> {
+        use Axis::*;
+        use Primitive::*;
+        let parallel_z = [Perpendicular(Z, X), Perpendicular(Z, Y)];
+        match self {
+            JointKind::Spherical => vec![AtPoint],
+            JointKind::Universal => vec![AtPoint, Perpendicular(Z, Z)],
+            JointKind::Revolute => [&[AtPoint][..], &parallel_z].concat(),
+            JointKind::Cylindrical => [&[InLine][..], &parallel_z].concat(),
+            JointKind::Translational => {
+                [&[InLine][..], &parallel_z, &[Perpendicular(X, Y)]].concat()
+            }
+            JointKind::Planar => [&[InPlane][..], &parallel_z].concat(),
+            JointKind::Fixed => [&[AtPoint][..], &parallel_z, &[Perpendicular(X, Y)]].concat(),
+        }
+    }
+}
+
+impl Joint {
+    /// A joint of `kind` between markers `i` and `j`.
+    pub fn new(name: impl Into<String>, kind: JointKind, i: MarkerId, j: MarkerId) -> Self {
+        let primitives = kind.primitives();
+        let n_equations = primitives.iter().map(|p| p.n_equations()).sum();
+        Joint {
+            name: name.into(),
+            kind,
+            markers: [i, j],
+            primitives,
+            n_equations,
+        }
+    }
+
+    /// A spherical joint.
+    pub fn spherical(name: impl Into<String>, i: MarkerId, j: MarkerId) -> Self {
+        Self::new(name, JointKind::Spherical, i, j)
+    }
+
+    /// A revolute joint about the common z axis of I and J.
+    pub fn revolute(name: impl Into<String>, i: MarkerId, j: MarkerId) -> Self {
+        Self::new(name, JointKind::Revolute, i, j)
+    }
+
+    /// A translational joint along the z axis of I.
+    pub fn translational(name: impl Into<String>, i: MarkerId, j: MarkerId) -> Self {
+        Self::new(name, JointKind::Translational, i, j)
+    }
+
+    /// A joint from a user's own list of primitives.
+    pub fn from_primitives(
+        name: impl Into<String>,
+        kind: JointKind,
+        i: MarkerId,
+        j: MarkerId,
+        primitives: Vec<Primitive>,
+    ) -> Self {
+        let n_equations = primitives.iter().map(|p| p.n_equations()).sum();
+        Joint {
+            name: name.into(),
+            kind,
+            markers: [i, j],
+            primitives,
+            n_equations,
+        }
+    }
+
+    /// The kind of joint.
+    pub fn kind(&self) -> JointKind {
+        self.kind
+    }
+
+    /// The primitives, in the order of their equations.
+    pub fn primitives(&self) -> &[Primitive] {
+        &self.primitives
+    }
+
+    /// Rows of each primitive: `(primitive, first row)`.
+    fn rows(&self) -> impl Iterator<Item = (Primitive, usize)> + '_ {
+        self.primitives.iter().scan(0, |row, p| {
+            let r = *row;
+            *row += p.n_equations();
+            Some((*p, r))
+        })
+    }
+}
+
+impl Constraint for Joint {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn n_equations(&self) -> usize {
+        self.n_equations
+    }
+
+    fn markers(&self) -> &[MarkerId] {
+        &self.markers
+    }
+
+    fn position(&self, kin: &Kinematics, phi: &mut [f64]) {
+        let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
+        for (p, r) in self.rows() {
+            p.position(&i, &j, &mut phi[r..r + p.n_equations()]);
+        }
+    }
+
+    fn jacobian(&self, kin: &Kinematics, jac: &mut JacobianBlocks) {
+        let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
+        for (p, r) in self.rows() {
+            for k in 0..p.n_equations() {
+                let (gi, gj) = p.gradient(&i, &j, k);
+                jac.add(0, r + k, &gi);
+                jac.add(1, r + k, &gj);
+            }
+        }
+    }
+
+    fn acceleration_rhs(&self, kin: &Kinematics, gamma: &mut [f64]) {
+        let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
+        for (p, r) in self.rows() {
+            p.acceleration_rhs(&i, &j, &mut gamma[r..r + p.n_equations()]);
+        }
+    }
+}

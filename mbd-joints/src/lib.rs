@@ -1,0 +1,20 @@
+//! Joint primitives, the joints built from them, and motions.
+//!
+//! Every primitive and joint implements `mbd_core::constraint::Constraint` the way a user's
+//! own crate would: `mbd-core` knows none of them by name. [`check`] holds the
+//! finite-difference checks every built-in passes and a user's constraint should pass too.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+#![warn(rustdoc::broken_intra_doc_links)]
+
+pub mod check;
+pub mod joint;
+pub mod motion;
+pub mod primitive;
+
+pub use joint::{Joint, JointKind};
+pub use motion::AngleMotion;
+pub use primitive::{Axis, Primitive};
+
+#[cfg(test)]
+mod tests;

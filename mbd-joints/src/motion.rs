@@ -1,0 +1,115 @@
+//! Motions: a joint coordinate prescribed as a function of time.
+
+use mbd_core::MarkerId;
+use mbd_core::constraint::{Constraint, JacobianBlocks};
+use mbd_core::kinematics::{Kinematics, MarkerKin};
+use std::sync::Arc;
+
+/// A prescribed coordinate `f(t)` with its first two derivatives: `(f, f', f'')`.
+pub type Profile = Arc<dyn Fn(f64) -> [f64; 3] + Send + Sync>;
+
+/// The rotation of marker J about the z axis of marker I, prescribed: `θ(t) = f(t)`, with
+/// `θ` the angle from `x_i` to `x_j` about `z_i` (use it on the markers of a revolute joint).
+///
+/// One equation, `Φ = s cos f − c sin f = sin(θ − f)` with `c = x_i·x_j`, `s = y_i·x_j`;
+/// `Φ_t = −(s sin f + c cos f) f'`, and
+///
+/// ```text
+/// Φ'' = cos f s'' − sin f c'' − 2 f' (sin f s' + cos f c') − f'' (s sin f + c cos f) − f'² Φ
+/// ```
+pub struct AngleMotion {
+    name: String,
+    markers: [MarkerId; 2],
+    profile: Profile,
+}
+
+impl AngleMotion {
+    /// Prescribe the angle of J about `z_i` as `profile(t) = [f, f', f'']` (rad, rad/s, rad/s²).
+    pub fn new(
+        name: impl Into<String>,
+        i: MarkerId,
+        j: MarkerId,
+        profile: impl Fn(f64) -> [f64; 3] + Send + Sync + 'static,
+    ) -> Self {
+        AngleMotion {
+            name: name.into(),
+            markers: [i, j],
+            profile: Arc::new(profile),
+        }
+    }
+
+    /// Constant speed `omega` (rad/s) from angle `start` (rad) at t = 0.
+    pub fn constant_speed(
+        name: impl Into<String>,
+        i: MarkerId,
+        j: MarkerId,
+        start: f64,
+        omega: f64,
+    ) -> Self {
+        Self::new(name, i, j, move |t| [start + omega * t, omega, 0.0])
+    }
+
+    fn parts<'k>(&self, kin: &Kinematics<'k>) -> (MarkerKin<'k>, MarkerKin<'k>, [f64; 3]) {
+        (
+            kin.marker(self.markers[0]),
+            kin.marker(self.markers[1]),
+            (self.profile)(kin.t),
+        )
+    }
+}
+
+impl Constraint for AngleMotion {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn n_equations(&self) -> usize {
+        1
+    }
+    fn markers(&self) -> &[MarkerId] {
+        &self.markers
+    }
+
+    fn position(&self, kin: &Kinematics, phi: &mut [f64]) {
+        let (i, j, [f, ..]) = self.parts(kin);
+        let (c, s) = (i.axis(0).dot(&j.axis(0)), i.axis(1).dot(&j.axis(0)));
+        phi[0] = s * f.cos() - c * f.sin();
+    }
+
+    fn jacobian(&self, kin: &Kinematics, jac: &mut JacobianBlocks) {
+        let (i, j, [f, ..]) = self.parts(kin);
+        let (sf, cf) = f.sin_cos();
+        let (xi, yi, xj) = (i.axis(0), i.axis(1), j.axis(0));
+        // ∇(y_i·x_j) cos f − ∇(x_i·x_j) sin f, split over the two bodies.
+        let gi_s = i.axis_gradient(1, &xj);
+        let gi_c = i.axis_gradient(0, &xj);
+        let gj = j.axis_gradient(0, &(yi * cf - xi * sf));
+        let gi: [f64; 6] = std::array::from_fn(|k| gi_s[k] * cf - gi_c[k] * sf);
+        jac.add(0, 0, &gi);
+        jac.add(1, 0, &gj);
+    }
+
+    fn phi_t(&self, kin: &Kinematics, phi_t: &mut [f64]) {
+        let (i, j, [f, fd, _]) = self.parts(kin);
+        let (c, s) = (i.axis(0).dot(&j.axis(0)), i.axis(1).dot(&j.axis(0)));
+        phi_t[0] = -(s * f.sin() + c * f.cos()) * fd;
+    }
+
+    fn acceleration_rhs(&self, kin: &Kinematics, gamma: &mut [f64]) {
+        let (i, j, [f, fd, fdd]) = self.parts(kin);
+        let (sf, cf) = f.sin_cos();
+        let (xi, yi, xj) = (i.axis(0), i.axis(1), j.axis(0));
+        let (xi_d, yi_d, xj_d) = (i.axis_rate(0), i.axis_rate(1), j.axis_rate(0));
+        let c = xi.dot(&xj);
+        let s = yi.dot(&xj);
+        let c_d = xi_d.dot(&xj) + xi.dot(&xj_d);
+        let s_d = yi_d.dot(&xj) + yi.dot(&xj_d);
+        let c_bias = i.axis_bias(0).dot(&xj) + 2.0 * xi_d.dot(&xj_d) + xi.dot(&j.axis_bias(0));
+        let s_bias = i.axis_bias(1).dot(&xj) + 2.0 * yi_d.dot(&xj_d) + yi.dot(&j.axis_bias(0));
+        let phi = s * cf - c * sf;
+        gamma[0] = -(cf * s_bias
+            - sf * c_bias
+            - 2.0 * fd * (sf * s_d + cf * c_d)
+            - fdd * (s * sf + c * cf)
+            - fd * fd * phi);
+    }
+}
