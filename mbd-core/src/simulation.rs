@@ -279,8 +279,12 @@ impl<'m> Simulation<'m> {
         }
     }
 
-    /// Integrate to `t_out`, re-basing bodies as their roots fire.
+    /// Integrate to `t_out`, re-basing bodies as their roots fire. A `t_out` not after the
+    /// current time does nothing.
     pub fn advance_to(&mut self, t_out: f64) -> Result<(), SimulationError> {
+        if t_out <= self.ida.t() {
+            return Ok(());
+        }
         loop {
             let outcome = self
                 .ida
