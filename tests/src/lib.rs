@@ -53,7 +53,11 @@ pub fn mean_period(events: &[f64]) -> Option<f64> {
 /// exchanged otherwise).
 pub fn torque_free_period(i1: f64, i2: f64, i3: f64, e: f64, m: f64) -> f64 {
     let m2 = m * m;
-    let (a, c) = if m2 > 2.0 * e * i2 { (i1, i3) } else { (i3, i1) };
+    let (a, c) = if m2 > 2.0 * e * i2 {
+        (i1, i3)
+    } else {
+        (i3, i1)
+    };
     let k2 = (i2 - a) * (2.0 * e * c - m2) / ((c - i2) * (m2 - 2.0 * e * a));
     let rate2 = (c - i2) * (m2 - 2.0 * e * a) / (i1 * i2 * i3);
     4.0 * elliptic_k(k2.sqrt()) / rate2.sqrt()
@@ -68,13 +72,21 @@ mod tests {
     fn elliptic_k_matches_tables() {
         // Abramowitz & Stegun Table 17.1: K(m = 0) = π/2, K(m = 0.5) = 1.854 074 677 3.
         assert_relative_eq!(elliptic_k(0.0), PI / 2.0, epsilon = 1e-15);
-        assert_relative_eq!(elliptic_k(0.5f64.sqrt()), 1.854_074_677_301_372, epsilon = 1e-13);
+        assert_relative_eq!(
+            elliptic_k(0.5f64.sqrt()),
+            1.854_074_677_301_372,
+            epsilon = 1e-13
+        );
     }
 
     #[test]
     fn pendulum_period_at_90_degrees() {
         // T / T0 = 2 K(sin 45°) / π = 1.180 340 599 ...
-        assert_relative_eq!(pendulum_period(1.0, PI / 2.0) / (2.0 * PI), 1.180_340_599_016_1, epsilon = 1e-12);
+        assert_relative_eq!(
+            pendulum_period(1.0, PI / 2.0) / (2.0 * PI),
+            1.180_340_599_016_1,
+            epsilon = 1e-12
+        );
     }
 
     #[test]
@@ -94,6 +106,10 @@ mod tests {
         let e = 0.5 * (i1 * om[0] * om[0] + i2 * om[1] * om[1] + i3 * om[2] * om[2]);
         let m = ((i1 * om[0]).powi(2) + (i2 * om[1]).powi(2) + (i3 * om[2]).powi(2)).sqrt();
         let expected = 2.0 * PI / (w * ((i2 - i1) * (i3 - i1) / (i2 * i3)).sqrt());
-        assert_relative_eq!(torque_free_period(i1, i2, i3, e, m), expected, max_relative = 1e-6);
+        assert_relative_eq!(
+            torque_free_period(i1, i2, i3, e, m),
+            expected,
+            max_relative = 1e-6
+        );
     }
 }

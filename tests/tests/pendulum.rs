@@ -20,10 +20,16 @@ fn pendulum(theta0: f64) -> (Model, f64) {
     let rot = Rot3::from_axis_angle(&Vec3::z_axis(), theta0);
     let inertia = cuboid_inertia(MASS, 0.04, LENGTH, 0.03);
     let rod = mb.add_body(
-        Body::new("rod", MASS, inertia).at(rot * Vec3::new(0.0, -half, 0.0)).oriented(rot),
+        Body::new("rod", MASS, inertia)
+            .at(rot * Vec3::new(0.0, -half, 0.0))
+            .oriented(rot),
     );
     let pivot_i = mb.add_marker("ground.pivot", BodyRef::Ground, Frame::identity());
-    let pivot_j = mb.add_marker("rod.pivot", BodyRef::Body(rod), Frame::at(Vec3::new(0.0, half, 0.0)));
+    let pivot_j = mb.add_marker(
+        "rod.pivot",
+        BodyRef::Body(rod),
+        Frame::at(Vec3::new(0.0, half, 0.0)),
+    );
     mb.add_constraint(Joint::revolute("pivot", pivot_i, pivot_j));
     let i_o = inertia[(2, 2)] + MASS * half * half;
     let omega0 = (MASS * G * half / i_o).sqrt();
@@ -38,7 +44,10 @@ struct Swing {
 
 fn swing(theta0: f64, t_end: f64, rtol: f64) -> Swing {
     let (model, _) = pendulum(theta0);
-    let options = SimulationOptions { rtol, ..Default::default() };
+    let options = SimulationOptions {
+        rtol,
+        ..Default::default()
+    };
     let mut sim = Simulation::new(&model, &options).unwrap();
     let e0 = sim.kinetic_energy() + sim.potential_energy();
     // Largest kinetic energy of the swing: the scale of the energy error.
@@ -56,7 +65,11 @@ fn swing(theta0: f64, t_end: f64, rtol: f64) -> Swing {
         violation = violation.max(sim.constraint_violation());
     }
     let down = zero_crossings(&times, &angles, -1.0);
-    Swing { period: mean_period(&down).unwrap(), energy_drift: drift, max_violation: violation }
+    Swing {
+        period: mean_period(&down).unwrap(),
+        energy_drift: drift,
+        max_violation: violation,
+    }
 }
 
 /// Small amplitude (1°): within 0.1 % of `2π sqrt(I_o / (m g l))`.
@@ -67,9 +80,16 @@ fn pendulum_small_amplitude_period() {
     let s = swing(theta0, 6.0, 1e-8);
     let linear = 2.0 * PI / omega0;
     let err = (s.period / linear - 1.0).abs();
-    println!("small-amplitude period {:.9} s, linear theory {linear:.9} s, rel. error {err:.2e}", s.period);
+    println!(
+        "small-amplitude period {:.9} s, linear theory {linear:.9} s, rel. error {err:.2e}",
+        s.period
+    );
     assert!(err < 1e-3, "period {} vs {linear}", s.period);
-    assert!(s.max_violation < 1e-8, "constraint violation {}", s.max_violation);
+    assert!(
+        s.max_violation < 1e-8,
+        "constraint violation {}",
+        s.max_violation
+    );
 }
 
 /// 90° amplitude: within 1e-4 of the elliptic-integral period; energy drift below 1e-6 of
@@ -87,7 +107,11 @@ fn pendulum_large_amplitude_period_and_energy() {
     );
     assert!(err < 1e-4, "period {} vs exact {exact}", s.period);
     assert!(s.energy_drift < 1e-6, "energy drift {}", s.energy_drift);
-    assert!(s.max_violation < 1e-8, "constraint violation {}", s.max_violation);
+    assert!(
+        s.max_violation < 1e-8,
+        "constraint violation {}",
+        s.max_violation
+    );
 }
 
 /// The joint reaction balances gravity and the centripetal force: at the bottom of the swing
@@ -96,16 +120,26 @@ fn pendulum_large_amplitude_period_and_energy() {
 fn pendulum_reaction_at_the_bottom() {
     let theta0 = PI / 2.0;
     let (model, omega0) = pendulum(theta0);
-    let options = SimulationOptions { rtol: 1e-10, ..Default::default() };
+    let options = SimulationOptions {
+        rtol: 1e-10,
+        ..Default::default()
+    };
     let mut sim = Simulation::new(&model, &options).unwrap();
     // First pass through the bottom at a quarter period.
-    sim.advance_to(0.25 * pendulum_period(omega0, theta0)).unwrap();
+    sim.advance_to(0.25 * pendulum_period(omega0, theta0))
+        .unwrap();
     let half = 0.5 * LENGTH;
     let w2 = 2.0 * omega0 * omega0 * (1.0 - theta0.cos());
     let expected = MASS * G + MASS * w2 * half;
     // Reaction on the ground marker (I): equal and opposite to that on the rod.
     let f = sim.reaction(0).force;
     println!("bottom reaction {f:?}, expected |F| = {expected}");
-    assert!((f.y + expected).abs() < 1e-6 * expected, "{f:?} vs {expected}");
-    assert!(f.x.abs() < 1e-5 * expected && f.z.abs() < 1e-9 * expected, "{f:?}");
+    assert!(
+        (f.y + expected).abs() < 1e-6 * expected,
+        "{f:?} vs {expected}"
+    );
+    assert!(
+        f.x.abs() < 1e-5 * expected && f.z.abs() < 1e-9 * expected,
+        "{f:?}"
+    );
 }
