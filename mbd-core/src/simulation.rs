@@ -38,35 +38,47 @@ pub struct Tolerances {
     pub ggl_multiplier: f64,
 }
 
+/// Fraction of their scale to which the multipliers are converged (see [`Tolerances::for_state`]).
+const MULTIPLIER_FRACTION: f64 = 1e-4;
+
 impl Tolerances {
-    /// Tolerances scaled to a model: length `L` from [`Model::length_scale`], speed from the
-    /// stated initial velocities (at least `sqrt(g L)` and 1e-3 m/s), forces from the total
-    /// weight and the centripetal loads of that speed, momenta from the largest inertia.
-    pub fn for_model(model: &Model, rtol: f64) -> Self {
+    /// Tolerances scaled to a model at its consistent initial state `y` (see
+    /// [`crate::layout`]): length `L` from [`Model::length_scale`]; speed `V` the largest of
+    /// the initial `|v|`, `|ω| L`, `sqrt(g L)` and 1e-3 m/s; force the largest of the
+    /// initial `|λ|` and `M (g + V²/L)` with `M` the total mass; momenta from the largest
+    /// inertia; each absolute tolerance is `rtol` times its scale.
+    ///
+    /// The multipliers `λ`, `μ` get `max(rtol, 1e-4)` of their scale, not `rtol`: they are
+    /// outside the error test, and in the index-2 iteration matrix their Newton corrections
+    /// carry round-off amplified by `1/h`, so a tighter test cannot be met at small steps
+    /// (measured: the slider-crank at rtol 1e-9 cannot take its first step with `rtol` on
+    /// `λ` and `μ`, and runs to 1e-4 rad crank-angle accuracy with this choice).
+    pub fn for_state(model: &Model, y: &[f64], rtol: f64) -> Self {
+        let layout = crate::layout::Layout {
+            n_bodies: model.bodies().len(),
+            n_rows: model.n_constraint_rows(),
+        };
         let l = model.length_scale();
         let g = model.gravity().norm();
         let mut speed: f64 = (g * l).sqrt().max(1e-3);
         let mut mass = 0.0;
         let mut inertia: f64 = 0.0;
-        for b in model.bodies() {
-            let v = b
-                .velocity
-                .iter()
-                .map(|c| c.unwrap_or(0.0).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            let w = b
-                .angular_velocity
-                .iter()
-                .map(|c| c.unwrap_or(0.0).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            speed = speed.max(v).max(w * l);
-            mass += b.mass;
-            inertia = inertia.max(b.inertia.abs().max());
+        for (b, body) in model.bodies().iter().enumerate() {
+            let u = &y[layout.u(b)];
+            let e = &y[layout.q(b)][3..];
+            let omega = crate::math::Euler313::new(e[0], e[1], e[2]).omega_map_body()
+                * Vec3::new(u[3], u[4], u[5]);
+            let v = Vec3::new(u[0], u[1], u[2]).norm();
+            speed = speed.max(v).max(omega.norm() * l);
+            mass += body.mass;
+            inertia = inertia.max(body.inertia.abs().max());
         }
-        let force = mass * (g + speed * speed / l);
+        let lambda_max = y[layout.lambda()]
+            .iter()
+            .fold(0.0f64, |a, v| a.max(v.abs()));
+        let force = (mass * (g + speed * speed / l)).max(lambda_max);
         let rate = speed / l;
+        let loose = rtol.max(MULTIPLIER_FRACTION);
         Tolerances {
             rtol,
             position: rtol * l,
@@ -74,8 +86,8 @@ impl Tolerances {
             velocity: rtol * speed,
             angle_rate: rtol * rate,
             momentum: rtol * inertia.max(mass * l * l) * rate,
-            multiplier: rtol * force,
-            ggl_multiplier: rtol * speed,
+            multiplier: loose * force,
+            ggl_multiplier: loose * speed,
         }
     }
 
@@ -103,7 +115,7 @@ pub struct SimulationOptions {
     pub t_start: f64,
     /// Relative tolerance, used when `tolerances` is `None`.
     pub rtol: f64,
-    /// Explicit tolerances; `None` = [`Tolerances::for_model`] with `rtol`.
+    /// Explicit tolerances; `None` = [`Tolerances::for_state`] with `rtol`.
     pub tolerances: Option<Tolerances>,
     /// Largest step, s.
     pub max_step: Option<f64>,
@@ -221,7 +233,7 @@ impl<'m> Simulation<'m> {
             .map_err(|source| SimulationError::Assembly { t: t0, source })?;
         let tol = options
             .tolerances
-            .unwrap_or_else(|| Tolerances::for_model(model, options.rtol));
+            .unwrap_or_else(|| Tolerances::for_state(model, &y, options.rtol));
         let ida_options = IdaOptions {
             rtol: tol.rtol,
             atol: tol.vector(&dae),

@@ -103,7 +103,9 @@ pub fn finite_differences(model: &Model, index: usize, bodies: &[BodyMotion], t:
     }
     let h = 1e-6;
     let mut jac_err: f64 = 0.0;
-    for b in 0..bodies.len() {
+    for (b, jac_b) in jac.iter().enumerate() {
+        // `col` indexes both the perturbed coordinate and the Jacobian column.
+        #[allow(clippy::needless_range_loop)]
         for col in 0..6 {
             let mut plus = bodies.to_vec();
             let mut minus = bodies.to_vec();
@@ -114,7 +116,7 @@ pub fn finite_differences(model: &Model, index: usize, bodies: &[BodyMotion], t:
                 eval_phi(model, c, t, &minus, 0.0),
             );
             for r in 0..n {
-                jac_err = jac_err.max(((fp[r] - fm[r]) / (2.0 * h) - jac[b][r][col]).abs());
+                jac_err = jac_err.max(((fp[r] - fm[r]) / (2.0 * h) - jac_b[r][col]).abs());
             }
         }
     }
