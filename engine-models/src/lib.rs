@@ -1,14 +1,6 @@
-pub fn add(left: u64, right: u64) -> u64 {
-    left + right
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn it_works() {
-        let result = add(2, 2);
-        assert_eq!(result, 4);
-    }
-}
+//! Engine models (to come): crank-train builders, cylinder pressure (measured trace or
+//! single-zone Wiebe/Woschni model), starter and load torques, Petroff bearing and piston-ring
+//! friction, the clutch, engine mounts, order analysis, torsional (Holzer) analysis and
+//! misfire detection — seeds 002, 000 and 001.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]

@@ -393,3 +393,71 @@ impl Dae<'_> {
         Ok((y, yp))
     }
 }
+
+/// What `mbd check` reports about a model's constraints at its initial configuration.
+#[derive(Debug, Clone)]
+pub struct AssemblyReport {
+    /// Number of moving bodies.
+    pub n_bodies: usize,
+    /// Scalar constraint equations.
+    pub n_equations: usize,
+    /// Grübler count `6 n_bodies − n_equations` (negative when over-constrained on paper).
+    pub gruebler_dof: i64,
+    /// Rank of `Φ_q` at the assembled (or last attempted) configuration.
+    pub rank: usize,
+    /// Degrees of freedom, `6 n_bodies − rank`.
+    pub dof: usize,
+    /// Dependent equations, as "\"constraint\" (equation k)".
+    pub redundant_equations: Vec<String>,
+    /// Largest `|Φ|` after position assembly.
+    pub position_residual: f64,
+    /// The outcome of the full three-stage initialization.
+    pub outcome: Result<(), AssemblyError>,
+}
+
+/// Assemble `model` at time `t` and report degrees of freedom, redundancy and residuals,
+/// without integrating.
+pub fn check(model: &Model, t: f64) -> AssemblyReport {
+    let mut dae = Dae::new(model, 0.5);
+    let l = dae.layout;
+    let mut y = dae.initial_guess();
+    let mut yp = vec![0.0; y.len()];
+    let positioned = dae.assemble_positions(t, &mut y);
+    if positioned.is_ok() {
+        for b in 0..l.n_bodies {
+            dae.rebase(b, &mut y);
+        }
+    }
+    dae.update_kinematics(&y);
+    dae.update_constraints(t, false);
+    let position_residual = dae.ws.phi.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let jac = dae.dense_jacobian();
+    let rank = if l.n_rows == 0 {
+        0
+    } else {
+        let w = dae.weights();
+        let scaled = DMatrix::from_fn(jac.nrows(), jac.ncols(), |r, c| jac[(r, c)] / w[c]);
+        let sv = scaled.singular_values();
+        let tol = 1e-9 * sv.max();
+        sv.iter().filter(|s| **s > tol).count()
+    };
+    let redundancy = dae.check_redundancy();
+    let redundant_equations = match &redundancy {
+        Err(AssemblyError::Redundant { equations, .. }) => equations.clone(),
+        _ => Vec::new(),
+    };
+    let outcome = positioned
+        .and(redundancy)
+        .and_then(|_| dae.project_velocities(t, &mut y))
+        .and_then(|_| dae.solve_accelerations(t, &mut y, &mut yp));
+    AssemblyReport {
+        n_bodies: l.n_bodies,
+        n_equations: l.n_rows,
+        gruebler_dof: 6 * l.n_bodies as i64 - l.n_rows as i64,
+        rank,
+        dof: 6 * l.n_bodies - rank,
+        redundant_equations,
+        position_residual,
+        outcome,
+    }
+}

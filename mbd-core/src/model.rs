@@ -164,6 +164,23 @@ impl ModelBuilder {
         self
     }
 
+    /// Add a boxed constraint (from a registry of constructors, say).
+    pub fn add_boxed_constraint(&mut self, c: Box<dyn Constraint>) -> &mut Self {
+        self.constraints.push(c);
+        self
+    }
+
+    /// Add a boxed force element.
+    pub fn add_boxed_force(&mut self, f: Box<dyn ForceElement>) -> &mut Self {
+        self.forces.push(f);
+        self
+    }
+
+    /// Number of bodies added so far.
+    pub fn n_bodies(&self) -> usize {
+        self.bodies.len()
+    }
+
     /// The body called `name`, or ground for `"ground"`.
     pub fn body_ref(&self, element: &str, name: &str) -> Result<BodyRef, ModelError> {
         if name == "ground" {

@@ -221,6 +221,9 @@ pub struct Simulation<'m> {
     /// Statistics of IDA runs before the last restart.
     previous: Statistics,
     scratch: (Vec<f64>, Vec<f64>),
+    /// The state at the current time with the multipliers recomputed from the index-1
+    /// system (see [`Simulation::advance_to`]); what every output reads.
+    output: Vec<f64>,
 }
 
 impl<'m> Simulation<'m> {
@@ -253,6 +256,7 @@ impl<'m> Simulation<'m> {
             rebasings: 0,
             previous: Statistics::default(),
             scratch: (vec![0.0; n], vec![0.0; n]),
+            output: y.clone(),
         })
     }
 
@@ -266,9 +270,10 @@ impl<'m> Simulation<'m> {
         self.ida.t()
     }
 
-    /// The state vector (see [`crate::layout`]).
+    /// The state vector at the current time (see [`crate::layout`]), with the multipliers
+    /// taken from the index-1 system (see [`Simulation::advance_to`]).
     pub fn y(&self) -> &[f64] {
-        self.ida.y()
+        &self.output
     }
 
     /// Re-basings done so far.
@@ -294,6 +299,12 @@ impl<'m> Simulation<'m> {
 
     /// Integrate to `t_out`, re-basing bodies as their roots fire. A `t_out` not after the
     /// current time does nothing.
+    ///
+    /// IDA returns the state at `t_out` interpolated from its last steps. The differential
+    /// unknowns are error-controlled there; the multipliers are not (they are outside the
+    /// error test, and a motion that BDF integrates exactly, such as constant angular
+    /// acceleration, lets the steps grow far beyond the period of a rotating reaction). So the
+    /// outputs take `λ` from the index-1 system at the interpolated positions and velocities.
     pub fn advance_to(&mut self, t_out: f64) -> Result<(), SimulationError> {
         if t_out <= self.ida.t() {
             return Ok(());
@@ -307,9 +318,22 @@ impl<'m> Simulation<'m> {
                     source,
                 })?;
             match outcome {
-                StepOutcome::Reached { .. } | StepOutcome::StopTime { .. } => return Ok(()),
+                StepOutcome::Reached { .. } | StepOutcome::StopTime { .. } => break,
                 StepOutcome::Root { t } => self.rebase(t)?,
             }
+        }
+        self.refresh_output();
+        Ok(())
+    }
+
+    fn refresh_output(&mut self) {
+        let t = self.ida.t();
+        let (y, yp) = &mut self.scratch;
+        y.copy_from_slice(self.ida.y());
+        yp.copy_from_slice(self.ida.yp());
+        match self.ida.problem_mut().solve_accelerations(t, y, yp) {
+            Ok(()) => self.output.copy_from_slice(y),
+            Err(_) => self.output.copy_from_slice(self.ida.y()),
         }
     }
 
@@ -339,7 +363,7 @@ impl<'m> Simulation<'m> {
     fn body_kin(&self, b: usize) -> BodyKin {
         let dae = self.ida.problem();
         let l = dae.layout();
-        let y = self.ida.y();
+        let y = &self.output;
         BodyKin::new(
             dae.reference(b),
             &y[l.q(b)],
@@ -397,8 +421,7 @@ impl<'m> Simulation<'m> {
     /// Largest `|Φ|` over all constraint equations at the current state.
     pub fn constraint_violation(&mut self) -> f64 {
         let t = self.ida.t();
-        self.scratch.0.copy_from_slice(self.ida.y());
-        let y = &self.scratch.0;
+        let y = &self.output;
         let dae = self.ida.problem_mut();
         dae.update_kinematics(y);
         dae.update_constraints(t, false);
@@ -408,7 +431,7 @@ impl<'m> Simulation<'m> {
     /// Reaction wrench of constraint `c` on the body of its first marker (see [`Wrench`]).
     pub fn reaction(&mut self, c: usize) -> Wrench {
         self.constraint_violation();
-        let y = &self.scratch.0;
+        let y = &self.output;
         let dae = self.ida.problem();
         let model = dae.model();
         let l = dae.layout();
