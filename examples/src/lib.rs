@@ -3,5 +3,6 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod fixed_distance;
 pub mod plot;
 pub mod slider_crank;

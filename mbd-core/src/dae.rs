@@ -133,12 +133,7 @@ impl<'m> Dae<'m> {
     /// constraint at the current kinematics.
     pub(crate) fn update_constraints(&mut self, t: f64, with_gamma: bool) {
         let ws = &mut self.ws;
-        let kin = Kinematics {
-            t,
-            model: self.model,
-            bodies: &ws.bodies,
-            ground: &ws.ground,
-        };
+        let kin = Kinematics::new(t, self.model, &ws.bodies, &ws.ground);
         ws.blocks.fill(0.0);
         for (ci, c) in self.model.constraints().iter().enumerate() {
             let rows = self.model.constraint_rows(ci);
@@ -186,12 +181,7 @@ impl<'m> Dae<'m> {
             ws.force[b] = g * body.mass;
             ws.torque[b] = Vec3::zeros();
         }
-        let kin = Kinematics {
-            t,
-            model: self.model,
-            bodies: &ws.bodies,
-            ground: &ws.ground,
-        };
+        let kin = Kinematics::new(t, self.model, &ws.bodies, &ws.ground);
         let mut sink = ForceSink::new(&mut ws.force, &mut ws.torque);
         for f in self.model.forces() {
             f.load(&kin, &mut sink);

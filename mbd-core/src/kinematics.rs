@@ -26,6 +26,8 @@ pub struct BodyKin {
     pub v: Vec3,
     /// Orientation `A = R_ref A313(e)`: body to global.
     pub a: Mat3,
+    /// The body's constant reference rotation `R_ref`.
+    pub r_ref: Mat3,
     /// Euler angles relative to `R_ref`, rad.
     pub e: Euler313,
     /// Euler rates `e'`, rad/s.
@@ -49,6 +51,7 @@ impl BodyKin {
             r: Vec3::zeros(),
             v: Vec3::zeros(),
             a: Mat3::identity(),
+            r_ref: Mat3::identity(),
             e: Euler313::default(),
             e_dot: Vec3::zeros(),
             b: Mat3::zeros(),
@@ -72,6 +75,7 @@ impl BodyKin {
             r: Vec3::new(q[0], q[1], q[2]),
             v: Vec3::new(v[0], v[1], v[2]),
             a: r_ref * e.matrix(),
+            r_ref: *r_ref,
             e,
             e_dot,
             b,
@@ -80,6 +84,36 @@ impl BodyKin {
             omega_body: b * e_dot,
             b_dot_e_dot: b_dot * e_dot,
         }
+    }
+
+    /// Coordinates `q = (x, y, z, psi, theta, phi)`.
+    pub fn coordinates(&self) -> [f64; 6] {
+        [
+            self.r.x,
+            self.r.y,
+            self.r.z,
+            self.e.psi,
+            self.e.theta,
+            self.e.phi,
+        ]
+    }
+
+    /// Velocities `u = (v, e')`.
+    pub fn velocities(&self) -> [f64; 6] {
+        [
+            self.v.x,
+            self.v.y,
+            self.v.z,
+            self.e_dot.x,
+            self.e_dot.y,
+            self.e_dot.z,
+        ]
+    }
+
+    /// The same body (same `R_ref` and velocities) at coordinates `q`.
+    pub fn with_coordinates(&self, q: &[f64; 6]) -> BodyKin {
+        let u = self.velocities();
+        BodyKin::new(&self.r_ref, q, &u[..3], &u[3..])
     }
 
     /// Global angular velocity `omega = A omega'`, rad/s.
@@ -166,24 +200,61 @@ impl MarkerKin<'_> {
 }
 
 /// The kinematics of the whole model at time `t`: what constraints and forces read.
+#[derive(Clone, Copy)]
 pub struct Kinematics<'a> {
     /// Time, s.
     pub t: f64,
     /// The model (markers are looked up in it).
     pub model: &'a Model,
-    /// Per-body kinematics, indexed by `BodyId`.
-    pub bodies: &'a [BodyKin],
-    /// Ground (all zero).
-    pub ground: &'a BodyKin,
+    bodies: &'a [BodyKin],
+    ground: &'a BodyKin,
+    /// One body replaced (finite differences perturb one body at a time).
+    replaced: Option<(usize, &'a BodyKin)>,
 }
 
 impl<'a> Kinematics<'a> {
+    /// Kinematics at time `t` (s) with per-body kinematics `bodies` (indexed by `BodyId`).
+    pub fn new(t: f64, model: &'a Model, bodies: &'a [BodyKin], ground: &'a BodyKin) -> Self {
+        Kinematics {
+            t,
+            model,
+            bodies,
+            ground,
+            replaced: None,
+        }
+    }
+
+    /// The same instant with body `b` replaced by `kin`.
+    pub fn replacing(&self, b: usize, kin: &'a BodyKin) -> Self {
+        Kinematics {
+            replaced: Some((b, kin)),
+            ..*self
+        }
+    }
+
+    /// The same kinematics at another time.
+    pub fn at_time(&self, t: f64) -> Self {
+        Kinematics { t, ..*self }
+    }
+
+    /// Per-body kinematics, indexed by `BodyId` (without a replacement).
+    pub fn bodies(&self) -> &'a [BodyKin] {
+        self.bodies
+    }
+
+    fn body_index(&self, b: usize) -> &'a BodyKin {
+        match self.replaced {
+            Some((r, kin)) if r == b => kin,
+            _ => &self.bodies[b],
+        }
+    }
+
     /// Kinematics of marker `id`.
     pub fn marker(&self, id: MarkerId) -> MarkerKin<'a> {
         let m = &self.model.markers()[id.0];
         let body = match m.body {
             BodyRef::Ground => self.ground,
-            BodyRef::Body(b) => &self.bodies[b.0],
+            BodyRef::Body(b) => self.body_index(b.0),
         };
         MarkerKin {
             body,
@@ -197,7 +268,7 @@ impl<'a> Kinematics<'a> {
     pub fn body(&self, b: BodyRef) -> &'a BodyKin {
         match b {
             BodyRef::Ground => self.ground,
-            BodyRef::Body(id) => &self.bodies[id.0],
+            BodyRef::Body(id) => self.body_index(id.0),
         }
     }
 }

@@ -459,12 +459,7 @@ impl<'m> Simulation<'m> {
         let q_e = Vec3::new(g[3], g[4], g[5]);
         let b_inv_t = k.b.transpose().try_inverse().unwrap_or_else(Mat3::zeros);
         let torque_cm = k.a * (b_inv_t * q_e);
-        let kin = Kinematics {
-            t: self.ida.t(),
-            model,
-            bodies: &dae.ws.bodies,
-            ground: &dae.ws.ground,
-        };
+        let kin = Kinematics::new(self.ida.t(), model, &dae.ws.bodies, &dae.ws.ground);
         let p_i = kin.marker(marker_i).origin();
         if sign > 0.0 {
             Wrench {

@@ -60,12 +60,7 @@ fn eval_phi(
         })
         .collect();
     let ground = BodyKin::ground();
-    let k = Kinematics {
-        t: t + tau,
-        model,
-        bodies: &kin,
-        ground: &ground,
-    };
+    let k = Kinematics::new(t + tau, model, &kin, &ground);
     let mut phi = vec![0.0; c.n_equations()];
     c.position(&k, &mut phi);
     phi
@@ -81,12 +76,7 @@ pub fn finite_differences(model: &Model, index: usize, bodies: &[BodyMotion], t:
         .map(|b| BodyKin::new(&Mat3::identity(), &b.q, &b.u[..3], &b.u[3..]))
         .collect();
     let ground = BodyKin::ground();
-    let k = Kinematics {
-        t,
-        model,
-        bodies: &kin,
-        ground: &ground,
-    };
+    let k = Kinematics::new(t, model, &kin, &ground);
     let markers = c.markers();
     let mut blocks = vec![0.0; markers.len() * n * 6];
     c.jacobian(&k, &mut JacobianBlocks::new(n, &mut blocks));

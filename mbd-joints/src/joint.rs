@@ -166,6 +166,10 @@ impl Constraint for Joint {
         }
     }
 
+    fn phi_t(&self, _kin: &Kinematics, phi_t: &mut [f64]) {
+        phi_t.fill(0.0);
+    }
+
     fn acceleration_rhs(&self, kin: &Kinematics, gamma: &mut [f64]) {
         let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
         for (p, r) in self.rows() {

@@ -12,11 +12,22 @@ use mbd_joints::Joint;
 fn pendulum_with_torque(torque: impl Fn(f64) -> f64 + Send + Sync + 'static) -> mbd_core::Model {
     let mut mb = ModelBuilder::new();
     mb.gravity(Vec3::new(0.0, -9.81, 0.0));
-    let rod = mb.add_body(Body::new("rod", 1.0, cuboid_inertia(1.0, 0.02, 0.4, 0.02)).at(Vec3::new(0.0, -0.2, 0.0)));
+    let rod = mb.add_body(
+        Body::new("rod", 1.0, cuboid_inertia(1.0, 0.02, 0.4, 0.02)).at(Vec3::new(0.0, -0.2, 0.0)),
+    );
     let g = mb.add_marker("ground.pivot", BodyRef::Ground, Frame::identity());
-    let r = mb.add_marker("rod.pivot", BodyRef::Body(rod), Frame::at(Vec3::new(0.0, 0.2, 0.0)));
+    let r = mb.add_marker(
+        "rod.pivot",
+        BodyRef::Body(rod),
+        Frame::at(Vec3::new(0.0, 0.2, 0.0)),
+    );
     mb.add_constraint(Joint::revolute("pivot", g, r));
-    mb.add_force(Applied::torque("motor", r, Direction::Global, move |t, _| Vec3::new(0.0, 0.0, torque(t))));
+    mb.add_force(Applied::torque(
+        "motor",
+        r,
+        Direction::Global,
+        move |t, _| Vec3::new(0.0, 0.0, torque(t)),
+    ));
     mb.build().unwrap()
 }
 
@@ -47,7 +58,9 @@ fn failed_run_keeps_its_csv_and_says_when() {
     let path = std::env::temp_dir().join(format!("mbd-failed-run-{}.csv", std::process::id()));
     let mut csv = CsvSink::create(&path).unwrap();
     let err = sim.run(1.0, 0.01, &mut csv).unwrap_err();
-    let SimulationError::Integration { t, .. } = err else { panic!("expected an integration error, got {err}") };
+    let SimulationError::Integration { t, .. } = err else {
+        panic!("expected an integration error, got {err}")
+    };
     assert!((0.25..0.27).contains(&t), "failed at t = {t}");
     assert!(err.to_string().contains(&format!("t = {t}")), "{err}");
     let text = std::fs::read_to_string(&path).unwrap();
@@ -55,20 +68,42 @@ fn failed_run_keeps_its_csv_and_says_when() {
     let rows: Vec<&str> = text.lines().collect();
     assert!(rows[0].starts_with("time,rod.x"));
     // Rows at t = 0, 0.01, ..., 0.25: 26 of them, the last at or before the failure.
-    let last_t: f64 = rows.last().unwrap().split(',').next().unwrap().parse().unwrap();
-    assert_eq!(rows.len() - 1, 26, "{} rows, last at {last_t}", rows.len() - 1);
+    let last_t: f64 = rows
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(
+        rows.len() - 1,
+        26,
+        "{} rows, last at {last_t}",
+        rows.len() - 1
+    );
     assert!(last_t <= t);
 }
 
 #[test]
 fn check_reports_freedoms_and_redundancy() {
     let report = check(&pendulum_with_torque(|_| 0.0), 0.0);
-    assert_eq!((report.n_equations, report.gruebler_dof, report.rank, report.dof), (5, 1, 5, 1));
+    assert_eq!(
+        (
+            report.n_equations,
+            report.gruebler_dof,
+            report.rank,
+            report.dof
+        ),
+        (5, 1, 5, 1)
+    );
     assert!(report.outcome.is_ok() && report.redundant_equations.is_empty());
     assert!(report.position_residual < 1e-12);
     // A door on two hinges: Grübler says −4, the rank says one freedom, five equations repeat.
     let mut mb = ModelBuilder::new();
-    let door = mb.add_body(Body::new("door", 20.0, cuboid_inertia(20.0, 0.8, 0.04, 2.0)).at(Vec3::new(0.4, 0.0, 0.0)));
+    let door = mb.add_body(
+        Body::new("door", 20.0, cuboid_inertia(20.0, 0.8, 0.04, 2.0)).at(Vec3::new(0.4, 0.0, 0.0)),
+    );
     for (k, z) in [(1, -0.8), (2, 0.8)] {
         let f = Frame::at(Vec3::new(0.0, 0.0, z));
         let g = mb.add_marker(format!("frame.hinge{k}"), BodyRef::Ground, f);
@@ -77,6 +112,11 @@ fn check_reports_freedoms_and_redundancy() {
     }
     let report = check(&mb.build().unwrap(), 0.0);
     assert_eq!((report.gruebler_dof, report.rank, report.dof), (-4, 5, 1));
-    assert_eq!(report.redundant_equations.len(), 5, "{:?}", report.redundant_equations);
+    assert_eq!(
+        report.redundant_equations.len(),
+        5,
+        "{:?}",
+        report.redundant_equations
+    );
     assert!(report.outcome.is_err());
 }

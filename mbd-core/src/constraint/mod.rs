@@ -12,6 +12,12 @@
 //! Jacobians are written per marker: one `n x 6` block with respect to the coordinates
 //! `(x, y, z, psi, theta, phi)` of the marker's body. The core adds the blocks of markers on the
 //! same body and drops those on ground, so a constraint never needs to know about either.
+//!
+//! Only [`Constraint::position`] is mandatory. `Φ_q`, `Φ_t` and `γ` default to the
+//! finite differences of [`numeric`]; the built-in joints override all three analytically
+//! (and are tested against those same differences).
+
+pub mod numeric;
 
 use crate::body::MarkerId;
 use crate::kinematics::Kinematics;
@@ -21,7 +27,9 @@ use crate::kinematics::Kinematics;
 /// # Worked example
 ///
 /// A point of one body held at a fixed height `h` above ground, one equation
-/// `Φ = z_i − h`, its gradient `[0 0 1 | (∂p/∂e)^T e_z]` and `γ = −e_z · bias`:
+/// `Φ = z_i − h`. The residual alone is enough (the derivatives then come from finite
+/// differences); here the analytic gradient `[0 0 1 | (∂p/∂e)^T e_z]` and `γ = −e_z · bias`
+/// are given too, for speed. `docs/extending.md` walks through a complete user primitive.
 ///
 /// ```
 /// use mbd_core::constraint::{Constraint, JacobianBlocks};
@@ -56,14 +64,21 @@ pub trait Constraint: Send + Sync {
     /// `Φ(q, t)`, one value per equation.
     fn position(&self, kin: &Kinematics, phi: &mut [f64]);
     /// `Φ_q`, added into the per-marker blocks (the blocks are zeroed before the call).
-    fn jacobian(&self, kin: &Kinematics, jac: &mut JacobianBlocks);
-    /// `∂Φ/∂t` (zero unless the constraint moves with time).
-    fn phi_t(&self, _kin: &Kinematics, phi_t: &mut [f64]) {
-        phi_t.fill(0.0);
+    /// Default: central differences ([`numeric::jacobian`]).
+    fn jacobian(&self, kin: &Kinematics, jac: &mut JacobianBlocks) {
+        numeric::jacobian(self, kin, jac);
+    }
+    /// `∂Φ/∂t`. Default: a central difference in time ([`numeric::phi_t`]); a constraint
+    /// that does not depend on time should say so with `phi_t.fill(0.0)`.
+    fn phi_t(&self, kin: &Kinematics, phi_t: &mut [f64]) {
+        numeric::phi_t(self, kin, phi_t);
     }
     /// `γ = Φ_q q'' − Φ''`: minus the part of the second time derivative of `Φ` that does not
-    /// multiply the accelerations `q''`.
-    fn acceleration_rhs(&self, kin: &Kinematics, gamma: &mut [f64]);
+    /// multiply the accelerations `q''`. Default: extrapolated second differences along the
+    /// current velocities ([`numeric::acceleration_rhs`]).
+    fn acceleration_rhs(&self, kin: &Kinematics, gamma: &mut [f64]) {
+        numeric::acceleration_rhs(self, kin, gamma);
+    }
 }
 
 /// Per-marker Jacobian blocks of one constraint: block `k`, row `i`, column `c` (0..6).
@@ -93,6 +108,11 @@ impl<'a> JacobianBlocks<'a> {
         for (d, g) in self.data[start..start + 6].iter_mut().zip(gradient) {
             *d -= g;
         }
+    }
+
+    /// Number of equations (rows of each block).
+    pub fn n_equations(&self) -> usize {
+        self.n_equations
     }
 
     /// The value at block `k`, row `row`, column `col`.
