@@ -474,9 +474,25 @@ impl<'m> Simulation<'m> {
         }
     }
 
+    /// The reaction of constraint `c` as [`Simulation::reaction`], with components in the
+    /// frame of its marker I (a bearing load in the bearing's own axes).
+    pub fn reaction_in_marker_frame(&mut self, c: usize) -> Wrench {
+        let w = self.reaction(c);
+        let dae = self.ida.problem();
+        let model = dae.model();
+        let kin = Kinematics::new(self.ida.t(), model, &dae.ws.bodies, &dae.ws.ground);
+        let m = kin.marker(model.constraints()[c].markers()[0]);
+        let axes_t = (m.body.a * m.axes_body).transpose();
+        Wrench {
+            force: axes_t * w.force,
+            torque: axes_t * w.torque,
+        }
+    }
+
     /// Names of the result channels: `time`; per body `x y z psi theta phi vx vy vz wx wy wz`
     /// (3-1-3 angles of the orientation, rad; angular velocity global, rad/s); per constraint
-    /// `fx fy fz tx ty tz` (see [`Wrench`]).
+    /// `fx fy fz tx ty tz`: the force (N) and torque (N m, about the origin of marker I) the
+    /// constraint exerts on the body of its marker I, in marker I's frame.
     pub fn channel_names(&self) -> Vec<String> {
         let model = self.model();
         let mut names = vec!["time".to_string()];
@@ -508,7 +524,7 @@ impl<'m> Simulation<'m> {
             row.extend(s.angular_velocity.iter());
         }
         for c in 0..self.model().constraints().len() {
-            let w = self.reaction(c);
+            let w = self.reaction_in_marker_frame(c);
             row.extend(w.force.iter());
             row.extend(w.torque.iter());
         }

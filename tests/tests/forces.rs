@@ -172,3 +172,57 @@ fn state_dependent_force_gives_the_damped_oscillator() {
     println!("damped oscillator: max error {err:.2e} m of {x0} m");
     assert!(err < 1e-8 * 1e2 * x0, "max error {err}");
 }
+
+/// The same wheel, its bearing reported in the frame of marker I: with I on the wheel the
+/// reaction of the bearing on the wheel is `−F` along the wheel's own y axis, a constant.
+#[test]
+fn reaction_in_the_frame_of_marker_i() {
+    let (f, r) = (12.0, 0.15);
+    let mut mb = ModelBuilder::new();
+    let wheel = mb.add_body(Body::new(
+        "wheel",
+        3.0,
+        Mat3::from_diagonal(&Vec3::new(0.011, 0.011, 0.02)),
+    ));
+    let w = mb.add_marker("wheel.axis", BodyRef::Body(wheel), Frame::identity());
+    let g = mb.add_marker("ground.axis", BodyRef::Ground, Frame::identity());
+    let rim = mb.add_marker(
+        "wheel.rim",
+        BodyRef::Body(wheel),
+        Frame::at(Vec3::new(r, 0.0, 0.0)),
+    );
+    mb.add_constraint(Joint::revolute("bearing", w, g));
+    mb.add_force(Applied::force(
+        "push",
+        rim,
+        Direction::Marker,
+        move |_, _| Vec3::new(0.0, f, 0.0),
+    ));
+    let model = mb.build().unwrap();
+    let mut sim = Simulation::new(
+        &model,
+        &SimulationOptions {
+            rtol: 1e-10,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    sim.advance_to(0.37).unwrap();
+    let local = sim.reaction_in_marker_frame(0);
+    assert!(
+        (local.force - Vec3::new(0.0, -f, 0.0)).norm() < 1e-6 * f,
+        "{local:?}"
+    );
+    // The bearing also resists nothing about its axis, and the moment of −F about the centre is
+    // zero: all torque components vanish.
+    assert!(local.torque.norm() < 1e-6 * f * r, "{local:?}");
+    let mut row = Vec::new();
+    sim.channel_values(&mut row);
+    let names = sim.channel_names();
+    let fy = names.iter().position(|n| n == "bearing.fy").unwrap();
+    assert!(
+        (row[fy] + f).abs() < 1e-6 * f,
+        "channel bearing.fy = {}",
+        row[fy]
+    );
+}

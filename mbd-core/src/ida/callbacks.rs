@@ -11,13 +11,14 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use sundials_sys as sys;
 
-use super::{CallbackError, DaeProblem};
+use super::{CallbackError, DaeProblem, DenseJacobian};
 
 /// Which user callback failed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Origin {
     Residual,
     Roots,
+    Jacobian,
 }
 
 /// An unrecoverable callback failure, recorded for `Ida::solve`.
@@ -167,6 +168,88 @@ pub(super) unsafe extern "C" fn roots<P: DaeProblem>(
         Ok(Err(CallbackError::Fatal(message))) => {
             data.record(Failure::Fatal {
                 origin: Origin::Roots,
+                t,
+                message,
+            });
+            -1
+        }
+        Err(payload) => {
+            let message = panic_message(payload.as_ref());
+            data.record(Failure::Panicked { t, message });
+            -1
+        }
+    }
+}
+
+/// IDA dense Jacobian `J = ∂F/∂y + c_j ∂F/∂y'` into `jac`. Returns 0 on
+/// success, 1 for a recoverable error (IDA retries with a smaller step), -1
+/// for a fatal error or panic (IDA then stops with `IDA_LSETUP_FAIL`).
+///
+/// # Safety
+/// `user` as for [`residual`]; `yy`, `yp`, `rr` serial vectors of length
+/// `len`, and `jac` a dense SUNMatrix that nothing else accesses during the
+/// call (the wrapper only ever attaches an `n x n` `SUNDenseMatrix`).
+pub(super) unsafe extern "C" fn jacobian<P: DaeProblem>(
+    t: sys::sunrealtype,
+    c_j: sys::sunrealtype,
+    yy: sys::N_Vector,
+    yp: sys::N_Vector,
+    rr: sys::N_Vector,
+    jac: sys::SUNMatrix,
+    user: *mut c_void,
+    _tmp1: sys::N_Vector,
+    _tmp2: sys::N_Vector,
+    _tmp3: sys::N_Vector,
+) -> c_int {
+    // SAFETY: IDASetJacFn copied the user-data pointer installed by
+    // `IdaMem::init::<P>`; `IdaMem::solve` holds `&mut` to it, so this is the
+    // only reference.
+    let data = unsafe { &mut *user.cast::<UserData<P>>() };
+    let n = data.len;
+    // SAFETY: IDA passes its current y, y' and residual (length n), which it
+    // does not modify while the Jacobian runs; we only read them.
+    let (y, yp, r) = unsafe { (slice(yy, n), slice(yp, n), slice(rr, n)) };
+    // SAFETY: `jac` is the live matrix attached by `set_linear_solver`.
+    let id = unsafe { sys::SUNMatGetID(jac) };
+    let values = if id == sys::SUNMatrix_ID_SUNMATRIX_DENSE {
+        // SAFETY: `jac` is a live dense matrix, so the dense accessors may
+        // read its content.
+        let (rows, cols, values) = unsafe {
+            (
+                sys::SUNDenseMatrix_Rows(jac),
+                sys::SUNDenseMatrix_Columns(jac),
+                sys::SUNDenseMatrix_Data(jac),
+            )
+        };
+        let size = |k: sys::sunindextype| usize::try_from(k).ok() == Some(n);
+        Some(values).filter(|v| size(rows) && size(cols) && !v.is_null())
+    } else {
+        None
+    };
+    let Some(values) = values else {
+        data.record(Failure::Fatal {
+            origin: Origin::Jacobian,
+            t,
+            message: format!("internal error: the Newton matrix is not a dense {n} x {n} matrix"),
+        });
+        return -1;
+    };
+    // SAFETY: a dense n x n SUNMatrix stores its n² entries contiguously,
+    // column-major (leading dimension = rows = n), at `values`; IDA does not
+    // touch them during the call, and this slice is the only reference.
+    let entries = unsafe { std::slice::from_raw_parts_mut(values, n * n) };
+    entries.fill(0.0);
+    let problem = &mut data.problem;
+    let outcome = catch_unwind(AssertUnwindSafe(|| {
+        let mut view = DenseJacobian::new(n, entries);
+        problem.jacobian(t, c_j, y, yp, r, &mut view)
+    }));
+    match outcome {
+        Ok(Ok(())) => 0,
+        Ok(Err(CallbackError::Recoverable)) => 1,
+        Ok(Err(CallbackError::Fatal(message))) => {
+            data.record(Failure::Fatal {
+                origin: Origin::Jacobian,
                 t,
                 message,
             });

@@ -58,6 +58,17 @@ pub enum IdaError {
         /// Simulated time reached, s.
         t: f64,
     },
+    /// The problem's analytic Jacobian reported an unrecoverable error (a
+    /// [`CallbackError::Fatal`](super::CallbackError::Fatal) from
+    /// [`DaeProblem::jacobian`](super::DaeProblem::jacobian); IDA then
+    /// returns `IDA_LSETUP_FAIL`).
+    #[error("Jacobian failed at t = {t} s: {message}")]
+    JacobianFailed {
+        /// Simulated time at which the Jacobian failed, s.
+        t: f64,
+        /// The callback's message.
+        message: String,
+    },
     /// The residual reported an unrecoverable error (`IDA_RES_FAIL`, or a
     /// [`CallbackError::Fatal`](super::CallbackError::Fatal) from the residual).
     #[error("residual failed at t = {t} s: {message}")]

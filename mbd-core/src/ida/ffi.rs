@@ -303,6 +303,17 @@ impl IdaMem {
         unsafe { sys::IDARootInit(self.raw(), n_roots, Some(callbacks::roots::<P>)) }
     }
 
+    /// IDASetJacFn with the Jacobian trampoline for `P` (the same `P` as
+    /// `init`). Must follow `init` (IDASetJacFn copies the user-data pointer
+    /// as the Jacobian's) and `set_linear_solver` (which resets the Jacobian
+    /// to the difference quotients and must attach a dense matrix).
+    pub(super) fn set_jacobian<P: DaeProblem>(&mut self) -> c_int {
+        // SAFETY: the IDA memory is live; the trampoline matches the user data
+        // installed by `init::<P>`, and the attached matrix is the dense
+        // `DenseMatrix` the trampoline expects.
+        unsafe { sys::IDASetJacFn(self.raw(), Some(callbacks::jacobian::<P>)) }
+    }
+
     pub(super) fn set_root_direction(&mut self, directions: &mut [c_int]) -> c_int {
         // SAFETY: IDA copies exactly `nrtfn` entries, and the caller passes
         // one entry per root function.

@@ -2,7 +2,9 @@
 //!
 //! Implement [`DaeProblem`] for the system, build an [`Ida`] from a consistent
 //! initial state and call [`Ida::solve`] for each output time. IDA uses a dense
-//! matrix, a dense LU solver and its internal difference-quotient Jacobian.
+//! matrix and a dense LU solver, with the problem's analytic Jacobian if it
+//! provides one ([`DaeProblem::has_jacobian`]) and its internal
+//! difference-quotient Jacobian otherwise.
 //! SUNDIALS' own printing is disabled; its messages end up in [`IdaError`].
 //!
 //! ```no_run
@@ -41,8 +43,8 @@ use callbacks::{Failure, Origin, UserData};
 /// Error a user callback reports to IDA.
 #[derive(Debug, Clone, PartialEq)]
 pub enum CallbackError {
-    /// IDA may recover, e.g. by retrying with a smaller step (residual only;
-    /// for root functions it is treated as fatal).
+    /// IDA may recover, e.g. by retrying with a smaller step (residual and
+    /// Jacobian; for root functions it is treated as fatal).
     Recoverable,
     /// Integration must stop; the message ends up in the returned [`IdaError`].
     Fatal(String),
@@ -88,6 +90,104 @@ pub trait DaeProblem {
     /// +1 increasing, 0 both. Default: all 0.
     fn root_directions(&self) -> Vec<i32> {
         vec![0; self.n_roots()]
+    }
+
+    /// Whether [`jacobian`](Self::jacobian) is implemented; when false IDA
+    /// uses its internal difference quotients. Read once, by [`Ida::new`].
+    fn has_jacobian(&self) -> bool {
+        false
+    }
+
+    /// The iteration matrix `J = ∂F/∂y + c_j ∂F/∂y'` at `(t, y, y')`, with
+    /// `r = F(t, y, y')` the residual there, into `jac` (dense, column-major,
+    /// `n x n`; zeroed before the call): `J[(i, j)] = ∂F_i/∂y_j + c_j ∂F_i/∂y'_j`.
+    ///
+    /// Only called when [`has_jacobian`](Self::has_jacobian) returns true.
+    /// [`CallbackError::Recoverable`] makes IDA retry with a smaller step;
+    /// [`CallbackError::Fatal`] stops with [`IdaError::JacobianFailed`].
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        _c_j: f64,
+        _y: &[f64],
+        _yp: &[f64],
+        _r: &[f64],
+        _jac: &mut DenseJacobian<'_>,
+    ) -> Result<(), CallbackError> {
+        Err(CallbackError::Fatal("no Jacobian".into()))
+    }
+}
+
+/// A dense `n x n` matrix stored column-major, as handed to
+/// [`DaeProblem::jacobian`]: entry `(row, col)` is at `row + col * n`.
+///
+/// The accessors panic on out-of-range indices (a panic inside the Jacobian
+/// callback is caught and reported as [`IdaError::CallbackPanicked`]).
+#[derive(Debug)]
+pub struct DenseJacobian<'a> {
+    n: usize,
+    data: &'a mut [f64],
+}
+
+impl<'a> DenseJacobian<'a> {
+    /// Views `data` (length `n * n`, column-major) as an `n x n` matrix.
+    ///
+    /// # Panics
+    /// If `data.len() != n * n`.
+    pub fn new(n: usize, data: &'a mut [f64]) -> Self {
+        assert_eq!(
+            Some(data.len()),
+            n.checked_mul(n),
+            "a dense {n} x {n} matrix needs {n}² entries"
+        );
+        Self { n, data }
+    }
+
+    /// Number of rows (= number of columns).
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    fn index(&self, row: usize, col: usize) -> usize {
+        assert!(
+            row < self.n && col < self.n,
+            "Jacobian entry ({row}, {col}) out of range for a {n} x {n} matrix",
+            n = self.n
+        );
+        row + col * self.n
+    }
+
+    /// Entry `(row, col)`.
+    pub fn get(&self, row: usize, col: usize) -> f64 {
+        self.data[self.index(row, col)]
+    }
+
+    /// Sets entry `(row, col)` to `value`.
+    pub fn set(&mut self, row: usize, col: usize, value: f64) {
+        let i = self.index(row, col);
+        self.data[i] = value;
+    }
+
+    /// Adds `value` to entry `(row, col)`.
+    pub fn add(&mut self, row: usize, col: usize, value: f64) {
+        let i = self.index(row, col);
+        self.data[i] += value;
+    }
+
+    /// All `n²` entries, column-major.
+    pub fn as_slice(&self) -> &[f64] {
+        self.data
+    }
+
+    /// All `n²` entries, column-major, mutably.
+    pub fn as_mut_slice(&mut self) -> &mut [f64] {
+        self.data
+    }
+
+    /// Column `col` (`n` entries, row 0 first), mutably.
+    pub fn column_mut(&mut self, col: usize) -> &mut [f64] {
+        let start = self.index(0, col);
+        &mut self.data[start..start + self.n]
     }
 }
 
@@ -247,6 +347,7 @@ impl<P: DaeProblem> Ida<P> {
             options.atol.clone()
         };
         let n_roots = problem.n_roots();
+        let has_jacobian = problem.has_jacobian();
         let mut directions = problem.root_directions();
         check_len(n_roots, directions.len())?;
         let max_order = match options.max_order {
@@ -288,6 +389,12 @@ impl<P: DaeProblem> Ida<P> {
             "IDASetLinearSolver",
             mem.set_linear_solver(&linear_solver, &matrix),
         )?;
+        if has_jacobian {
+            // After IDASetLinearSolver (which resets the Jacobian to the
+            // difference quotients) and IDASetUserData (which IDASetJacFn
+            // copies as the Jacobian's user data), both done above.
+            setup(&ctx, "IDASetJacFn", mem.set_jacobian::<P>())?;
+        }
         let id: Vec<f64> = differential
             .iter()
             .map(|&d| if d { 1.0 } else { 0.0 })
@@ -385,6 +492,11 @@ impl<P: DaeProblem> Ida<P> {
                 t,
                 ..
             }) => IdaError::RootFunctionFailed { t },
+            Some(Failure::Fatal {
+                origin: Origin::Jacobian,
+                t,
+                message,
+            }) => IdaError::JacobianFailed { t, message },
             None => IdaError::from_solve_flag(flag, t, message),
         }
     }
