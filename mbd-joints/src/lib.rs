@@ -8,12 +8,14 @@
 #![warn(rustdoc::broken_intra_doc_links)]
 
 pub mod check;
+pub mod coupler;
 pub mod joint;
 pub mod motion;
 pub mod primitive;
 
+pub use coupler::{Coupler, CouplerTerm, JointCoordinate};
 pub use joint::{Joint, JointKind};
-pub use motion::AngleMotion;
+pub use motion::{AngleMotion, DisplacementMotion};
 pub use primitive::{Axis, Primitive};
 
 #[cfg(test)]

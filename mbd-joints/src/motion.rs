@@ -113,3 +113,66 @@ impl Constraint for AngleMotion {
             - fd * fd * phi);
     }
 }
+
+/// The displacement of marker J's origin along the z axis of marker I, prescribed:
+/// `s(t) = f(t)` (use it on the markers of a translational joint).
+///
+/// One equation `Φ = z_i·d − f`, `d = p_j − p_i`; `Φ_t = −f'`;
+/// `γ = −(z_i''·d + 2 z_i'·d' + z_i·d''|bias) + f''`.
+pub struct DisplacementMotion {
+    name: String,
+    markers: [MarkerId; 2],
+    profile: Profile,
+}
+
+impl DisplacementMotion {
+    /// Prescribe the displacement as `profile(t) = [f, f', f'']` (m, m/s, m/s²).
+    pub fn new(
+        name: impl Into<String>,
+        i: MarkerId,
+        j: MarkerId,
+        profile: impl Fn(f64) -> [f64; 3] + Send + Sync + 'static,
+    ) -> Self {
+        DisplacementMotion {
+            name: name.into(),
+            markers: [i, j],
+            profile: Arc::new(profile),
+        }
+    }
+}
+
+impl Constraint for DisplacementMotion {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn n_equations(&self) -> usize {
+        1
+    }
+    fn markers(&self) -> &[MarkerId] {
+        &self.markers
+    }
+    fn position(&self, kin: &Kinematics, phi: &mut [f64]) {
+        let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
+        phi[0] = i.axis(2).dot(&(j.origin() - i.origin())) - (self.profile)(kin.t)[0];
+    }
+    fn jacobian(&self, kin: &Kinematics, jac: &mut JacobianBlocks) {
+        let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
+        let z = i.axis(2);
+        let d = j.origin() - i.origin();
+        let (gz, go) = (i.axis_gradient(2, &d), i.origin_gradient(&z));
+        jac.add(0, 0, &std::array::from_fn(|k| gz[k] - go[k]));
+        jac.add(1, 0, &j.origin_gradient(&z));
+    }
+    fn phi_t(&self, kin: &Kinematics, phi_t: &mut [f64]) {
+        phi_t[0] = -(self.profile)(kin.t)[1];
+    }
+    fn acceleration_rhs(&self, kin: &Kinematics, gamma: &mut [f64]) {
+        let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
+        let d = j.origin() - i.origin();
+        let d_dot = j.velocity() - i.velocity();
+        let bias = i.axis_bias(2).dot(&d)
+            + 2.0 * i.axis_rate(2).dot(&d_dot)
+            + i.axis(2).dot(&(j.origin_bias() - i.origin_bias()));
+        gamma[0] = -bias + (self.profile)(kin.t)[2];
+    }
+}

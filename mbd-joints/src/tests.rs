@@ -153,3 +153,64 @@ fn check_catches_a_wrong_derivative() {
     let report = finite_differences(&model, 0, &motions(), 0.0);
     assert!(report.jacobian > 1e-3 && report.gamma > 1e-3, "{report:?}");
 }
+
+#[test]
+fn displacement_motion_derivatives_match_finite_differences() {
+    for ground_i in [false, true] {
+        let model = fixture(ground_i, |mb, i, j| {
+            mb.add_constraint(crate::DisplacementMotion::new("slide", i, j, |t| {
+                [
+                    0.01 * (3.0 * t).sin(),
+                    0.03 * (3.0 * t).cos(),
+                    -0.09 * (3.0 * t).sin(),
+                ]
+            }));
+        });
+        let report = finite_differences(&model, 0, &motions(), 0.4);
+        assert!(
+            report.jacobian < 1e-8 && report.phi_t < 1e-8 && report.gamma < 1e-6,
+            "{report:?}"
+        );
+    }
+}
+
+/// Both coordinate kinds in one coupler (rotation and translation of the same marker pair),
+/// checked against finite differences; γ is the core's numeric default, checked too.
+#[test]
+fn coupler_derivatives_match_finite_differences() {
+    use crate::{Coupler, CouplerTerm, JointCoordinate};
+    for ground_i in [false, true] {
+        let model = fixture(ground_i, |mb, i, j| {
+            let terms = vec![
+                CouplerTerm::new(i, j, JointCoordinate::Rotation, 0.5),
+                CouplerTerm::new(i, j, JointCoordinate::Translation, -2.0),
+            ];
+            mb.add_constraint(Coupler::new("gear", terms, 0.1).unwrap());
+        });
+        let report = finite_differences(&model, 0, &motions(), 0.0);
+        assert!(
+            report.jacobian < 1e-8 && report.phi_t == 0.0 && report.gamma < 1e-5,
+            "{report:?}"
+        );
+    }
+}
+
+#[test]
+fn coupler_needs_two_or_three_terms() {
+    use crate::{Coupler, CouplerTerm, JointCoordinate};
+    let t = || {
+        CouplerTerm::new(
+            mbd_core::MarkerId(0),
+            mbd_core::MarkerId(1),
+            JointCoordinate::Rotation,
+            1.0,
+        )
+    };
+    assert!(
+        Coupler::new("c", vec![t()], 0.0)
+            .unwrap_err()
+            .contains("needs 2 or 3")
+    );
+    assert!(Coupler::new("c", vec![t(), t(), t(), t()], 0.0).is_err());
+    assert!(Coupler::new("c", vec![t(), t()], f64::NAN).is_err());
+}
