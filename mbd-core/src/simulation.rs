@@ -276,6 +276,16 @@ impl<'m> Simulation<'m> {
         &self.output
     }
 
+    /// The current state as an operating point for [`crate::linear::modes`] (the state of a
+    /// run at its current time).
+    pub fn operating_point(&self) -> crate::linear::OperatingPoint {
+        crate::linear::OperatingPoint {
+            t: self.ida.t(),
+            y: self.output.clone(),
+            reference: self.ida.problem().reference.clone(),
+        }
+    }
+
     /// Re-basings done so far.
     pub fn rebasings(&self) -> usize {
         self.rebasings
