@@ -16,6 +16,7 @@ pub mod force;
 pub mod ida;
 pub mod kinematics;
 pub mod layout;
+pub mod linear;
 pub mod math;
 pub mod model;
 pub mod results;
