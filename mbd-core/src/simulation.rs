@@ -119,6 +119,8 @@ pub struct SimulationOptions {
     pub tolerances: Option<Tolerances>,
     /// Largest step, s.
     pub max_step: Option<f64>,
+    /// First step, s (`None`: IDA's own estimate).
+    pub init_step: Option<f64>,
     /// Largest BDF order (1-5; 2 is the largest A-stable one).
     pub max_order: Option<usize>,
     /// Internal steps allowed between two outputs.
@@ -134,6 +136,7 @@ impl Default for SimulationOptions {
             rtol: 1e-6,
             tolerances: None,
             max_step: None,
+            init_step: None,
             max_order: None,
             max_steps_per_output: 100_000,
             rebase_threshold: 0.5,
@@ -241,7 +244,7 @@ impl<'m> Simulation<'m> {
             rtol: tol.rtol,
             atol: tol.vector(&dae),
             max_step: options.max_step,
-            init_step: None,
+            init_step: options.init_step,
             max_order: options.max_order,
             max_num_steps: Some(options.max_steps_per_output),
             suppress_algebraic_error_test: true,
