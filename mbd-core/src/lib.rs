@@ -13,6 +13,7 @@ pub mod body;
 pub mod constraint;
 pub mod dae;
 pub mod force;
+pub mod function;
 pub mod ida;
 pub mod kinematics;
 pub mod layout;

@@ -9,18 +9,12 @@
 //! [`JointCoordinate::Rotation`] the angle from `x_i` to `x_j` about `z_i` (rad), for a
 //! [`JointCoordinate::Translation`] the displacement of J's origin along `z_i` (m).
 //!
-//! Rotation angles must be continuous over many turns. `atan2` gives them modulo 2π, so each
-//! coordinate keeps the last angle it returned and unwraps the next one to within π of it.
-//! That is exact as long as two successive evaluations differ by less than half a turn, which
-//! holds for any integration step that resolves the motion (at 6000 rpm, steps under 5 ms).
-//! The remembered angle is the only state; it is updated through an atomic so the coupler
-//! stays `Sync`.
+//! Rotation angles are continuous over many turns (see [`RotationAngle`]).
 
+use crate::measure::RotationAngle;
 use mbd_core::MarkerId;
 use mbd_core::constraint::{Constraint, JacobianBlocks};
 use mbd_core::kinematics::Kinematics;
-use std::f64::consts::PI;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Which coordinate of a joint a coupler reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -34,55 +28,40 @@ pub enum JointCoordinate {
 /// One term `r s(q)` of a coupler.
 #[derive(Debug)]
 pub struct CouplerTerm {
-    /// Marker I of the joint.
-    pub i: MarkerId,
-    /// Marker J of the joint.
-    pub j: MarkerId,
     /// Which coordinate.
     pub coordinate: JointCoordinate,
-    /// The factor `r` (1/rad or 1/m scaled as the user wants; the equation is `Σ r s = c`).
+    /// The factor `r` (the equation is `Σ r s = c`).
     pub ratio: f64,
-    /// Last angle returned (f64 bits), for unwrapping.
-    last: AtomicU64,
+    /// The two markers and, for rotations, the unwrapping state.
+    angle: RotationAngle,
 }
 
 impl CouplerTerm {
     /// A term `ratio · s` of the joint between markers `i` and `j`.
     pub fn new(i: MarkerId, j: MarkerId, coordinate: JointCoordinate, ratio: f64) -> Self {
         CouplerTerm {
-            i,
-            j,
             coordinate,
             ratio,
-            last: AtomicU64::new(f64::NAN.to_bits()),
+            angle: RotationAngle::new(i, j),
         }
     }
 
     /// The joint coordinate at `kin` (rotation unwrapped against the last value).
     fn value(&self, kin: &Kinematics) -> f64 {
-        let (mi, mj) = (kin.marker(self.i), kin.marker(self.j));
         match self.coordinate {
-            JointCoordinate::Translation => mi.axis(2).dot(&(mj.origin() - mi.origin())),
-            JointCoordinate::Rotation => {
-                let xj = mj.axis(0);
-                let raw = mi.axis(1).dot(&xj).atan2(mi.axis(0).dot(&xj));
-                let last = f64::from_bits(self.last.load(Ordering::Relaxed));
-                let angle = if last.is_nan() {
-                    raw
-                } else {
-                    raw + 2.0 * PI * ((last - raw) / (2.0 * PI)).round()
-                };
-                self.last.store(angle.to_bits(), Ordering::Relaxed);
-                angle
+            JointCoordinate::Translation => {
+                let (mi, mj) = (kin.marker(self.angle.i), kin.marker(self.angle.j));
+                mi.axis(2).dot(&(mj.origin() - mi.origin()))
             }
+            JointCoordinate::Rotation => self.angle.value(kin),
         }
     }
 
     /// Gradient of the coordinate with respect to the bodies of I (slot 0) and J (slot 1).
     fn gradient(&self, kin: &Kinematics) -> ([f64; 6], [f64; 6]) {
-        let (mi, mj) = (kin.marker(self.i), kin.marker(self.j));
         match self.coordinate {
             JointCoordinate::Translation => {
+                let (mi, mj) = (kin.marker(self.angle.i), kin.marker(self.angle.j));
                 let z = mi.axis(2);
                 let d = mj.origin() - mi.origin();
                 let gi = mi.axis_gradient(2, &d);
@@ -92,17 +71,7 @@ impl CouplerTerm {
                     mj.origin_gradient(&z),
                 )
             }
-            JointCoordinate::Rotation => {
-                // θ = atan2(s, c): dθ = (c ds − s dc) / (c² + s²).
-                let (xi, yi, xj) = (mi.axis(0), mi.axis(1), mj.axis(0));
-                let (c, s) = (xi.dot(&xj), yi.dot(&xj));
-                let n = c * c + s * s;
-                let (a, b) = (c / n, -s / n);
-                let (gsi, gci) = (mi.axis_gradient(1, &xj), mi.axis_gradient(0, &xj));
-                let gi = std::array::from_fn(|k| a * gsi[k] + b * gci[k]);
-                let gj = mj.axis_gradient(0, &(yi * a + xi * b));
-                (gi, gj)
-            }
+            JointCoordinate::Rotation => self.angle.gradient(kin),
         }
     }
 }
@@ -140,7 +109,7 @@ impl Coupler {
                 "coupler \"{name}\" needs finite ratios, not all zero, and a finite constant"
             ));
         }
-        let markers = terms.iter().flat_map(|t| [t.i, t.j]).collect();
+        let markers = terms.iter().flat_map(|t| [t.angle.i, t.angle.j]).collect();
         Ok(Coupler {
             name,
             terms,

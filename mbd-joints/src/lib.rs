@@ -10,11 +10,13 @@
 pub mod check;
 pub mod coupler;
 pub mod joint;
+pub mod measure;
 pub mod motion;
 pub mod primitive;
 
 pub use coupler::{Coupler, CouplerTerm, JointCoordinate};
 pub use joint::{Joint, JointKind};
+pub use measure::RotationAngle;
 pub use motion::{AngleMotion, DisplacementMotion};
 pub use primitive::{Axis, Primitive};
 
