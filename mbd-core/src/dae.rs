@@ -58,6 +58,8 @@ pub struct Dae<'m> {
     pub(crate) ws: Workspace,
     /// Bodies are re-based when `|sin θ|` falls below this.
     pub(crate) rebase_threshold: f64,
+    /// Sparsity pattern of the iteration matrix, built on first use.
+    pub(crate) pattern: Option<crate::jacobian::JacobianPattern>,
 }
 
 impl<'m> Dae<'m> {
@@ -87,6 +89,7 @@ impl<'m> Dae<'m> {
             layout,
             reference,
             rebase_threshold,
+            pattern: None,
             ws: Workspace {
                 bodies: vec![BodyKin::ground(); nb],
                 ground: BodyKin::ground(),
@@ -113,6 +116,11 @@ impl<'m> Dae<'m> {
     /// The state layout.
     pub fn layout(&self) -> Layout {
         self.layout
+    }
+
+    /// Replace the bodies' reference rotations (e.g. by those of an operating point).
+    pub fn set_references(&mut self, reference: &[Mat3]) {
+        self.reference.copy_from_slice(reference);
     }
 
     /// Reference rotation of body `b`.

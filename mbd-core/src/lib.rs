@@ -15,6 +15,7 @@ pub mod dae;
 pub mod force;
 pub mod function;
 pub mod ida;
+pub mod jacobian;
 pub mod kinematics;
 pub mod layout;
 pub mod linear;

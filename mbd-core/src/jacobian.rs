@@ -1,0 +1,386 @@
+//! The sparse iteration matrix `J = ∂F/∂y + c_j ∂F/∂y'` of the DAE (see [`crate::dae`]),
+//! assembled element by element into a pattern fixed by the model's topology.
+//!
+//! Contributions, per body `b` (rows of its equation groups, columns of its unknowns):
+//!
+//! | rows | columns | entry |
+//! |---|---|---|
+//! | kinematics `q(b)` | `q(b)`, `u(b)`, `μ` | `c_j I`, `−I`, `Φ_qᵀ` |
+//! | translation `v(b)` | `v(b)`, `λ`, `q` | `c_j m I`, `Φ_rᵀ`, `∂(Φ_rᵀλ)/∂q − ∂F/∂q` |
+//! | definition `ė(b)` | `Γ(b)`, `ė(b)`, `θ, φ` | `I`, `−BᵀJB`, `−∂(BᵀJBė)/∂(θ, φ)` |
+//! | rotation `Γ(b)` | `Γ(b)`, `λ`, `q`, `ė` | `c_j I`, `Φ_eᵀ`, `∂(Φ_eᵀλ − ∂T/∂e − Q_e)/∂(q, u)` |
+//! | `Φ` | `q` | `Φ_q` |
+//! | `Φ_q u + Φ_t` | `u`, `q` | `Φ_q`, `∂(Φ_q u + Φ_t)/∂q` |
+//!
+//! Analytic: every first-derivative block (`Φ_q` from the constraints, the mass and
+//! momentum-definition terms). By finite differences local to one element (a constraint's
+//! `Φ_q` re-evaluated with one body's coordinate perturbed, a force element re-evaluated with
+//! one body's coordinate or velocity perturbed, `∂T/∂e` of one body): the curvature terms.
+//! The term `∂(Φ_qᵀμ)/∂q` is left out: `μ` vanishes on the exact solution and stays at the
+//! Newton tolerance, so Newton converges as with the full matrix (a modified Newton).
+
+use crate::body::BodyRef;
+use crate::constraint::JacobianBlocks;
+use crate::dae::Dae;
+use crate::force::ForceSink;
+use crate::kinematics::{BodyKin, Kinematics};
+use crate::math::Vec3;
+use std::collections::BTreeSet;
+
+/// A fixed sparsity pattern in compressed-column form (rows sorted within each column).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct JacobianPattern {
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+}
+
+impl JacobianPattern {
+    fn from_entries(n: usize, entries: &BTreeSet<(usize, usize)>) -> Self {
+        // `entries` holds (col, row), so iteration is column-major with sorted rows.
+        let mut col_ptr = vec![0; n + 1];
+        let mut row_idx = Vec::with_capacity(entries.len());
+        for &(c, r) in entries {
+            col_ptr[c + 1] += 1;
+            row_idx.push(r);
+        }
+        for c in 0..n {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        JacobianPattern {
+            n,
+            col_ptr,
+            row_idx,
+        }
+    }
+
+    /// Matrix dimension.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+    /// Number of stored entries.
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+    /// Column pointers (length `n + 1`).
+    pub fn col_ptr(&self) -> &[usize] {
+        &self.col_ptr
+    }
+    /// Row indices, sorted within each column.
+    pub fn row_idx(&self) -> &[usize] {
+        &self.row_idx
+    }
+    /// Position of `(row, col)` in the value array, if it is in the pattern.
+    pub fn index(&self, row: usize, col: usize) -> Option<usize> {
+        let (s, e) = (self.col_ptr[col], self.col_ptr[col + 1]);
+        self.row_idx[s..e].binary_search(&row).ok().map(|k| s + k)
+    }
+}
+
+/// Where assembled entries go: a pattern being discovered, or values being filled.
+trait Sink {
+    fn add(&mut self, row: usize, col: usize, v: f64);
+}
+
+struct Collect(BTreeSet<(usize, usize)>);
+
+impl Sink for Collect {
+    fn add(&mut self, row: usize, col: usize, _v: f64) {
+        self.0.insert((col, row));
+    }
+}
+
+struct Fill<'a> {
+    pattern: &'a JacobianPattern,
+    vals: &'a mut [f64],
+    missing: usize,
+}
+
+impl Sink for Fill<'_> {
+    fn add(&mut self, row: usize, col: usize, v: f64) {
+        match self.pattern.index(row, col) {
+            Some(k) => self.vals[k] += v,
+            None => self.missing += 1,
+        }
+    }
+}
+
+/// The row of body `b`'s dynamic equation for generalized-force component `k` (0..6):
+/// translation rows for `k < 3`, rotation rows (the `Γ'` equations) for `k >= 3`.
+fn body_row(l: &crate::layout::Layout, b: usize, k: usize) -> usize {
+    if k < 3 {
+        l.u(b).start + k
+    } else {
+        l.gamma(b).start + k - 3
+    }
+}
+
+/// Finite-difference step for a coordinate or velocity of magnitude `x`.
+fn step(x: f64) -> f64 {
+    1e-7 * (1.0 + x.abs())
+}
+
+impl Dae<'_> {
+    /// The pattern of the iteration matrix (built on first use, then fixed).
+    pub fn jacobian_pattern(&mut self) -> &JacobianPattern {
+        if self.pattern.is_none() {
+            // Assemble once at a representative state (every structural entry is visited
+            // regardless of its value) and record the positions.
+            let y = self.initial_guess();
+            let mut sink = Collect(BTreeSet::new());
+            self.assemble(0.0, &y, 1.0, &mut sink, true);
+            self.pattern = Some(JacobianPattern::from_entries(self.layout.len(), &sink.0));
+        }
+        self.pattern.as_ref().expect("just built")
+    }
+
+    /// Values of `J = ∂F/∂y + c_j ∂F/∂y'` at `(t, y)` in the order of [`Dae::jacobian_pattern`].
+    /// Returns the number of contributions that fell outside the pattern (always 0 for a
+    /// pattern from the same model; checked in the tests).
+    pub fn jacobian_values(&mut self, t: f64, y: &[f64], c_j: f64, vals: &mut [f64]) -> usize {
+        self.jacobian_pattern();
+        let pattern = self.pattern.take().expect("built above");
+        vals.fill(0.0);
+        let mut sink = Fill {
+            pattern: &pattern,
+            vals,
+            missing: 0,
+        };
+        self.assemble(t, y, c_j, &mut sink, false);
+        let missing = sink.missing;
+        self.pattern = Some(pattern);
+        missing
+    }
+
+    fn assemble(&mut self, t: f64, y: &[f64], c_j: f64, sink: &mut dyn Sink, structural: bool) {
+        let l = self.layout;
+        self.update_kinematics(y);
+        self.update_constraints(t, false);
+        let model = self.model;
+        // Body terms.
+        for b in 0..l.n_bodies {
+            let (q, u, g) = (l.q(b), l.u(b), l.gamma(b));
+            let body = &model.bodies()[b];
+            for i in 0..6 {
+                sink.add(q.start + i, q.start + i, c_j);
+                sink.add(q.start + i, u.start + i, -1.0);
+            }
+            for i in 0..3 {
+                sink.add(u.start + i, u.start + i, c_j * body.mass);
+                sink.add(g.start + i, g.start + i, c_j);
+            }
+            let k = self.ws.bodies[b];
+            let j = body.inertia;
+            // Definition rows (slots u.start+3..u.end): Γ − BᵀJBė.
+            let mr = k.b.transpose() * j * k.b;
+            let d_theta = k.b_theta.transpose() * j * k.omega_body
+                + k.b.transpose() * j * (k.b_theta * k.e_dot);
+            let d_phi =
+                k.b_phi.transpose() * j * k.omega_body + k.b.transpose() * j * (k.b_phi * k.e_dot);
+            for i in 0..3 {
+                let row = u.start + 3 + i;
+                sink.add(row, g.start + i, 1.0);
+                for c in 0..3 {
+                    sink.add(row, u.start + 3 + c, -mr[(i, c)]);
+                }
+                sink.add(row, q.start + 4, -d_theta[i]);
+                sink.add(row, q.start + 5, -d_phi[i]);
+            }
+            // Rotation rows: −∂(∂T/∂e)/∂(θ, φ, ė), by local differences.
+            let dtde = |kin: &BodyKin| -> Vec3 {
+                let h = j * kin.omega_body;
+                Vec3::new(
+                    0.0,
+                    h.dot(&(kin.b_theta * kin.e_dot)),
+                    h.dot(&(kin.b_phi * kin.e_dot)),
+                )
+            };
+            let (qv, uv) = (k.coordinates(), k.velocities());
+            for (col, is_q, idx) in [
+                (q.start + 4, true, 4),
+                (q.start + 5, true, 5),
+                (u.start + 3, false, 3),
+                (u.start + 4, false, 4),
+                (u.start + 5, false, 5),
+            ] {
+                let x = if is_q { qv[idx] } else { uv[idx] };
+                let h = step(x);
+                let kin_at = |s: f64| {
+                    let (mut qq, mut uu) = (qv, uv);
+                    if is_q {
+                        qq[idx] += s
+                    } else {
+                        uu[idx] += s
+                    }
+                    BodyKin::new(&k.r_ref, &qq, &uu[..3], &uu[3..])
+                };
+                let d = (dtde(&kin_at(h)) - dtde(&kin_at(-h))) / (2.0 * h);
+                for i in 0..3 {
+                    if structural || d[i] != 0.0 {
+                        sink.add(g.start + i, col, -d[i]);
+                    }
+                }
+            }
+        }
+        self.assemble_constraints(t, y, sink);
+        self.assemble_forces(t, sink);
+    }
+
+    fn assemble_constraints(&mut self, t: f64, y: &[f64], sink: &mut dyn Sink) {
+        let l = self.layout;
+        let model = self.model;
+        let lambda = &y[l.lambda()];
+        let mut scratch = Vec::new();
+        let mut phi_t = Vec::new();
+        for (ci, c) in model.constraints().iter().enumerate() {
+            let rows = model.constraint_rows(ci);
+            let n = rows.len();
+            let markers = c.markers();
+            let bodies: Vec<Option<usize>> = markers
+                .iter()
+                .map(|m| model.markers()[m.0].body.id().map(|b| b.0))
+                .collect();
+            let start = self.ws.block_start[ci];
+            // First derivatives: Φ_q into the λ and μ rows, Φ_qᵀ into the body rows.
+            for (k, b) in bodies.iter().enumerate() {
+                let Some(b) = *b else { continue };
+                for r in 0..n {
+                    for col in 0..6 {
+                        let v = self.ws.blocks[start + (k * n + r) * 6 + col];
+                        let (qc, uc) = (l.q(b).start + col, l.u(b).start + col);
+                        let (lc, mc) = (
+                            l.lambda().start + rows.start + r,
+                            l.mu().start + rows.start + r,
+                        );
+                        sink.add(lc, qc, v);
+                        sink.add(mc, uc, v);
+                        sink.add(body_row(&l, b, col), lc, v);
+                        sink.add(qc, mc, v);
+                    }
+                }
+            }
+            // Curvature: ∂(Φ_qᵀλ)/∂q into the body rows, ∂(Φ_q u + Φ_t)/∂q into the μ rows.
+            let mut unique: Vec<usize> = bodies.iter().flatten().copied().collect();
+            unique.sort_unstable();
+            unique.dedup();
+            scratch.resize(markers.len() * n * 6, 0.0);
+            phi_t.resize(n, 0.0);
+            for &b_in in &unique {
+                let k0 = self.ws.bodies[b_in];
+                let q0 = k0.coordinates();
+                for col in 0..6 {
+                    let h = step(q0[col]);
+                    let mut plus = vec![0.0; 6 * unique.len() + n];
+                    for (sign, s) in [(1.0, h), (-1.0, -h)] {
+                        let mut qq = q0;
+                        qq[col] += s;
+                        let kp = k0.with_coordinates(&qq);
+                        let kin = Kinematics::new(t, model, &self.ws.bodies, &self.ws.ground)
+                            .replacing(b_in, &kp);
+                        scratch.fill(0.0);
+                        c.jacobian(&kin, &mut JacobianBlocks::new(n, &mut scratch));
+                        c.phi_t(&kin, &mut phi_t);
+                        // Σ over markers of blockᵀλ (per body) and block·u + Φ_t (per row).
+                        for (k, b) in bodies.iter().enumerate() {
+                            let Some(b) = *b else { continue };
+                            let slot = unique.iter().position(|x| *x == b).expect("listed");
+                            for r in 0..n {
+                                for cc in 0..6 {
+                                    let v = scratch[(k * n + r) * 6 + cc];
+                                    plus[6 * slot + cc] += sign * v * lambda[rows.start + r];
+                                    plus[6 * unique.len() + r] += sign * v * y[l.u(b).start + cc];
+                                }
+                            }
+                        }
+                        for r in 0..n {
+                            plus[6 * unique.len() + r] += sign * phi_t[r];
+                        }
+                    }
+                    let qcol = l.q(b_in).start + col;
+                    for (slot, &b_out) in unique.iter().enumerate() {
+                        for cc in 0..6 {
+                            sink.add(
+                                body_row(&l, b_out, cc),
+                                qcol,
+                                plus[6 * slot + cc] / (2.0 * h),
+                            );
+                        }
+                    }
+                    for r in 0..n {
+                        sink.add(
+                            l.mu().start + rows.start + r,
+                            qcol,
+                            plus[6 * unique.len() + r] / (2.0 * h),
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    fn assemble_forces(&mut self, t: f64, sink: &mut dyn Sink) {
+        let l = self.layout;
+        let model = self.model;
+        let nb = l.n_bodies;
+        let mut force = vec![Vec3::zeros(); nb];
+        let mut torque = vec![Vec3::zeros(); nb];
+        for element in model.forces() {
+            let mut unique: Vec<usize> = element
+                .markers()
+                .iter()
+                .filter_map(|m| match model.markers()[m.0].body {
+                    BodyRef::Body(b) => Some(b.0),
+                    BodyRef::Ground => None,
+                })
+                .collect();
+            unique.sort_unstable();
+            unique.dedup();
+            for &b_in in &unique {
+                let k0 = self.ws.bodies[b_in];
+                let (q0, u0) = (k0.coordinates(), k0.velocities());
+                for col in 0..12 {
+                    let x = if col < 6 { q0[col] } else { u0[col - 6] };
+                    let h = step(x);
+                    let mut dq = vec![Vec3::zeros(); 2 * unique.len()];
+                    for (sign, s) in [(1.0, h), (-1.0, -h)] {
+                        let (mut qq, mut uu) = (q0, u0);
+                        if col < 6 {
+                            qq[col] += s
+                        } else {
+                            uu[col - 6] += s
+                        }
+                        let kp = BodyKin::new(&k0.r_ref, &qq, &uu[..3], &uu[3..]);
+                        let kin = Kinematics::new(t, model, &self.ws.bodies, &self.ws.ground)
+                            .replacing(b_in, &kp);
+                        for &b in &unique {
+                            force[b] = Vec3::zeros();
+                            torque[b] = Vec3::zeros();
+                        }
+                        element.load(&kin, &mut ForceSink::new(&mut force, &mut torque));
+                        for (slot, &b) in unique.iter().enumerate() {
+                            let kb = if b == b_in { kp } else { self.ws.bodies[b] };
+                            let qe = kb.b.transpose() * (kb.a.transpose() * torque[b]);
+                            dq[2 * slot] += sign * force[b];
+                            dq[2 * slot + 1] += sign * qe;
+                        }
+                    }
+                    let ycol = if col < 6 {
+                        l.q(b_in).start + col
+                    } else {
+                        l.u(b_in).start + col - 6
+                    };
+                    for (slot, &b_out) in unique.iter().enumerate() {
+                        for i in 0..3 {
+                            sink.add(l.u(b_out).start + i, ycol, -dq[2 * slot][i] / (2.0 * h));
+                            sink.add(
+                                l.gamma(b_out).start + i,
+                                ycol,
+                                -dq[2 * slot + 1][i] / (2.0 * h),
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,84 @@
+//! The sparse, element-by-element iteration matrix against finite differences of the whole
+//! residual, on models with every kind of contribution (joints, in-line primitives, motions,
+//! couplers, gas forces, state-dependent torques, free bodies).
+
+use engine_models::crank_train::CrankTrain;
+use engine_models::gas::GaussianPressure;
+use examples::slider_crank::{Drive, SliderCrank};
+use mbd_core::dae::Dae;
+use mbd_core::ida::DaeProblem;
+use mbd_core::{Model, ModelBuilder, Simulation, SimulationOptions};
+use std::sync::Arc;
+
+/// Largest entry-wise difference between the assembled matrix and central differences of the
+/// residual, relative to `1 + |entry|`, at the state the model reaches after `t` seconds.
+fn compare(model: &Model, t: f64, c_j: f64) -> (f64, usize, usize) {
+    let mut sim = Simulation::new(
+        model,
+        &SimulationOptions {
+            rtol: 1e-8,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    sim.advance_to(t).unwrap();
+    let op = sim.operating_point();
+    let mut dae = Dae::new(model, 0.5);
+    dae.set_references(&op.reference);
+    let y = op.y.clone();
+    let n = y.len();
+    let nnz = dae.jacobian_pattern().nnz();
+    let pattern = dae.jacobian_pattern().clone();
+    let mut vals = vec![0.0; nnz];
+    let missing = dae.jacobian_values(op.t, &y, c_j, &mut vals);
+    // yp consistent with y is irrelevant for J (F is affine in y'); use zeros.
+    let yp = vec![0.0; n];
+    let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+    let mut worst: f64 = 0.0;
+    for k in 0..n {
+        let h = 1e-7 * (1.0 + y[k].abs());
+        let (mut y2, mut yp2) = (y.clone(), yp.clone());
+        y2[k] += h;
+        yp2[k] += c_j * h;
+        dae.residual(op.t, &y2, &yp2, &mut rp).unwrap();
+        y2[k] -= 2.0 * h;
+        yp2[k] -= 2.0 * c_j * h;
+        dae.residual(op.t, &y2, &yp2, &mut rm).unwrap();
+        for i in 0..n {
+            let fd = (rp[i] - rm[i]) / (2.0 * h);
+            let an = pattern.index(i, k).map_or(0.0, |p| vals[p]);
+            worst = worst.max((fd - an).abs() / (1.0 + fd.abs()));
+        }
+    }
+    (worst, missing, nnz)
+}
+
+#[test]
+fn sparse_jacobian_matches_finite_differences_on_the_slider_crank() {
+    let (model, _) = SliderCrank::default().build(Drive::Free).unwrap();
+    let (worst, missing, nnz) = compare(&model, 0.013, 2.0e4);
+    println!("slider-crank: {nnz} nonzeros, worst relative difference {worst:.2e}");
+    assert_eq!(missing, 0);
+    assert!(worst < 1e-5, "{worst}");
+    let (model, _) = SliderCrank::default().build(Drive::ConstantSpeed).unwrap();
+    let (worst, _, _) = compare(&model, 0.013, 2.0e4);
+    assert!(worst < 1e-5, "driven: {worst}");
+}
+
+#[test]
+fn sparse_jacobian_matches_finite_differences_on_the_crank_train() {
+    let mut mb = ModelBuilder::new();
+    CrankTrain::benchmark_four_cylinder()
+        .add_rigid(&mut mb, Arc::new(GaussianPressure::benchmark()))
+        .unwrap();
+    let model = mb.build().unwrap();
+    // 2 ms after firing TDC: cylinder 1's gas force is near its peak.
+    let (worst, missing, nnz) = compare(&model, 0.002, 5.0e4);
+    let n = model.bodies().len() * 15 + 2 * model.n_constraint_rows();
+    println!(
+        "crank train: {n} unknowns, {nnz} nonzeros ({:.1} %), worst relative difference {worst:.2e}",
+        100.0 * nnz as f64 / (n * n) as f64
+    );
+    assert_eq!(missing, 0);
+    assert!(worst < 1e-5, "{worst}");
+}
