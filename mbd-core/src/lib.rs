@@ -23,6 +23,7 @@ pub mod math;
 pub mod model;
 pub mod results;
 pub mod simulation;
+pub mod sparse_lu;
 
 pub use body::{Body, BodyId, BodyRef, Marker, MarkerId};
 pub use model::{Model, ModelBuilder, ModelError};
