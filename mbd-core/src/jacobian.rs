@@ -376,13 +376,10 @@ impl Dae<'_> {
                         l.u(b_in).start + col - 6
                     };
                     for (slot, &b_out) in unique.iter().enumerate() {
+                        let (df, dqe) = (dq[2 * slot], dq[2 * slot + 1]);
                         for i in 0..3 {
-                            sink.add(l.u(b_out).start + i, ycol, -dq[2 * slot][i] / (2.0 * h));
-                            sink.add(
-                                l.gamma(b_out).start + i,
-                                ycol,
-                                -dq[2 * slot + 1][i] / (2.0 * h),
-                            );
+                            sink.add(l.u(b_out).start + i, ycol, -df[i] / (2.0 * h));
+                            sink.add(l.gamma(b_out).start + i, ycol, -dqe[i] / (2.0 * h));
                         }
                     }
                 }

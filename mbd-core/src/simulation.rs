@@ -42,25 +42,36 @@ pub struct Tolerances {
 const MULTIPLIER_FRACTION: f64 = 1e-4;
 
 impl Tolerances {
-    /// Tolerances scaled to a model at its consistent initial state `y` (see
-    /// [`crate::layout`]): length `L` from [`Model::length_scale`]; speed `V` the largest of
-    /// the initial `|v|`, `|ω| L`, `sqrt(g L)` and 1e-3 m/s; force the largest of the
-    /// initial `|λ|` and `M (g + V²/L)` with `M` the total mass; momenta from the largest
-    /// inertia; each absolute tolerance is `rtol` times its scale.
+    /// Tolerances scaled to a model at its consistent initial state `y`, `yp` (see
+    /// [`crate::layout`]): length `L` from [`Model::length_scale`]; acceleration `a` the
+    /// largest initial `|v'|` or `|ë| L`; speed `V` the largest of the initial `|v|`,
+    /// `|ω| L`, `sqrt((g + a) L)` (the speed gained over a distance `L`) and 1e-3 m/s; force
+    /// the largest of the initial `|λ|` and `M (g + a + V²/L)` with `M` the total mass;
+    /// momenta from the largest inertia; each absolute tolerance is `rtol` times its scale.
+    /// (Scaling by the accelerations too matters for a model started at rest without gravity
+    /// and driven by a torque: measured, a disc on an oblique revolute joint then cannot take
+    /// its first step at rtol 1e-8 with velocity-only scales.)
     ///
     /// The multipliers `λ`, `μ` get `max(rtol, 1e-4)` of their scale, not `rtol`: they are
     /// outside the error test, and in the index-2 iteration matrix their Newton corrections
     /// carry round-off amplified by `1/h`, so a tighter test cannot be met at small steps
     /// (measured: the slider-crank at rtol 1e-9 cannot take its first step with `rtol` on
     /// `λ` and `μ`, and runs to 1e-4 rad crank-angle accuracy with this choice).
-    pub fn for_state(model: &Model, y: &[f64], rtol: f64) -> Self {
+    pub fn for_state(model: &Model, y: &[f64], yp: &[f64], rtol: f64) -> Self {
         let layout = crate::layout::Layout {
             n_bodies: model.bodies().len(),
             n_rows: model.n_constraint_rows(),
         };
         let l = model.length_scale();
         let g = model.gravity().norm();
-        let mut speed: f64 = (g * l).sqrt().max(1e-3);
+        let mut accel: f64 = 0.0;
+        for b in 0..layout.n_bodies {
+            let a = &yp[layout.u(b)];
+            accel = accel
+                .max(Vec3::new(a[0], a[1], a[2]).norm())
+                .max(Vec3::new(a[3], a[4], a[5]).norm() * l);
+        }
+        let mut speed: f64 = ((g + accel) * l).sqrt().max(1e-3);
         let mut mass = 0.0;
         let mut inertia: f64 = 0.0;
         for (b, body) in model.bodies().iter().enumerate() {
@@ -76,7 +87,7 @@ impl Tolerances {
         let lambda_max = y[layout.lambda()]
             .iter()
             .fold(0.0f64, |a, v| a.max(v.abs()));
-        let force = (mass * (g + speed * speed / l)).max(lambda_max);
+        let force = (mass * (g + accel + speed * speed / l)).max(lambda_max);
         let rate = speed / l;
         let loose = rtol.max(MULTIPLIER_FRACTION);
         Tolerances {
@@ -239,7 +250,7 @@ impl<'m> Simulation<'m> {
             .map_err(|source| SimulationError::Assembly { t: t0, source })?;
         let tol = options
             .tolerances
-            .unwrap_or_else(|| Tolerances::for_state(model, &y, options.rtol));
+            .unwrap_or_else(|| Tolerances::for_state(model, &y, &yp, options.rtol));
         let ida_options = IdaOptions {
             rtol: tol.rtol,
             atol: tol.vector(&dae),
@@ -306,6 +317,8 @@ impl<'m> Simulation<'m> {
             newton_iterations: s.newton_iterations + p.newton_iterations,
             newton_failures: s.newton_failures + p.newton_failures,
             error_test_failures: s.error_test_failures + p.error_test_failures,
+            linear_setups: s.linear_setups + p.linear_setups,
+            linear_solves: s.linear_solves + p.linear_solves,
             ..s
         }
     }

@@ -226,3 +226,51 @@ fn reaction_in_the_frame_of_marker_i() {
         row[fy]
     );
 }
+
+/// A disc on a revolute joint about an oblique axis, started at rest without gravity and spun
+/// up by an axial torque: `ω = T t / I_zz` at every tolerance. (Found by a failing start at
+/// rtol ≥ 1e-8 when the tolerances were scaled by initial velocities alone.)
+#[test]
+fn oblique_revolute_spins_up_from_rest_at_tight_tolerances() {
+    let (torque, i_zz) = (0.5, 0.02);
+    for rtol in [1e-6, 1e-8, 1e-10] {
+        let mut mb = ModelBuilder::new();
+        let axis = Frame::with_z_axis(Vec3::new(0.2, 0.1, 0.0), Vec3::new(1.0, -1.0, 2.0)).unwrap();
+        let orientation = axis.rotation * Rot3::from_axis_angle(&Vec3::z_axis(), 0.5);
+        let disc = mb.add_body(
+            Body::new(
+                "disc",
+                3.0,
+                Mat3::from_diagonal(&Vec3::new(0.01, 0.01, i_zz)),
+            )
+            .at(axis.origin)
+            .oriented(orientation),
+        );
+        let g = mb.add_marker("ground.axis", BodyRef::Ground, axis);
+        let d = mb.add_marker_global("disc.axis", BodyRef::Body(disc), axis);
+        mb.add_constraint(Joint::revolute("bearing", g, d));
+        let z = axis.rotation * Vec3::z();
+        mb.add_force(Applied::torque(
+            "drive",
+            d,
+            Direction::Global,
+            move |_, _| z * torque,
+        ));
+        let model = mb.build().unwrap();
+        let mut sim = Simulation::new(
+            &model,
+            &SimulationOptions {
+                rtol,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        sim.advance_to(0.3).unwrap();
+        let w = sim.body(disc).angular_velocity;
+        let expected = z * (torque * 0.3 / i_zz);
+        assert!(
+            (w - expected).norm() < 1e-6 * expected.norm().max(1.0) + 10.0 * rtol * expected.norm(),
+            "rtol {rtol}: {w:?} vs {expected:?}"
+        );
+    }
+}

@@ -69,6 +69,21 @@ pub enum IdaError {
         /// The callback's message.
         message: String,
     },
+    /// The problem's own linear solver reported an unrecoverable error, a
+    /// [`CallbackError::Fatal`](super::CallbackError::Fatal)
+    /// from [`DaeProblem::setup_linear`](super::DaeProblem::setup_linear) or
+    /// [`DaeProblem::solve_linear`](super::DaeProblem::solve_linear) (IDA then
+    /// returns `IDA_LSOLVE_FAIL`; a panic there is
+    /// [`CallbackPanicked`](Self::CallbackPanicked)).
+    #[error("linear solver ({operation}) failed at t = {t} s: {message}")]
+    LinearSolverFailed {
+        /// Simulated time of the Newton iteration that failed, s.
+        t: f64,
+        /// The failing callback: `"setup_linear"` or `"solve_linear"`.
+        operation: &'static str,
+        /// The callback's message.
+        message: String,
+    },
     /// The residual reported an unrecoverable error (`IDA_RES_FAIL`, or a
     /// [`CallbackError::Fatal`](super::CallbackError::Fatal) from the residual).
     #[error("residual failed at t = {t} s: {message}")]

@@ -2,8 +2,10 @@
 //!
 //! Each type owns exactly one SUNDIALS object and frees it in `Drop`. Objects
 //! created from a [`Context`] must be dropped before it, and the linear solver,
-//! matrix and user data must outlive the [`IdaMem`] they are attached to; the
-//! single owner (`Ida` in `mod.rs`) guarantees this by its field order.
+//! matrix and user data must outlive the [`IdaMem`] they are attached to, and
+//! the matrix-embedded linear solver (whose content is the user data) must be
+//! dropped before the user data; the single owner (`Ida` in `mod.rs`)
+//! guarantees this by its field order.
 #![allow(unsafe_code)]
 
 use std::ffi::{CStr, c_int, c_long, c_void};
@@ -225,6 +227,49 @@ impl LinearSolver {
             .map(Self)
             .ok_or_else(|| setup_error("SUNLinSol_Dense", -1))
     }
+
+    /// A matrix-embedded solver (no SUNMatrix) whose setup and solve call the
+    /// problem's `setup_linear` / `solve_linear` (see
+    /// `callbacks::linear_solve`). Its content is `user`, which must outlive
+    /// it (owner field order); its `free` op detaches the content before
+    /// freeing the two allocations of SUNLinSolNewEmpty (ops table, solver),
+    /// so SUNLinSolFree never frees the user data.
+    pub(super) fn embedded<P: DaeProblem>(
+        user: &mut OwnedBox<UserData<P>>,
+        ctx: &Context,
+    ) -> Result<Self, IdaError> {
+        // SAFETY: `ctx` is a live context.
+        let raw = unsafe { sys::SUNLinSolNewEmpty(ctx.as_raw()) };
+        let raw = NonNull::new(raw).ok_or_else(|| setup_error("SUNLinSolNewEmpty", -1))?;
+        // From here on Drop (SUNLinSolFree) frees it correctly: with a NULL
+        // `free` op and content it frees the ops table and the solver.
+        let solver = Self(raw);
+        // SAFETY: SUNLinSolNewEmpty returned a solver with an allocated,
+        // all-NULL ops table and NULL content, which we now fill in. The
+        // callbacks for `P` match the `UserData<P>` stored as content.
+        unsafe {
+            let s = raw.as_ptr();
+            let ops = &mut *(*s).ops;
+            ops.gettype = Some(callbacks::linear_solver_type);
+            ops.getid = Some(callbacks::linear_solver_id);
+            ops.initialize = Some(callbacks::linear_initialize::<P>);
+            ops.setup = Some(callbacks::linear_setup::<P>);
+            ops.solve = Some(callbacks::linear_solve::<P>);
+            ops.free = Some(callbacks::linear_free);
+            (*s).content = user.as_ptr().cast();
+        }
+        Ok(solver)
+    }
+
+    /// SUNLinSolSetup(S, NULL), as an integrator would call it, for tests.
+    /// Taking the user data by `&mut` (as `IdaMem::solve` does) guarantees
+    /// that no Rust reference into it is live during the call.
+    #[cfg(test)]
+    pub(super) fn sundials_setup<P>(&self, _user: &mut OwnedBox<UserData<P>>) -> c_int {
+        // SAFETY: the solver is live; its setup op (if any) only touches the
+        // exclusively borrowed user data.
+        unsafe { sys::SUNLinSolSetup(self.0.as_ptr(), ptr::null_mut()) }
+    }
 }
 
 impl Drop for LinearSolver {
@@ -241,6 +286,7 @@ pub(super) struct RawStats {
     pub(super) residual_evals: c_long,
     pub(super) jacobian_evals: c_long,
     pub(super) linear_residual_evals: c_long,
+    pub(super) linear_setups: c_long,
     pub(super) newton_iterations: c_long,
     pub(super) newton_failures: c_long,
     pub(super) error_test_failures: c_long,
@@ -293,6 +339,9 @@ impl IdaMem {
         if flag != sys::IDA_SUCCESS {
             return Err(("IDASetUserData", flag));
         }
+        // The problem's linear solver queries IDA through this pointer; it is
+        // only used inside `solve`, while `self` is live.
+        user.get_mut().linear.ida_mem = self.raw();
         Ok(())
     }
 
@@ -340,15 +389,17 @@ impl IdaMem {
         unsafe { sys::IDASetId(self.raw(), id.as_raw()) }
     }
 
-    /// Attaches `solver` and `matrix`; both must outlive `self`.
+    /// Attaches `solver` and `matrix` (`None` for the matrix-embedded
+    /// solver); both must outlive `self`.
     pub(super) fn set_linear_solver(
         &mut self,
         solver: &LinearSolver,
-        matrix: &DenseMatrix,
+        matrix: Option<&DenseMatrix>,
     ) -> c_int {
-        // SAFETY: all live; IDA keeps both pointers, which the owner keeps
-        // alive until after IDAFree.
-        unsafe { sys::IDASetLinearSolver(self.raw(), solver.0.as_ptr(), matrix.0.as_ptr()) }
+        let matrix = matrix.map_or(ptr::null_mut(), |m| m.0.as_ptr());
+        // SAFETY: all live (or NULL); IDA keeps both pointers, which the
+        // owner keeps alive until after IDAFree.
+        unsafe { sys::IDASetLinearSolver(self.raw(), solver.0.as_ptr(), matrix) }
     }
 
     pub(super) fn set_suppress_alg(&mut self, on: bool) -> c_int {
@@ -420,6 +471,7 @@ impl IdaMem {
             sys::IDAGetNumResEvals(m, &mut s.residual_evals);
             sys::IDAGetNumJacEvals(m, &mut s.jacobian_evals);
             sys::IDAGetNumLinResEvals(m, &mut s.linear_residual_evals);
+            sys::IDAGetNumLinSolvSetups(m, &mut s.linear_setups);
             sys::IDAGetNumNonlinSolvIters(m, &mut s.newton_iterations);
             sys::IDAGetNumNonlinSolvConvFails(m, &mut s.newton_failures);
             sys::IDAGetNumErrTestFails(m, &mut s.error_test_failures);

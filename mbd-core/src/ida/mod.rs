@@ -4,7 +4,9 @@
 //! initial state and call [`Ida::solve`] for each output time. IDA uses a dense
 //! matrix and a dense LU solver, with the problem's analytic Jacobian if it
 //! provides one ([`DaeProblem::has_jacobian`]) and its internal
-//! difference-quotient Jacobian otherwise.
+//! difference-quotient Jacobian otherwise; or, if the problem has its own
+//! linear solver ([`DaeProblem::has_linear_solver`], e.g. a sparse LU), that
+//! solver as a matrix-embedded SUNDIALS linear solver.
 //! SUNDIALS' own printing is disabled; its messages end up in [`IdaError`].
 //!
 //! ```no_run
@@ -38,7 +40,7 @@ use sundials_sys as sys;
 
 pub use error::IdaError;
 
-use callbacks::{Failure, Origin, UserData};
+use callbacks::{Failure, LinearState, Origin, UserData};
 
 /// Error a user callback reports to IDA.
 #[derive(Debug, Clone, PartialEq)]
@@ -115,6 +117,65 @@ pub trait DaeProblem {
         _jac: &mut DenseJacobian<'_>,
     ) -> Result<(), CallbackError> {
         Err(CallbackError::Fatal("no Jacobian".into()))
+    }
+
+    /// Whether the problem solves IDA's linear systems itself (a
+    /// "matrix-embedded" SUNDIALS linear solver: no SUNMatrix), through
+    /// [`setup_linear`](Self::setup_linear) and
+    /// [`solve_linear`](Self::solve_linear). Read once, by [`Ida::new`]; when
+    /// true, [`jacobian`](Self::jacobian) is never called (whatever
+    /// [`has_jacobian`](Self::has_jacobian) says) and there are no
+    /// difference-quotient residual evaluations.
+    ///
+    /// IDA 7.1 drives such a solver a little differently from its dense one:
+    /// it never asks for a setup (the wrapper decides when to call
+    /// [`setup_linear`](Self::setup_linear), by IDA's own rule), and it never
+    /// resets its Newton convergence-rate estimate for it, so expect somewhat
+    /// more steps and error-test failures than with the dense solver (10 to
+    /// 20 % more steps on the Robertson problem) for the same accuracy.
+    fn has_linear_solver(&self) -> bool {
+        false
+    }
+
+    /// Form and factor the iteration matrix `J = ∂F/∂y + c_j ∂F/∂y'` at
+    /// `(t, y, y')`; `r` is `F(t, y, y')` there. `t` is the time of the step
+    /// IDA is attempting (s), `(y, y')` its current Newton iterate (the
+    /// predictor on a step's first iteration).
+    ///
+    /// Called right before a [`solve_linear`](Self::solve_linear) whenever
+    /// IDA's rule for its own matrix-based solvers asks for a new matrix: on
+    /// the first Newton iteration of the first step (also after
+    /// [`Ida::reinit`]), when `c_j` has moved outside `[0.6, 1/0.6]` times the
+    /// `c_j` of the last factorization, after a Newton convergence failure,
+    /// and after any failed setup or recoverable solve failure. Between calls
+    /// the factorization is reused (modified Newton); for a `c_j` different
+    /// from the factored one the wrapper scales the solution by
+    /// `2 / (1 + c_j / c_j,factored)`, as IDA does for its own solvers.
+    ///
+    /// [`CallbackError::Recoverable`] makes IDA retry the step with a smaller
+    /// step size (and this method is called again); [`CallbackError::Fatal`]
+    /// stops with [`IdaError::LinearSolverFailed`].
+    fn setup_linear(
+        &mut self,
+        _t: f64,
+        _c_j: f64,
+        _y: &[f64],
+        _yp: &[f64],
+        _r: &[f64],
+    ) -> Result<(), CallbackError> {
+        Err(CallbackError::Fatal("no linear solver".into()))
+    }
+
+    /// Solve `J x = b` in place with the last factorization made by
+    /// [`setup_linear`](Self::setup_linear) (`b` has length
+    /// [`len`](Self::len); on entry the right-hand side, on return `x`).
+    /// Called once per Newton iteration, always after a successful setup.
+    ///
+    /// [`CallbackError::Recoverable`] makes IDA retry the step with a smaller
+    /// step size after a new [`setup_linear`](Self::setup_linear);
+    /// [`CallbackError::Fatal`] stops with [`IdaError::LinearSolverFailed`].
+    fn solve_linear(&mut self, _b: &mut [f64]) -> Result<(), CallbackError> {
+        Err(CallbackError::Fatal("no linear solver".into()))
     }
 }
 
@@ -266,6 +327,14 @@ pub struct Statistics {
     pub jacobian_evals: u64,
     /// Residual evaluations for the difference-quotient Jacobian.
     pub linear_residual_evals: u64,
+    /// Linear-solver setups: with the problem's own linear solver, calls of
+    /// [`DaeProblem::setup_linear`] (including failed ones); otherwise IDA's
+    /// count of setups (IDAGetNumLinSolvSetups, one Jacobian each).
+    pub linear_setups: u64,
+    /// Linear solves: with the problem's own linear solver, calls of
+    /// [`DaeProblem::solve_linear`] (including failed ones); otherwise the
+    /// Newton iterations (IDA solves once per iteration).
+    pub linear_solves: u64,
     /// Newton iterations.
     pub newton_iterations: u64,
     /// Newton convergence failures.
@@ -287,8 +356,10 @@ pub struct Ida<P: DaeProblem> {
     // is freed first; every SUNDIALS object was created from the context, so
     // the context goes last.
     mem: ffi::IdaMem,
+    // The matrix-embedded solver's content is the user data: freed before it.
     _linear_solver: ffi::LinearSolver,
-    _matrix: ffi::DenseMatrix,
+    /// `None` with the problem's own (matrix-embedded) linear solver.
+    matrix: Option<ffi::DenseMatrix>,
     y: ffi::NVector,
     yp: ffi::NVector,
     user: ffi::OwnedBox<UserData<P>>,
@@ -347,7 +418,8 @@ impl<P: DaeProblem> Ida<P> {
             options.atol.clone()
         };
         let n_roots = problem.n_roots();
-        let has_jacobian = problem.has_jacobian();
+        let has_linear_solver = problem.has_linear_solver();
+        let has_jacobian = problem.has_jacobian() && !has_linear_solver;
         let mut directions = problem.root_directions();
         check_len(n_roots, directions.len())?;
         let max_order = match options.max_order {
@@ -369,9 +441,15 @@ impl<P: DaeProblem> Ida<P> {
             len: n,
             n_roots,
             failure: None,
+            linear: LinearState::new(),
         });
-        let matrix = ffi::DenseMatrix::new(n, &ctx)?;
-        let linear_solver = ffi::LinearSolver::dense(&y, &matrix, &ctx)?;
+        let (matrix, linear_solver) = if has_linear_solver {
+            (None, ffi::LinearSolver::embedded(&mut user, &ctx)?)
+        } else {
+            let matrix = ffi::DenseMatrix::new(n, &ctx)?;
+            let solver = ffi::LinearSolver::dense(&y, &matrix, &ctx)?;
+            (Some(matrix), solver)
+        };
         let mut mem = ffi::IdaMem::new(&ctx)?;
 
         mem.init(&mut user, t0, &y, &yp)
@@ -387,7 +465,7 @@ impl<P: DaeProblem> Ida<P> {
         setup(
             &ctx,
             "IDASetLinearSolver",
-            mem.set_linear_solver(&linear_solver, &matrix),
+            mem.set_linear_solver(&linear_solver, matrix.as_ref()),
         )?;
         if has_jacobian {
             // After IDASetLinearSolver (which resets the Jacobian to the
@@ -438,7 +516,7 @@ impl<P: DaeProblem> Ida<P> {
         Ok(Self {
             mem,
             _linear_solver: linear_solver,
-            _matrix: matrix,
+            matrix,
             y,
             yp,
             user,
@@ -497,6 +575,24 @@ impl<P: DaeProblem> Ida<P> {
                 t,
                 message,
             }) => IdaError::JacobianFailed { t, message },
+            Some(Failure::Fatal {
+                origin: Origin::LinearSetup,
+                t,
+                message,
+            }) => IdaError::LinearSolverFailed {
+                t,
+                operation: "setup_linear",
+                message,
+            },
+            Some(Failure::Fatal {
+                origin: Origin::LinearSolve,
+                t,
+                message,
+            }) => IdaError::LinearSolverFailed {
+                t,
+                operation: "solve_linear",
+                message,
+            },
             None => IdaError::from_solve_flag(flag, t, message),
         }
     }
@@ -522,6 +618,9 @@ impl<P: DaeProblem> Ida<P> {
             "IDAReInit",
             self.mem.reinit(t0, &self.y, &self.yp),
         )?;
+        let linear = &mut self.user.get_mut().linear;
+        linear.invalidate();
+        (linear.setups, linear.solves) = (0, 0);
         self.t = t0;
         self.root_info.fill(0);
         Ok(())
@@ -557,11 +656,19 @@ impl<P: DaeProblem> Ida<P> {
     pub fn statistics(&self) -> Statistics {
         let s = self.mem.stats();
         let count = |c: c_long| u64::try_from(c).unwrap_or(0);
+        let (linear_setups, linear_solves) = if self.matrix.is_none() {
+            let linear = &self.user.get().linear;
+            (linear.setups, linear.solves)
+        } else {
+            (count(s.linear_setups), count(s.newton_iterations))
+        };
         Statistics {
             steps: count(s.steps),
             residual_evals: count(s.residual_evals),
             jacobian_evals: count(s.jacobian_evals),
             linear_residual_evals: count(s.linear_residual_evals),
+            linear_setups,
+            linear_solves,
             newton_iterations: count(s.newton_iterations),
             newton_failures: count(s.newton_failures),
             error_test_failures: count(s.error_test_failures),

@@ -858,3 +858,460 @@ fn recoverable_jacobian_errors_are_retried() {
     assert!((ida.y()[0] - 2f64.cos()).abs() < 1e-7);
     assert!(ida.statistics().newton_failures >= 3);
 }
+
+/// How [`WithLinearSolver`] behaves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum LinearMode {
+    /// Factors the exact iteration matrix.
+    Exact,
+    /// Factors `factor * J` instead of `J`.
+    Scaled(f64),
+    /// Panics in the given (1-based) call of `solve_linear`.
+    PanicInSolveAt(u64),
+    /// Returns a fatal error from the given (1-based) call of `setup_linear`.
+    FatalInSetupAt(u64),
+    /// Returns a fatal error from the given (1-based) call of `solve_linear`.
+    FatalInSolveAt(u64),
+    /// Returns `Recoverable` from the first `n` setups with `t > 0.5`.
+    RecoverableSetupTimes(usize),
+    /// Returns `Recoverable` from the first `n` solves with `t > 0.5`.
+    RecoverableSolveTimes(usize),
+}
+
+/// `P` solving its own linear systems: the analytic iteration matrix
+/// factored by nalgebra's dense LU, with counters and consistency checks.
+struct WithLinearSolver<P> {
+    inner: P,
+    mode: LinearMode,
+    lu: Option<nalgebra::linalg::LU<f64, nalgebra::Dyn, nalgebra::Dyn>>,
+    setups: u64,
+    solves: u64,
+    /// Setups where `r` differed from the residual at (t, y, y').
+    stale_residual: u64,
+    /// Solves without a successful setup before them.
+    unprepared_solves: u64,
+    /// `(t, c_j)` of every successful setup.
+    setup_points: Vec<(f64, f64)>,
+    /// Time of the last setup, s.
+    last_t: f64,
+}
+
+impl<P> WithLinearSolver<P> {
+    fn new(inner: P, mode: LinearMode) -> Self {
+        Self {
+            inner,
+            mode,
+            lu: None,
+            setups: 0,
+            solves: 0,
+            stale_residual: 0,
+            unprepared_solves: 0,
+            setup_points: Vec::new(),
+            last_t: f64::NAN,
+        }
+    }
+}
+
+impl<P: AnalyticJacobian> DaeProblem for WithLinearSolver<P> {
+    fn len(&self) -> usize {
+        self.inner.len()
+    }
+
+    fn residual(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), CallbackError> {
+        self.inner.residual(t, y, yp, r)
+    }
+
+    fn n_roots(&self) -> usize {
+        self.inner.n_roots()
+    }
+
+    fn roots(&mut self, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]) -> Result<(), CallbackError> {
+        self.inner.roots(t, y, yp, g)
+    }
+
+    fn root_directions(&self) -> Vec<i32> {
+        self.inner.root_directions()
+    }
+
+    // Claims a Jacobian too: the linear solver must take precedence.
+    fn has_jacobian(&self) -> bool {
+        true
+    }
+
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        _c_j: f64,
+        _y: &[f64],
+        _yp: &[f64],
+        _r: &[f64],
+        _jac: &mut DenseJacobian<'_>,
+    ) -> Result<(), CallbackError> {
+        panic!("the dense Jacobian must not be used with the problem's own linear solver")
+    }
+
+    fn has_linear_solver(&self) -> bool {
+        true
+    }
+
+    fn setup_linear(
+        &mut self,
+        t: f64,
+        c_j: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &[f64],
+    ) -> Result<(), CallbackError> {
+        self.setups += 1;
+        self.last_t = t;
+        self.lu = None;
+        let n = self.len();
+        assert_eq!((y.len(), yp.len(), r.len()), (n, n, n));
+        let mut expected = vec![0.0; n];
+        self.inner.residual(t, y, yp, &mut expected)?;
+        if expected != r {
+            self.stale_residual += 1;
+        }
+        match self.mode {
+            LinearMode::FatalInSetupAt(k) if self.setups == k => {
+                return Err(CallbackError::Fatal(
+                    "sparse LU: structurally singular".into(),
+                ));
+            }
+            LinearMode::RecoverableSetupTimes(k) if t > 0.5 && k > 0 => {
+                self.mode = LinearMode::RecoverableSetupTimes(k - 1);
+                return Err(CallbackError::Recoverable);
+            }
+            _ => {}
+        }
+        let mut data = vec![0.0; n * n];
+        self.inner
+            .fill(c_j, y, &mut DenseJacobian::new(n, &mut data));
+        if let LinearMode::Scaled(factor) = self.mode {
+            data.iter_mut().for_each(|v| *v *= factor);
+        }
+        let lu = nalgebra::DMatrix::from_column_slice(n, n, &data).lu();
+        if !lu.is_invertible() {
+            return Err(CallbackError::Recoverable);
+        }
+        self.lu = Some(lu);
+        self.setup_points.push((t, c_j));
+        Ok(())
+    }
+
+    fn solve_linear(&mut self, b: &mut [f64]) -> Result<(), CallbackError> {
+        self.solves += 1;
+        match self.mode {
+            LinearMode::PanicInSolveAt(k) if self.solves == k => {
+                panic!("triangular solve exploded at solve {k}")
+            }
+            LinearMode::FatalInSolveAt(k) if self.solves == k => {
+                return Err(CallbackError::Fatal("factor lost".into()));
+            }
+            LinearMode::RecoverableSolveTimes(k) if self.last_t > 0.5 && k > 0 => {
+                self.mode = LinearMode::RecoverableSolveTimes(k - 1);
+                return Err(CallbackError::Recoverable);
+            }
+            _ => {}
+        }
+        let Some(lu) = &self.lu else {
+            self.unprepared_solves += 1;
+            return Err(CallbackError::Fatal("solve before setup".into()));
+        };
+        let n = b.len();
+        let mut rhs = nalgebra::DVectorViewMut::from_slice(b, n);
+        if lu.solve_mut(&mut rhs) {
+            Ok(())
+        } else {
+            Err(CallbackError::Recoverable)
+        }
+    }
+}
+
+/// The statistics of a run with the problem's own linear solver agree with
+/// its counters, and no dense Jacobian machinery ran.
+fn assert_own_solver_statistics<P: AnalyticJacobian>(ida: &Ida<WithLinearSolver<P>>) {
+    let s = ida.statistics();
+    let p = ida.problem();
+    assert!(s.linear_setups > 0 && s.linear_solves > 0, "{s:?}");
+    assert_eq!((s.linear_setups, s.linear_solves), (p.setups, p.solves));
+    assert_eq!(
+        (s.jacobian_evals, s.linear_residual_evals),
+        (0, 0),
+        "dense Jacobian or difference quotients used: {s:?}"
+    );
+    // IDA solves once per Newton iteration, and reuses factorizations.
+    assert_eq!(s.linear_solves, s.newton_iterations, "{s:?}");
+    assert!(s.linear_setups < s.linear_solves, "{s:?}");
+    assert_eq!(p.stale_residual, 0, "r is not the residual at (t, y, y')");
+    assert_eq!(p.unprepared_solves, 0, "solve_linear before setup_linear");
+}
+
+#[test]
+fn own_linear_solver_matches_the_dense_path() {
+    // Robertson: stiff and nonlinear.
+    let mut dense = robertson(Robertson);
+    let mut own = robertson(WithLinearSolver::new(Robertson, LinearMode::Exact));
+    for tout in [0.4, 4.0, 40.0, 4e3, 4e5] {
+        dense.solve(tout).unwrap();
+        own.solve(tout).unwrap();
+        for (a, b) in own.y().iter().zip(dense.y()) {
+            assert!(
+                ((a - b) / b).abs() < 1e-3,
+                "t = {tout}: own solver {:?} vs dense {:?}",
+                own.y(),
+                dense.y()
+            );
+        }
+        if tout == 40.0 {
+            let reference = [0.7158270687, 9.185534764e-6, 0.2841637457];
+            for (y, r) in own.y().iter().zip(reference) {
+                assert!(((y - r) / r).abs() < 1e-4, "y = {:?}", own.y());
+            }
+        }
+    }
+    let (s_dense, s) = (dense.statistics(), own.statistics());
+    eprintln!("DENSE {s_dense:?}\nOWN {s:?}");
+    assert_own_solver_statistics(&own);
+    assert!(
+        s_dense.linear_setups > 0
+            && s_dense.linear_setups == s_dense.jacobian_evals
+            && s_dense.linear_solves == s_dense.newton_iterations,
+        "{s_dense:?}"
+    );
+    // Same algorithm, so similar effort (not identical: IDA's Newton solver
+    // retries a step with a fresh matrix, the embedded one cannot).
+    assert!(
+        s.steps < 2 * s_dense.steps && s.newton_iterations < 2 * s_dense.newton_iterations,
+        "own {s:?} vs dense {s_dense:?}"
+    );
+    // Every refactorization was at a point IDA was actually at.
+    let p = own.problem();
+    assert!(p.setup_points.iter().all(|&(t, c_j)| t > 0.0 && c_j > 0.0));
+    assert_eq!(p.setup_points.len() as u64, p.setups);
+
+    // Index-1 spring-mass: linear, algebraic component.
+    let mut dense = spring_mass(SpringMass);
+    let mut own = spring_mass(WithLinearSolver::new(SpringMass, LinearMode::Exact));
+    dense.solve(10.0).unwrap();
+    own.solve(10.0).unwrap();
+    let err = (own.y()[0] - 10f64.cos()).abs();
+    assert!(err < 1e-7, "x(10) error {err:e}");
+    assert!(
+        (own.y()[2] + own.y()[0]).abs() < 1e-12,
+        "algebraic equation violated"
+    );
+    for (a, b) in own.y().iter().zip(dense.y()) {
+        assert!((a - b).abs() < 1e-7, "{:?} vs {:?}", own.y(), dense.y());
+    }
+    assert_own_solver_statistics(&own);
+}
+
+#[test]
+fn own_linear_solver_works_with_roots_and_reinit() {
+    let mut ida = oscillator_with(WithLinearSolver::new(Oscillator::new(), LinearMode::Exact));
+    let t = root_time(ida.solve(10.0).unwrap());
+    assert!((t - PI / 2.0).abs() < 1e-8, "root at {t}");
+    assert_own_solver_statistics(&ida);
+
+    // New state x = 2 cos(t - 1): counters restart, and the first Newton
+    // iteration refactors at the new initial point.
+    ida.reinit(1.0, &[2.0, 0.0], &[0.0, -2.0]).unwrap();
+    let s = ida.statistics();
+    assert_eq!((s.linear_setups, s.linear_solves), (0, 0), "{s:?}");
+    let setups_before = ida.problem().setup_points.len();
+    // The root x = 2 cos(t - 1) = 0 at 1 + π/2, then the end.
+    let t = root_time(ida.solve(1.0 + PI).unwrap());
+    assert!((t - 1.0 - PI / 2.0).abs() < 1e-8, "root at {t}");
+    assert_eq!(
+        ida.solve(1.0 + PI).unwrap(),
+        StepOutcome::Reached { t: 1.0 + PI }
+    );
+    assert!((ida.y()[0] + 2.0).abs() < 1e-7, "x = {}", ida.y()[0]);
+    let (t_first, _) = ida.problem().setup_points[setups_before];
+    assert!(
+        t_first > 1.0 && t_first < 1.1,
+        "first setup after reinit at {t_first}"
+    );
+    let s = ida.statistics();
+    assert!(
+        s.linear_setups > 0 && s.linear_solves == s.newton_iterations,
+        "{s:?}"
+    );
+}
+
+#[test]
+fn own_linear_solver_refactors_only_when_needed() {
+    let mut ida = robertson(WithLinearSolver::new(Robertson, LinearMode::Exact));
+    ida.solve(40.0).unwrap();
+    let setups = ida.problem().setups;
+    // Consecutive factorizations differ in c_j by more than IDA's 0.6..1/0.6
+    // window, or follow a Newton failure; in between, c_j drifts inside it.
+    let s = ida.statistics();
+    let points = &ida.problem().setup_points;
+    let big_jumps = points
+        .windows(2)
+        .filter(|w| !(0.6..=1.0 / 0.6).contains(&(w[1].1 / w[0].1)))
+        .count() as u64;
+    assert!(
+        big_jumps + s.newton_failures + 1 >= setups,
+        "{setups} setups, {big_jumps} c_j jumps, {s:?}"
+    );
+
+    // SUNLinSolSetup on the solver (which IDA itself never calls for a
+    // matrix-embedded solver) forgets the factorization.
+    assert!(ida.user.get().linear.factored_cj.is_some());
+    let flag = ida._linear_solver.sundials_setup(&mut ida.user);
+    assert_eq!(flag, 0);
+    assert!(ida.user.get().linear.factored_cj.is_none());
+    ida.solve(41.0).unwrap();
+    assert_eq!(ida.problem().setups, setups + 1, "no refactorization");
+    assert!(ida.problem().last_t > 40.0);
+    assert!(ida.user.get().linear.factored_cj.is_some());
+}
+
+#[test]
+fn wrong_factorization_breaks_newton_convergence() {
+    let mut right = robertson(WithLinearSolver::new(Robertson, LinearMode::Exact));
+    right.solve(40.0).unwrap();
+    let s_right = right.statistics();
+
+    let mut wrong = robertson(WithLinearSolver::new(Robertson, LinearMode::Scaled(10.0)));
+    let outcome = wrong.solve(40.0);
+    let s = wrong.statistics();
+    assert!(wrong.problem().setups > 0, "the wrong matrix was not used");
+    // 10 J makes every Newton correction 10 times too small: the iteration
+    // contracts by 0.9 at best, at IDA's rate limit, so it fails or crawls.
+    let failed = matches!(outcome, Err(IdaError::ConvergenceFailures { .. }));
+    assert!(
+        failed || s.newton_failures > 10 * (s_right.newton_failures + 1),
+        "wrong {s:?} vs right {s_right:?} ({outcome:?})"
+    );
+    assert!(
+        s.newton_failures > s_right.newton_failures + 5,
+        "Newton failures: wrong {} vs right {} ({outcome:?})",
+        s.newton_failures,
+        s_right.newton_failures
+    );
+}
+
+#[test]
+fn panicking_linear_solve_becomes_an_error() {
+    let mut ida = robertson(WithLinearSolver::new(
+        Robertson,
+        LinearMode::PanicInSolveAt(20),
+    ));
+    match ida.solve(40.0) {
+        Err(IdaError::CallbackPanicked { t, message }) => {
+            assert_eq!(ida.problem().solves, 20, "called again after the panic");
+            assert!(t > 0.0 && t >= ida.problem().last_t, "t = {t}");
+            assert!(
+                message.contains("triangular solve exploded at solve 20"),
+                "message: {message}"
+            );
+        }
+        other => panic!("expected CallbackPanicked, got {other:?}"),
+    }
+    // Still usable afterwards.
+    ida.problem_mut().mode = LinearMode::Exact;
+    ida.reinit(0.0, &[1.0, 0.0, 0.0], &[-0.04, 0.04, 0.0])
+        .unwrap();
+    ida.solve(40.0).unwrap();
+    assert!(
+        (ida.y()[0] - 0.7158270687).abs() < 1e-4,
+        "y = {:?}",
+        ida.y()
+    );
+    drop(ida);
+}
+
+#[test]
+fn fatal_linear_solver_errors_carry_their_message() {
+    let mut ida = robertson(WithLinearSolver::new(
+        Robertson,
+        LinearMode::FatalInSetupAt(3),
+    ));
+    match ida.solve(40.0) {
+        Err(IdaError::LinearSolverFailed {
+            t,
+            operation,
+            message,
+        }) => {
+            assert_eq!(ida.problem().setups, 3);
+            assert_eq!(t, ida.problem().last_t);
+            assert!(t > 0.0, "t = {t}");
+            assert_eq!(operation, "setup_linear");
+            assert!(
+                message.contains("structurally singular"),
+                "message: {message}"
+            );
+        }
+        other => panic!("expected LinearSolverFailed, got {other:?}"),
+    }
+    drop(ida);
+
+    let mut ida = robertson(WithLinearSolver::new(
+        Robertson,
+        LinearMode::FatalInSolveAt(7),
+    ));
+    match ida.solve(40.0) {
+        Err(err @ IdaError::LinearSolverFailed { .. }) => {
+            let IdaError::LinearSolverFailed {
+                operation,
+                ref message,
+                ..
+            } = err
+            else {
+                unreachable!()
+            };
+            assert_eq!(ida.problem().solves, 7);
+            assert_eq!(operation, "solve_linear");
+            assert_eq!(message, "factor lost");
+            let text = err.to_string();
+            assert!(
+                text.contains("solve_linear") && text.contains("factor lost"),
+                "{text}"
+            );
+        }
+        other => panic!("expected LinearSolverFailed, got {other:?}"),
+    }
+}
+
+#[test]
+fn recoverable_linear_solver_errors_are_retried() {
+    // Robertson refactors often after t = 0.5 (the linear oscillator hardly
+    // ever does, its c_j settles).
+    for mode in [
+        LinearMode::RecoverableSetupTimes(3),
+        LinearMode::RecoverableSolveTimes(3),
+    ] {
+        let mut ida = robertson(WithLinearSolver::new(Robertson, mode));
+        assert_eq!(
+            ida.solve(40.0).unwrap(),
+            StepOutcome::Reached { t: 40.0 },
+            "{mode:?}"
+        );
+        let p = ida.problem();
+        assert!(
+            matches!(
+                p.mode,
+                LinearMode::RecoverableSetupTimes(0) | LinearMode::RecoverableSolveTimes(0)
+            ),
+            "{mode:?} -> {:?}",
+            p.mode
+        );
+        assert!(
+            (ida.y()[0] - 0.7158270687).abs() < 1e-4,
+            "{mode:?}: y = {:?}",
+            ida.y()
+        );
+        assert!(ida.statistics().newton_failures >= 3, "{mode:?}");
+        assert_eq!(p.unprepared_solves, 0);
+    }
+}
