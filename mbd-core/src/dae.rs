@@ -60,6 +60,14 @@ pub struct Dae<'m> {
     pub(crate) rebase_threshold: f64,
     /// Sparsity pattern of the iteration matrix, built on first use.
     pub(crate) pattern: Option<crate::jacobian::JacobianPattern>,
+    /// The sparse linear solver, when IDA's linear systems are solved here.
+    pub(crate) linear: Option<SparseSystem>,
+}
+
+/// The faer sparse LU of the iteration matrix and its value buffer.
+pub(crate) struct SparseSystem {
+    lu: crate::sparse_lu::SystemLu,
+    vals: Vec<f64>,
 }
 
 impl<'m> Dae<'m> {
@@ -90,6 +98,7 @@ impl<'m> Dae<'m> {
             reference,
             rebase_threshold,
             pattern: None,
+            linear: None,
             ws: Workspace {
                 bodies: vec![BodyKin::ground(); nb],
                 ground: BodyKin::ground(),
@@ -116,6 +125,18 @@ impl<'m> Dae<'m> {
     /// The state layout.
     pub fn layout(&self) -> Layout {
         self.layout
+    }
+
+    /// Solve IDA's linear systems with the sparse iteration matrix of [`crate::jacobian`] and
+    /// faer's sparse LU (symbolic analysis now, numeric refactorization at every setup).
+    pub fn use_sparse_solver(&mut self) -> Result<(), String> {
+        let pattern = self.jacobian_pattern().clone();
+        let lu = crate::sparse_lu::SystemLu::new(&pattern)?;
+        self.linear = Some(SparseSystem {
+            lu,
+            vals: vec![0.0; pattern.nnz()],
+        });
+        Ok(())
     }
 
     /// Replace the bodies' reference rotations (e.g. by those of an operating point).
@@ -330,6 +351,45 @@ impl DaeProblem for Dae<'_> {
 
     fn n_roots(&self) -> usize {
         self.layout.n_bodies
+    }
+
+    fn has_linear_solver(&self) -> bool {
+        self.linear.is_some()
+    }
+
+    fn setup_linear(
+        &mut self,
+        t: f64,
+        c_j: f64,
+        y: &[f64],
+        _yp: &[f64],
+        _r: &[f64],
+    ) -> Result<(), CallbackError> {
+        let mut sys = self
+            .linear
+            .take()
+            .ok_or(CallbackError::Fatal("no sparse system".into()))?;
+        self.jacobian_values(t, y, c_j, &mut sys.vals);
+        // A singular matrix at this step size: IDA retries with a smaller one.
+        let factored = sys
+            .lu
+            .refactor(&sys.vals)
+            .map_err(|_| CallbackError::Recoverable);
+        self.linear = Some(sys);
+        factored
+    }
+
+    fn solve_linear(&mut self, b: &mut [f64]) -> Result<(), CallbackError> {
+        let sys = self
+            .linear
+            .as_ref()
+            .ok_or(CallbackError::Fatal("no sparse system".into()))?;
+        sys.lu.solve_in_place(b).map_err(CallbackError::Fatal)?;
+        if b.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(CallbackError::Recoverable)
+        }
     }
 
     fn roots(

@@ -119,6 +119,18 @@ impl Tolerances {
     }
 }
 
+/// How IDA's linear systems are solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LinearSolver {
+    /// SUNDIALS' dense LU with IDA's difference-quotient Jacobian: the reference path.
+    #[default]
+    Dense,
+    /// The element-by-element sparse iteration matrix and faer's sparse LU (not yet the
+    /// default: through a matrix-embedded SUNDIALS solver IDA keeps a looser Newton test and
+    /// no retries with a fresh matrix, and the crank train fails at t = 0.23 s).
+    Sparse,
+}
+
 /// How to integrate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulationOptions {
@@ -138,6 +150,8 @@ pub struct SimulationOptions {
     pub max_steps_per_output: usize,
     /// `|sin θ|` below which a body is re-based.
     pub rebase_threshold: f64,
+    /// Dense reference path or sparse fast path.
+    pub linear_solver: LinearSolver,
 }
 
 impl Default for SimulationOptions {
@@ -151,6 +165,7 @@ impl Default for SimulationOptions {
             max_order: None,
             max_steps_per_output: 100_000,
             rebase_threshold: 0.5,
+            linear_solver: LinearSolver::default(),
         }
     }
 }
@@ -176,6 +191,12 @@ pub enum SimulationError {
         /// IDA's error.
         #[source]
         source: IdaError,
+    },
+    /// The sparse linear solver could not be set up (its symbolic analysis failed).
+    #[error("the sparse linear solver could not be set up: {message}")]
+    LinearSolver {
+        /// faer's message.
+        message: String,
     },
     /// Writing results failed.
     #[error("writing results failed at t = {t} s: {source}")]
@@ -261,6 +282,10 @@ impl<'m> Simulation<'m> {
             suppress_algebraic_error_test: true,
             stop_time: None,
         };
+        if options.linear_solver == LinearSolver::Sparse {
+            dae.use_sparse_solver()
+                .map_err(|message| SimulationError::LinearSolver { message })?;
+        }
         let id = dae.layout().differential();
         let ida = Ida::new(dae, t0, &y, &yp, &id, &ida_options)
             .map_err(|source| SimulationError::Integration { t: t0, source })?;

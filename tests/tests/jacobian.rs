@@ -82,3 +82,46 @@ fn sparse_jacobian_matches_finite_differences_on_the_crank_train() {
     assert_eq!(missing, 0);
     assert!(worst < 1e-5, "{worst}");
 }
+
+/// A stiff steel beam between two spinning, vibrating bodies (the elastic crankpin's
+/// element): the force-element block of the matrix.
+#[test]
+fn sparse_jacobian_matches_finite_differences_on_a_spinning_beam() {
+    use mbd_beams::{Beam, BeamSection};
+    use mbd_core::body::{Body, BodyRef, cuboid_inertia};
+    use mbd_core::math::{Frame, Rot3, Vec3};
+    let s = BeamSection::circular(2.1e11, 8.1e10, 0.02).with_c_ratio(1e-5);
+    let mut mb = ModelBuilder::new();
+    let spin = Vec3::new(0.0, 0.0, 40.0);
+    let (r0, r1) = (Vec3::new(-0.15, 0.0, 0.0), Vec3::new(0.15, 1e-4, 0.0));
+    let inertia = cuboid_inertia(1.0, 0.05, 0.05, 0.05);
+    let root = mb.add_body(
+        Body::new("root", 1.5, inertia * 1.5)
+            .at(r0)
+            .with_velocity(spin.cross(&r0))
+            .with_angular_velocity(spin),
+    );
+    let tip = mb.add_body(
+        Body::new("tip", 1.0, inertia)
+            .at(r1)
+            .oriented(Rot3::from_axis_angle(&Vec3::z_axis(), 3e-4))
+            .with_velocity(spin.cross(&r1) + Vec3::new(0.01, 0.08, 0.0))
+            .with_angular_velocity(spin + Vec3::new(0.0, 0.0, 0.5)),
+    );
+    let j = mb.add_marker(
+        "root.j",
+        BodyRef::Body(root),
+        Frame::at(Vec3::new(0.05, 0.0, 0.0)),
+    );
+    let i = mb.add_marker(
+        "tip.i",
+        BodyRef::Body(tip),
+        Frame::at(Vec3::new(-0.05, 0.0, 0.0)),
+    );
+    mb.add_force(Beam::new("beam", i, j, 0.2, s).unwrap());
+    let model = mb.build().unwrap();
+    let (worst, missing, nnz) = compare(&model, 0.003, 1.0e5);
+    println!("spinning beam: {nnz} nonzeros, worst relative difference {worst:.2e}");
+    assert_eq!(missing, 0);
+    assert!(worst < 1e-5, "{worst}");
+}
