@@ -147,13 +147,7 @@ impl CrankTrain {
         )
     }
 
-    /// Add the rigid crank train to `mb`, with gas forces from `trace` on every piston and the
-    /// viscous load on the crank.
-    pub fn add_rigid(
-        &self,
-        mb: &mut ModelBuilder,
-        trace: Arc<dyn PressureTrace>,
-    ) -> Result<CrankTrainParts, String> {
+    fn check(&self) -> Result<(), String> {
         let n = self.n_cylinders();
         if self.throw.len() != n || self.firing.len() != n {
             return Err(format!(
@@ -168,162 +162,352 @@ impl CrankTrain {
                 "need 0 < crank radius < conrod length, got r = {r} m, l = {l} m"
             ));
         }
-        let (m, xc, inertia) = self.shaft_mass_properties();
-        // Crank body frame: z along global x (the spin axis), x towards cylinder 1's pin.
-        let a0 = self.initial_angle;
-        let spin = Rot3::from_axis_angle(&Vec3::x_axis(), a0);
-        let base =
-            Rot3::from_matrix_unchecked(Mat3::from_columns(&[Vec3::z(), -Vec3::y(), Vec3::x()]));
-        let crank = mb.add_body(
-            Body::new("crankshaft", m, inertia)
-                .at(Vec3::new(xc, 0.0, 0.0))
-                .oriented(spin * base)
+        Ok(())
+    }
+
+    /// Crank body frame: z along global x (the spin axis), x towards cylinder 1's pin.
+    fn base() -> Rot3 {
+        Rot3::from_matrix_unchecked(Mat3::from_columns(&[Vec3::z(), -Vec3::y(), Vec3::x()]))
+    }
+
+    /// A shaft body with its centre on the axis at `x`, spinning at the initial speed.
+    fn shaft_body(
+        &self,
+        mb: &mut ModelBuilder,
+        name: String,
+        mass: f64,
+        x: f64,
+        inertia: Mat3,
+    ) -> BodyId {
+        let spin = Rot3::from_axis_angle(&Vec3::x_axis(), self.initial_angle);
+        mb.add_body(
+            Body::new(name, mass, inertia)
+                .at(Vec3::new(x, 0.0, 0.0))
+                .oriented(spin * Self::base())
                 .with_angular_velocity(Vec3::new(self.initial_speed, 0.0, 0.0)),
-        );
-        let axis_frame = Frame {
-            origin: Vec3::zeros(),
-            rotation: base,
+        )
+    }
+
+    /// The main bearing of shaft body `body` at axial position `x`: a revolute joint to the
+    /// block; returns the block marker and the shaft marker (both with z along the axis).
+    fn main_bearing(
+        &self,
+        mb: &mut ModelBuilder,
+        name: &str,
+        body: BodyId,
+        x: f64,
+    ) -> (MarkerId, MarkerId) {
+        let frame = Frame {
+            origin: Vec3::new(x, 0.0, 0.0),
+            rotation: Self::base(),
         };
-        let ground_axis = mb.add_marker("block.crank_axis", BodyRef::Ground, axis_frame);
-        let crank_axis = mb.add_marker(
-            "crankshaft.axis",
-            BodyRef::Body(crank),
-            Frame::at(Vec3::new(0.0, 0.0, -xc)),
+        let block = mb.add_marker(format!("block.{name}"), BodyRef::Ground, frame);
+        let shaft = mb.add_marker_global(
+            format!("{}.{name}", mb_body_name(mb, body)),
+            BodyRef::Body(body),
+            frame,
         );
-        mb.add_constraint(Joint::revolute("main_bearing", ground_axis, crank_axis));
-        let speed = self.load_damping;
+        mb.add_constraint(Joint::revolute(name.to_string(), block, shaft));
+        (block, shaft)
+    }
+
+    /// The viscous load `−c ω` about the axis on the shaft body of `marker`.
+    fn add_load(&self, mb: &mut ModelBuilder, marker: MarkerId) {
+        let c = self.load_damping;
         mb.add_force(Applied::torque(
             "load",
-            crank_axis,
+            marker,
             Direction::Global,
-            move |_, mk| {
-                let w = mk.body.omega();
-                Vec3::new(-speed * w.x, 0.0, 0.0)
-            },
+            move |_, mk| Vec3::new(-c * mk.body.omega().x, 0.0, 0.0),
         ));
-        let mut pistons = Vec::with_capacity(n);
-        let mut conrods = Vec::with_capacity(n);
-        for k in 0..n {
-            let c = k + 1;
-            let a = a0 + self.throw[k];
-            let pin = Vec3::new(self.pin_x[k], -r * a.sin(), r * a.cos());
-            let z_piston = self.piston_height(k, a0);
-            let small = Vec3::new(self.pin_x[k], 0.0, z_piston);
-            // Conrod: body z from the big end to the small end, x along the pin axis.
-            let along = (small - pin).normalize();
-            let rod_rot = Rot3::from_matrix_unchecked(Mat3::from_columns(&[
-                Vec3::x(),
-                along.cross(&Vec3::x()),
-                along,
-            ]));
-            let conrod = mb.add_body(
-                Body::new(
-                    format!("conrod{c}"),
-                    self.conrod_mass,
-                    Mat3::from_diagonal(&self.conrod_inertia),
-                )
-                .at(0.5 * (pin + small))
-                .oriented(rod_rot),
-            );
-            let piston = mb.add_body(
-                Body::new(
-                    format!("piston{c}"),
-                    self.piston_mass,
-                    Mat3::from_diagonal(&self.piston_inertia),
-                )
-                .at(small),
-            );
-            let pin_axis = Frame::with_z_axis(Vec3::zeros(), Vec3::x()).expect("unit axis");
-            let crank_pin = mb.add_marker_global(
-                format!("crankshaft.pin{c}"),
-                BodyRef::Body(crank),
-                Frame {
-                    origin: pin,
-                    ..pin_axis
-                },
-            );
-            let big_end = mb.add_marker_global(
-                format!("conrod{c}.big_end"),
-                BodyRef::Body(conrod),
-                Frame {
-                    origin: pin,
-                    ..pin_axis
-                },
-            );
-            let small_end = mb.add_marker_global(
-                format!("conrod{c}.small_end"),
-                BodyRef::Body(conrod),
-                Frame {
-                    origin: small,
-                    ..pin_axis
-                },
-            );
-            let gudgeon = mb.add_marker_global(
-                format!("piston{c}.pin"),
-                BodyRef::Body(piston),
-                Frame {
-                    origin: small,
-                    ..pin_axis
-                },
-            );
-            let bore_axis = Frame::at(Vec3::new(self.pin_x[k], 0.0, 0.0));
-            let cylinder = mb.add_marker(format!("block.cylinder{c}"), BodyRef::Ground, bore_axis);
-            let skirt = mb.add_marker_global(
-                format!("piston{c}.skirt"),
-                BodyRef::Body(piston),
-                Frame {
-                    origin: small,
-                    ..bore_axis
-                },
-            );
-            mb.add_constraint(Joint::revolute(format!("big_end{c}"), crank_pin, big_end));
-            mb.add_constraint(Joint::from_primitives(
-                format!("small_end{c}"),
-                JointKind::Cylindrical,
-                gudgeon,
-                small_end,
-                vec![Primitive::InLine],
-            ));
-            mb.add_constraint(Joint::translational(
-                format!("cylinder{c}"),
-                cylinder,
-                skirt,
-            ));
-            mb.add_force(GasForce::new(
-                format!("gas{c}"),
-                ground_axis,
-                crank_axis,
-                skirt,
-                cylinder,
-                self.bore,
-                self.firing[k],
-                self.crankcase_pressure,
-                trace.clone(),
-            ));
-            pistons.push(piston);
-            conrods.push(conrod);
+    }
+
+    /// Conrod, piston, their joints and the gas force of cylinder `k` on shaft body `crank`;
+    /// the crank angle for the pressure is that of `angle_marker` about `angle_axis`.
+    #[allow(clippy::too_many_arguments)]
+    fn add_cylinder(
+        &self,
+        mb: &mut ModelBuilder,
+        k: usize,
+        crank: BodyId,
+        angle_axis: MarkerId,
+        angle_marker: MarkerId,
+        trace: &Arc<dyn PressureTrace>,
+        parts: &mut CrankTrainParts,
+    ) {
+        let (r, c) = (self.crank_radius, k + 1);
+        let a = self.initial_angle + self.throw[k];
+        let pin = Vec3::new(self.pin_x[k], -r * a.sin(), r * a.cos());
+        let small = Vec3::new(
+            self.pin_x[k],
+            0.0,
+            self.piston_height(k, self.initial_angle),
+        );
+        // Conrod: body z from the big end to the small end, x along the pin axis.
+        let along = (small - pin).normalize();
+        let rod_rot = Rot3::from_matrix_unchecked(Mat3::from_columns(&[
+            Vec3::x(),
+            along.cross(&Vec3::x()),
+            along,
+        ]));
+        let conrod = mb.add_body(
+            Body::new(
+                format!("conrod{c}"),
+                self.conrod_mass,
+                Mat3::from_diagonal(&self.conrod_inertia),
+            )
+            .at(0.5 * (pin + small))
+            .oriented(rod_rot),
+        );
+        let piston = mb.add_body(
+            Body::new(
+                format!("piston{c}"),
+                self.piston_mass,
+                Mat3::from_diagonal(&self.piston_inertia),
+            )
+            .at(small),
+        );
+        let pin_axis = Frame::with_z_axis(Vec3::zeros(), Vec3::x()).expect("unit axis");
+        let at = |origin| Frame { origin, ..pin_axis };
+        let shaft_name = mb_body_name(mb, crank);
+        let crank_pin = mb.add_marker_global(
+            format!("{shaft_name}.pin{c}"),
+            BodyRef::Body(crank),
+            at(pin),
+        );
+        let big_end =
+            mb.add_marker_global(format!("conrod{c}.big_end"), BodyRef::Body(conrod), at(pin));
+        let small_end = mb.add_marker_global(
+            format!("conrod{c}.small_end"),
+            BodyRef::Body(conrod),
+            at(small),
+        );
+        let gudgeon =
+            mb.add_marker_global(format!("piston{c}.pin"), BodyRef::Body(piston), at(small));
+        let bore_axis = Frame::at(Vec3::new(self.pin_x[k], 0.0, 0.0));
+        let cylinder = mb.add_marker(format!("block.cylinder{c}"), BodyRef::Ground, bore_axis);
+        let skirt = mb.add_marker_global(
+            format!("piston{c}.skirt"),
+            BodyRef::Body(piston),
+            Frame {
+                origin: small,
+                ..bore_axis
+            },
+        );
+        mb.add_constraint(Joint::revolute(format!("big_end{c}"), crank_pin, big_end));
+        mb.add_constraint(Joint::from_primitives(
+            format!("small_end{c}"),
+            JointKind::Cylindrical,
+            gudgeon,
+            small_end,
+            vec![Primitive::InLine],
+        ));
+        mb.add_constraint(Joint::translational(
+            format!("cylinder{c}"),
+            cylinder,
+            skirt,
+        ));
+        mb.add_force(GasForce::new(
+            format!("gas{c}"),
+            angle_axis,
+            angle_marker,
+            skirt,
+            cylinder,
+            self.bore,
+            self.firing[k],
+            self.crankcase_pressure,
+            trace.clone(),
+        ));
+        parts.pistons.push(piston);
+        parts.conrods.push(conrod);
+    }
+
+    /// Add the crank train with a rigid crankshaft (one body, flywheel included) to `mb`, with
+    /// gas forces from `trace` on every piston and the viscous load on the crank.
+    pub fn add_rigid(
+        &self,
+        mb: &mut ModelBuilder,
+        trace: Arc<dyn PressureTrace>,
+    ) -> Result<CrankTrainParts, String> {
+        self.check()?;
+        let (m, xc, inertia) = self.shaft_mass_properties();
+        let crank = self.shaft_body(mb, "crankshaft".into(), m, xc, inertia);
+        let (block, shaft) = self.main_bearing(mb, "main_bearing", crank, 0.0);
+        self.add_load(mb, shaft);
+        let mut parts = CrankTrainParts {
+            shaft: vec![crank],
+            pistons: vec![],
+            conrods: vec![],
+            crank_axis_block: block,
+            crank_axis: shaft,
+            elastic: vec![],
+        };
+        for k in 0..self.n_cylinders() {
+            self.add_cylinder(mb, k, crank, block, shaft, &trace, &mut parts);
         }
-        Ok(CrankTrainParts {
-            crankshaft: crank,
-            pistons,
-            conrods,
-            crank_axis_block: ground_axis,
-            crank_axis,
-        })
+        Ok(parts)
+    }
+
+    /// Add the crank train with an elastic crankshaft: every segment of
+    /// [`CrankTrain::segments`] but the last a rigid body (the last, the flywheel, rigid on
+    /// the segment before it), consecutive segments joined by six-component linear elastic
+    /// elements (`mbd_beams::Bushing`) at the mid-points between their centres, every
+    /// journal (segments at the positions `journal_x`) in its own main bearing, the load on
+    /// the last journal, and each cylinder's gas-force crank angle that of its own pin
+    /// segment (`shared/BENCHMARKS.md`, elastic case).
+    pub fn add_elastic(
+        &self,
+        mb: &mut ModelBuilder,
+        trace: Arc<dyn PressureTrace>,
+        journal_x: &[f64],
+        elastic: &ShaftElasticity,
+    ) -> Result<CrankTrainParts, String> {
+        self.check()?;
+        let (flywheel, shaft) = self.segments.split_last().ok_or("no shaft segments")?;
+        let mut order: Vec<&ShaftSegment> = shaft.iter().collect();
+        order.sort_by(|a, b| a.x.total_cmp(&b.x));
+        let last = order.len() - 1;
+        let mut bodies = Vec::with_capacity(order.len());
+        for (k, seg) in order.iter().enumerate() {
+            let name = format!("shaft{}", k + 1);
+            if k == last {
+                // The last segment carries the flywheel.
+                let m = seg.mass + flywheel.mass;
+                let xc = (seg.mass * seg.x + flywheel.mass * flywheel.x) / m;
+                let tr = seg.transverse
+                    + seg.mass * (seg.x - xc).powi(2)
+                    + flywheel.transverse
+                    + flywheel.mass * (flywheel.x - xc).powi(2);
+                let inertia = Mat3::from_diagonal(&Vec3::new(tr, tr, seg.polar + flywheel.polar));
+                bodies.push(self.shaft_body(mb, name, m, xc, inertia));
+            } else {
+                let inertia =
+                    Mat3::from_diagonal(&Vec3::new(seg.transverse, seg.transverse, seg.polar));
+                bodies.push(self.shaft_body(mb, name, seg.mass, seg.x, inertia));
+            }
+        }
+        let mut parts = CrankTrainParts {
+            shaft: bodies.clone(),
+            pistons: vec![],
+            conrods: vec![],
+            crank_axis_block: MarkerId(0),
+            crank_axis: MarkerId(0),
+            elastic: vec![],
+        };
+        let frame_at = |x: f64| Frame {
+            origin: Vec3::new(x, 0.0, 0.0),
+            rotation: Self::base(),
+        };
+        for k in 0..last {
+            let xm = 0.5 * (order[k].x + order[k + 1].x);
+            let name = format!("shaft_elastic{}", k + 1);
+            let j = mb.add_marker_global(
+                format!("shaft{}.{name}", k + 1),
+                BodyRef::Body(bodies[k]),
+                frame_at(xm),
+            );
+            let i = mb.add_marker_global(
+                format!("shaft{}.{name}", k + 2),
+                BodyRef::Body(bodies[k + 1]),
+                frame_at(xm),
+            );
+            let props =
+                mbd_beams::BushingProperties::new(elastic.translational, elastic.rotational)
+                    .with_damping(
+                        elastic.translational * elastic.damping_time,
+                        elastic.rotational * elastic.damping_time,
+                    );
+            mb.add_force(mbd_beams::Bushing::new(name, i, j, props).map_err(|e| e.to_string())?);
+            parts.elastic.push((bodies[k], bodies[k + 1]));
+        }
+        let mut bearings = Vec::new();
+        for (k, (b, seg)) in bodies.iter().zip(&order).enumerate() {
+            if journal_x.iter().any(|x| (x - seg.x).abs() < 1e-9) {
+                let name = format!("main_bearing{}", bearings.len() + 1);
+                let (block, shaft) = self.main_bearing(mb, &name, *b, seg.x);
+                if k == last {
+                    // The load acts on the flywheel end.
+                    self.add_load(mb, shaft);
+                }
+                bearings.push((block, shaft));
+            }
+        }
+        let &(block, shaft) = bearings
+            .first()
+            .ok_or("no journal among the shaft segments")?;
+        parts.crank_axis_block = block;
+        parts.crank_axis = shaft;
+        for k in 0..self.n_cylinders() {
+            // The pin segment of cylinder k: the shaft body whose segment sits at pin_x[k].
+            let seg = order
+                .iter()
+                .position(|s| (s.x - self.pin_x[k]).abs() < 1e-9)
+                .ok_or(format!("no shaft segment at the pin of cylinder {}", k + 1))?;
+            let body = bodies[seg];
+            let axis = mb.add_marker(
+                format!("block.angle{}", k + 1),
+                BodyRef::Ground,
+                frame_at(self.pin_x[k]),
+            );
+            let pointer = mb.add_marker_global(
+                format!("shaft{}.angle{}", seg + 1, k + 1),
+                BodyRef::Body(body),
+                Frame {
+                    origin: Vec3::new(self.pin_x[k], 0.0, 0.0),
+                    rotation: Rot3::from_axis_angle(&Vec3::x_axis(), self.initial_angle)
+                        * Self::base(),
+                },
+            );
+            self.add_cylinder(mb, k, body, axis, pointer, &trace, &mut parts);
+        }
+        Ok(parts)
+    }
+}
+
+/// Name of a body already added to a builder.
+fn mb_body_name(mb: &ModelBuilder, b: BodyId) -> String {
+    mb.body(b).name.clone()
+}
+
+/// The six-component elastic elements of an elastic crankshaft (in each element's frame: z
+/// along the crank axis).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShaftElasticity {
+    /// Translational stiffness along x, y, z, N/m.
+    pub translational: Vec3,
+    /// Bending (x, y) and torsional (z) stiffness, N m/rad.
+    pub rotational: Vec3,
+    /// Damping as a multiple of the stiffness, s.
+    pub damping_time: f64,
+}
+
+impl ShaftElasticity {
+    /// The benchmark's elements: torsion and bending 1e5 N m/rad, translation 1e8 N/m,
+    /// damping 1e-5 s times the stiffness.
+    pub fn benchmark() -> Self {
+        ShaftElasticity {
+            translational: Vec3::repeat(1e8),
+            rotational: Vec3::repeat(1e5),
+            damping_time: 1e-5,
+        }
     }
 }
 
 /// The bodies and key markers of a built crank train.
 #[derive(Debug, Clone)]
 pub struct CrankTrainParts {
-    /// The rigid crankshaft with flywheel.
-    pub crankshaft: BodyId,
+    /// The crankshaft: one body when rigid, the segments in axial order when elastic (the
+    /// last carries the flywheel).
+    pub shaft: Vec<BodyId>,
     /// Pistons, by cylinder.
     pub pistons: Vec<BodyId>,
     /// Conrods, by cylinder.
     pub conrods: Vec<BodyId>,
-    /// Marker on the block on the crank axis (z along the axis, x up).
+    /// Marker on the block on the crank axis at the first main bearing (z along the axis,
+    /// x up).
     pub crank_axis_block: MarkerId,
-    /// Marker on the crankshaft on the crank axis.
+    /// Marker on the shaft at the first main bearing.
     pub crank_axis: MarkerId,
+    /// Pairs of shaft bodies joined by elastic elements.
+    pub elastic: Vec<(BodyId, BodyId)>,
 }

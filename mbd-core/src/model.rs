@@ -176,6 +176,11 @@ impl ModelBuilder {
         self
     }
 
+    /// Body `b` as added so far.
+    pub fn body(&self, b: BodyId) -> &Body {
+        &self.bodies[b.0]
+    }
+
     /// Number of bodies added so far.
     pub fn n_bodies(&self) -> usize {
         self.bodies.len()

@@ -32,14 +32,14 @@ fn rigid_four_cylinder_matches_the_benchmark_reference() {
     for k in 0..=5000 {
         sim.advance_to(k as f64 * 1e-4).unwrap();
         // Crank angle: rotation of the crank's body x (cylinder 1's pin) about global x.
-        let x = sim.body(parts.crankshaft).orientation * Vec3::x();
+        let x = sim.body(parts.shaft[0]).orientation * Vec3::x();
         let raw = (-x.y).atan2(x.z);
         let mut d = raw - last;
         d -= 2.0 * PI * (d / (2.0 * PI)).round();
         a += d;
         last = raw;
         angle.push(a);
-        speed.push(sim.body(parts.crankshaft).angular_velocity.x * 60.0 / (2.0 * PI));
+        speed.push(sim.body(parts.shaft[0]).angular_velocity.x * 60.0 / (2.0 * PI));
         for (c, p) in parts.pistons.iter().enumerate() {
             piston_err = piston_err.max((sim.body(*p).position.z - ct.piston_height(c, a)).abs());
         }
