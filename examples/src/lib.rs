@@ -3,6 +3,8 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod chain;
 pub mod fixed_distance;
 pub mod plot;
 pub mod slider_crank;
+pub mod unwrap;

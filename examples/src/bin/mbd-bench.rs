@@ -1,0 +1,312 @@
+//! The benchmark suite of issue "Speed": the models of `shared/BENCHMARKS.md`, each run to
+//! its simulated time and checked against its reference so that a fast wrong answer fails.
+//!
+//! `cargo run --release --bin mbd-bench -- [--case NAME] [--json FILE] [--linear dense|sparse]`
+
+use clap::{Parser, ValueEnum};
+use engine_models::crank_train::{CrankTrain, ShaftElasticity};
+use engine_models::gas::GaussianPressure;
+use engine_models::orders::order_spectrum;
+use examples::chain::{ChainJoint, pendulum_chain};
+use examples::slider_crank::{Drive, SliderCrank, crank_angle};
+use examples::unwrap::AngleUnwrap;
+use mbd_core::math::Vec3;
+use mbd_core::simulation::LinearSolver;
+use mbd_core::{Model, ModelBuilder, Simulation, SimulationOptions};
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+enum Linear {
+    Dense,
+    Sparse,
+}
+
+#[derive(Parser)]
+#[command(about = "Benchmark suite: shared/BENCHMARKS.md models, timed and checked")]
+struct Args {
+    /// Run only the cases whose name contains this.
+    #[arg(long)]
+    case: Option<String>,
+    /// Write the results as JSON here.
+    #[arg(long)]
+    json: Option<std::path::PathBuf>,
+    /// Linear solver inside IDA.
+    #[arg(long, value_enum, default_value_t = Linear::Dense)]
+    linear: Linear,
+}
+
+#[derive(serde::Serialize)]
+struct CaseResult {
+    name: String,
+    unknowns: usize,
+    nonzeros: usize,
+    simulated_s: f64,
+    wall_s: f64,
+    steps: u64,
+    residual_evals: u64,
+    jacobian_evals: u64,
+    newton_iterations: u64,
+    real_time_factor: f64,
+    check: String,
+    passed: bool,
+}
+
+struct Case {
+    name: &'static str,
+    run: fn(&SimulationOptions) -> anyhow::Result<(Model, Outcome)>,
+}
+
+struct Outcome {
+    simulated: f64,
+    wall: f64,
+    stats: mbd_core::ida::Statistics,
+    check: String,
+    passed: bool,
+}
+
+fn timed(
+    model: &Model,
+    options: &SimulationOptions,
+    t_end: f64,
+    dt: f64,
+    mut each: impl FnMut(&Simulation),
+) -> anyhow::Result<(f64, mbd_core::ida::Statistics)> {
+    let start = std::time::Instant::now();
+    let mut sim = Simulation::new(model, options)?;
+    let n = (t_end / dt).round() as usize;
+    for k in 0..=n {
+        sim.advance_to(k as f64 * dt)?;
+        each(&sim);
+    }
+    Ok((start.elapsed().as_secs_f64(), sim.statistics()))
+}
+
+fn slider_crank(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
+    let (model, ids) = SliderCrank::default().build(Drive::Free)?;
+    // rtol 1e-10: 1e-9 leaves 2e-4 rad at 1 s (measured), over the 1e-4 target.
+    let options = SimulationOptions {
+        rtol: 1e-10,
+        ..base.clone()
+    };
+    let mut angle = AngleUnwrap::default();
+    let mut last = 0.0;
+    let (wall, stats) = timed(&model, &options, 1.0, 1e-3, |sim| {
+        last = angle.update(crank_angle(&sim.body(ids.crank).orientation))
+    })?;
+    let err = (last - 80.947491).abs();
+    Ok((
+        model,
+        Outcome {
+            simulated: 1.0,
+            wall,
+            stats,
+            check: format!("crank angle error {err:.2e} rad (< 1e-4)"),
+            passed: err < 1e-4,
+        },
+    ))
+}
+
+fn crank_speed_spectrum(
+    angles: &[f64],
+    speeds: &[f64],
+) -> anyhow::Result<engine_models::orders::OrderSpectrum> {
+    Ok(order_spectrum(angles, speeds, 4.0 * PI, 10, 8.0)?)
+}
+
+fn rigid_four(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
+    let mut mb = ModelBuilder::new();
+    let parts = CrankTrain::benchmark_four_cylinder()
+        .add_rigid(&mut mb, Arc::new(GaussianPressure::benchmark()))
+        .map_err(anyhow::Error::msg)?;
+    let model = mb.build()?;
+    let options = SimulationOptions {
+        rtol: 1e-6,
+        ..base.clone()
+    };
+    let (mut angles, mut speeds, mut unwrap) = (vec![], vec![], AngleUnwrap::default());
+    let (wall, stats) = timed(&model, &options, 0.5, 1e-4, |sim| {
+        let x = sim.body(parts.shaft[0]).orientation * Vec3::x();
+        angles.push(unwrap.update((-x.y).atan2(x.z)));
+        speeds.push(sim.body(parts.shaft[0]).angular_velocity.x * 30.0 / PI);
+    })?;
+    let s = crank_speed_spectrum(&angles, &speeds)?;
+    let ok = (s.mean / 3568.0 - 1.0).abs() < 2e-3;
+    Ok((
+        model,
+        Outcome {
+            simulated: 0.5,
+            wall,
+            stats,
+            check: format!(
+                "mean {:.1} rpm (3568), order 2 {:.1} rpm (59)",
+                s.mean,
+                s.amplitude_at(2.0).unwrap_or(f64::NAN)
+            ),
+            passed: ok,
+        },
+    ))
+}
+
+fn elastic_four(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
+    let mut mb = ModelBuilder::new();
+    let journals: Vec<f64> = (0..5).map(|k| 0.09 * k as f64).collect();
+    let parts = CrankTrain::benchmark_four_cylinder()
+        .add_elastic(
+            &mut mb,
+            Arc::new(GaussianPressure::benchmark()),
+            &journals,
+            &ShaftElasticity::benchmark(),
+        )
+        .map_err(anyhow::Error::msg)?;
+    let model = mb.build()?;
+    let options = SimulationOptions {
+        rtol: 1e-6,
+        max_order: Some(2),
+        ..base.clone()
+    };
+    let flywheel = *parts.shaft.last().expect("segments");
+    let (mut angles, mut speeds, mut unwrap) = (vec![], vec![], AngleUnwrap::default());
+    let (wall, stats) = timed(&model, &options, 0.5, 1e-4, |sim| {
+        let x = sim.body(flywheel).orientation * Vec3::x();
+        angles.push(unwrap.update((-x.y).atan2(x.z)));
+        speeds.push(sim.body(flywheel).angular_velocity.x * 30.0 / PI);
+    })?;
+    let s = crank_speed_spectrum(&angles, &speeds)?;
+    let o2 = s.amplitude_at(2.0).unwrap_or(f64::NAN);
+    Ok((
+        model,
+        Outcome {
+            simulated: 0.5,
+            wall,
+            stats,
+            check: format!(
+                "flywheel mean {:.1} rpm, order 2 {o2:.1} rpm (76), 3.5 {:.1} (55)",
+                s.mean,
+                s.amplitude_at(3.5).unwrap_or(f64::NAN)
+            ),
+            passed: (o2 / 76.0 - 1.0).abs() < 0.1,
+        },
+    ))
+}
+
+fn chain(n: usize, base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
+    let model = pendulum_chain(n, ChainJoint::Revolute)?;
+    let options = SimulationOptions {
+        rtol: 1e-6,
+        ..base.clone()
+    };
+    let mut e0 = None;
+    let mut drift: f64 = 0.0;
+    let scale = 0.1 * n as f64 * 9.81 * 0.05 * n as f64; // m g times the chain's half length
+    let (wall, stats) = timed(&model, &options, 1.0, 1e-2, |sim| {
+        let e = sim.kinetic_energy() + sim.potential_energy();
+        let e0 = *e0.get_or_insert(e);
+        drift = drift.max((e - e0).abs() / scale);
+    })?;
+    Ok((
+        model,
+        Outcome {
+            simulated: 1.0,
+            wall,
+            stats,
+            check: format!("energy drift {drift:.1e} of m g L/2 (< 1e-3)"),
+            passed: drift < 1e-3,
+        },
+    ))
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let base = SimulationOptions {
+        linear_solver: if args.linear == Linear::Sparse {
+            LinearSolver::Sparse
+        } else {
+            LinearSolver::Dense
+        },
+        ..Default::default()
+    };
+    let cases = [
+        Case {
+            name: "slider-crank",
+            run: slider_crank,
+        },
+        Case {
+            name: "rigid-four-cylinder",
+            run: rigid_four,
+        },
+        Case {
+            name: "elastic-four-cylinder",
+            run: elastic_four,
+        },
+        Case {
+            name: "chain-10",
+            run: |o| chain(10, o),
+        },
+        Case {
+            name: "chain-100",
+            run: |o| chain(100, o),
+        },
+    ];
+    println!(
+        "{:<24} {:>8} {:>8} {:>7} {:>9} {:>7} {:>9} {:>7} {:>8} {:>7}  check",
+        "case",
+        "unknowns",
+        "nonzeros",
+        "sim s",
+        "wall s",
+        "steps",
+        "residuals",
+        "jacs",
+        "newton",
+        "RTF"
+    );
+    let mut results = Vec::new();
+    for case in cases.iter().filter(|c| {
+        args.case
+            .as_ref()
+            .is_none_or(|n| c.name.contains(n.as_str()))
+    }) {
+        let (model, o) = (case.run)(&base)?;
+        let mut dae = mbd_core::dae::Dae::new(&model, 0.5);
+        let unknowns = mbd_core::ida::DaeProblem::len(&dae);
+        let nonzeros = dae.jacobian_pattern().nnz();
+        let r = CaseResult {
+            name: case.name.into(),
+            unknowns,
+            nonzeros,
+            simulated_s: o.simulated,
+            wall_s: o.wall,
+            steps: o.stats.steps,
+            residual_evals: o.stats.residual_evals + o.stats.linear_residual_evals,
+            jacobian_evals: o.stats.jacobian_evals.max(o.stats.linear_setups),
+            newton_iterations: o.stats.newton_iterations,
+            real_time_factor: o.wall / o.simulated,
+            check: o.check,
+            passed: o.passed,
+        };
+        println!(
+            "{:<24} {:>8} {:>8} {:>7.2} {:>9.3} {:>7} {:>9} {:>7} {:>8} {:>7.3}  {} {}",
+            r.name,
+            r.unknowns,
+            r.nonzeros,
+            r.simulated_s,
+            r.wall_s,
+            r.steps,
+            r.residual_evals,
+            r.jacobian_evals,
+            r.newton_iterations,
+            r.real_time_factor,
+            if r.passed { "ok" } else { "FAILED" },
+            r.check
+        );
+        results.push(r);
+    }
+    if let Some(path) = args.json {
+        std::fs::write(&path, serde_json::to_string_pretty(&results)?)?;
+    }
+    if results.iter().any(|r| !r.passed) {
+        anyhow::bail!("a benchmark's answer is wrong (see the check column)");
+    }
+    Ok(())
+}
