@@ -123,11 +123,10 @@ impl Tolerances {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LinearSolver {
     /// SUNDIALS' dense LU with IDA's difference-quotient Jacobian: the reference path.
-    #[default]
     Dense,
-    /// The element-by-element sparse iteration matrix and faer's sparse LU (not yet the
-    /// default: through a matrix-embedded SUNDIALS solver IDA keeps a looser Newton test and
-    /// no retries with a fresh matrix, and the crank train fails at t = 0.23 s).
+    /// The element-by-element sparse iteration matrix and faer's sparse LU, attached to IDA
+    /// as a direct solver (IDA decides when to refactor).
+    #[default]
     Sparse,
 }
 

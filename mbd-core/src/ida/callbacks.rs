@@ -6,7 +6,7 @@
 
 use std::any::Any;
 use std::cell::RefCell;
-use std::ffi::{CStr, c_char, c_int, c_long, c_void};
+use std::ffi::{CStr, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use sundials_sys as sys;
@@ -47,43 +47,10 @@ pub(super) struct UserData<P> {
     pub(super) n_roots: usize,
     /// First unrecoverable failure since the last `solve` started.
     pub(super) failure: Option<Failure>,
-    /// State of the problem's own linear solver (unused by the dense path).
-    pub(super) linear: LinearState,
-}
-
-/// Bookkeeping of the matrix-embedded linear solver (see [`linear_solve`]).
-#[derive(Debug)]
-pub(super) struct LinearState {
-    /// The IDA memory the solver is attached to (set by `IdaMem::init`),
-    /// queried for the current `t`, `c_j`, `y`, `y'` and residual.
+    /// The IDA memory the user data is attached to (set by `IdaMem::init`;
+    /// NULL before). The problem's linear solve reads IDA's current time
+    /// from it to date a failure.
     pub(super) ida_mem: *mut c_void,
-    /// `c_j` of the problem's current factorization; `None` if there is none
-    /// usable (never made, failed, or invalidated).
-    pub(super) factored_cj: Option<f64>,
-    /// IDA's count of nonlinear-solver convergence failures when the current
-    /// factorization was made.
-    pub(super) fails_at_setup: c_long,
-    /// Calls of `setup_linear` (including failed ones).
-    pub(super) setups: u64,
-    /// Calls of `solve_linear` (including failed ones).
-    pub(super) solves: u64,
-}
-
-impl LinearState {
-    pub(super) fn new() -> Self {
-        Self {
-            ida_mem: std::ptr::null_mut(),
-            factored_cj: None,
-            fails_at_setup: 0,
-            setups: 0,
-            solves: 0,
-        }
-    }
-
-    /// Forgets the factorization, so that the next solve refactors first.
-    pub(super) fn invalidate(&mut self) {
-        self.factored_cj = None;
-    }
 }
 
 impl<P> UserData<P> {
@@ -304,11 +271,52 @@ pub(super) unsafe extern "C" fn jacobian<P: DaeProblem>(
     }
 }
 
-/// Lowest and highest `c_j / c_j,factored` at which [`linear_solve`] reuses
-/// the problem's factorization: IDA's own rule for its matrix-based solvers
-/// (`(1 - dcj) / (1 + dcj)` and its inverse, with IDA's default `dcj = 0.25`).
-const CJ_RATIO_MIN: f64 = 0.6;
-const CJ_RATIO_MAX: f64 = 1.0 / CJ_RATIO_MIN;
+/// Jacobian callback used with the problem's own linear solver: IDA asks for
+/// a new iteration matrix `J = ∂F/∂y + c_j ∂F/∂y'` at `(t, y, y')` (its
+/// `tn`, `cj`, current iterate and residual), and the problem forms and
+/// factors it in `DaeProblem::setup_linear`. The shell matrix IDA passes
+/// holds nothing and is ignored. Returns 0 on success, 1 for a recoverable
+/// error (IDA retries with a smaller step), -1 for a fatal error or panic
+/// (IDA then stops with `IDA_LSETUP_FAIL`).
+///
+/// # Safety
+/// As for [`jacobian`] (except that `jac` is not accessed).
+pub(super) unsafe extern "C" fn linear_setup_jacobian<P: DaeProblem>(
+    t: sys::sunrealtype,
+    c_j: sys::sunrealtype,
+    yy: sys::N_Vector,
+    yp: sys::N_Vector,
+    rr: sys::N_Vector,
+    _jac: sys::SUNMatrix,
+    user: *mut c_void,
+    _tmp1: sys::N_Vector,
+    _tmp2: sys::N_Vector,
+    _tmp3: sys::N_Vector,
+) -> c_int {
+    // SAFETY: as in `jacobian`.
+    let data = unsafe { &mut *user.cast::<UserData<P>>() };
+    let n = data.len;
+    // SAFETY: as in `jacobian`: IDA's current y, y' and residual, read only.
+    let (y, yp, r) = unsafe { (slice(yy, n), slice(yp, n), slice(rr, n)) };
+    let problem = &mut data.problem;
+    match catch_unwind(AssertUnwindSafe(|| problem.setup_linear(t, c_j, y, yp, r))) {
+        Ok(Ok(())) => 0,
+        Ok(Err(CallbackError::Recoverable)) => 1,
+        Ok(Err(CallbackError::Fatal(message))) => {
+            data.record(Failure::Fatal {
+                origin: Origin::LinearSetup,
+                t,
+                message,
+            });
+            -1
+        }
+        Err(payload) => {
+            let message = panic_message(payload.as_ref());
+            data.record(Failure::Panicked { t, message });
+            -1
+        }
+    }
+}
 
 /// Return code of the linear solve for a recoverable failure. idaLsSolve
 /// (ida_ls.c) maps only a few positive codes to "recoverable" and treats any
@@ -319,11 +327,13 @@ const LS_RECOVERABLE: c_int = sys::SUNLS_PACKAGE_FAIL_REC as c_int;
 /// idaLsSolve maps to failure (an unlisted negative code counts as success).
 const LS_UNRECOVERABLE: c_int = sys::SUN_ERR_EXT_FAIL;
 
-/// `gettype` of the problem's linear solver: matrix-embedded (no SUNMatrix).
+/// `gettype` of the problem's linear solver: a matrix-based direct solver,
+/// so that IDA decides when to set it up, scales its solutions for a
+/// changed `c_j`, and retries a failed Newton iteration with a fresh matrix.
 pub(super) extern "C" fn linear_solver_type(
     _solver: sys::SUNLinearSolver,
 ) -> sys::SUNLinearSolver_Type {
-    sys::SUNLinearSolver_Type_SUNLINEARSOLVER_MATRIX_EMBEDDED
+    sys::SUNLinearSolver_Type_SUNLINEARSOLVER_DIRECT
 }
 
 /// `getid` of the problem's linear solver.
@@ -333,53 +343,89 @@ pub(super) extern "C" fn linear_solver_id(
     sys::SUNLinearSolver_ID_SUNLINEARSOLVER_CUSTOM
 }
 
-/// The user data behind a matrix-embedded solver, if attached.
-///
-/// # Safety
-/// `solver` must be a live solver made by `LinearSolver::embedded::<P>`: its
-/// content is NULL or a live `UserData<P>` to which no other reference exists
-/// during the call (SUNDIALS calls the solver only inside `IdaMem::solve`,
-/// which holds `&mut` to the user data).
-unsafe fn embedded_data<'a, P>(solver: sys::SUNLinearSolver) -> Option<&'a mut UserData<P>> {
-    // SAFETY: `solver` is live (caller contract).
-    let content = unsafe { (*solver).content };
-    // SAFETY: a non-NULL content is the live, unaliased `UserData<P>`.
-    (!content.is_null()).then(|| unsafe { &mut *content.cast::<UserData<P>>() })
-}
-
-/// `initialize` of the problem's linear solver (IDA calls it on the first
-/// `IDASolve` after IDAInit/IDAReInit): forgets the factorization.
-///
-/// # Safety
-/// As for [`embedded_data`].
-pub(super) unsafe extern "C" fn linear_initialize<P>(
-    solver: sys::SUNLinearSolver,
-) -> sys::SUNErrCode {
-    // SAFETY: guaranteed by the caller.
-    if let Some(data) = unsafe { embedded_data::<P>(solver) } {
-        data.linear.invalidate();
-    }
+/// `setup` of the problem's linear solver: nothing to do, the problem has
+/// already factored the matrix in [`linear_setup_jacobian`], which idaLsSetup
+/// calls right before.
+pub(super) extern "C" fn linear_setup(
+    _solver: sys::SUNLinearSolver,
+    _matrix: sys::SUNMatrix,
+) -> c_int {
     sys::SUN_SUCCESS
 }
 
-/// `setup` of the problem's linear solver: only forgets the factorization,
-/// so that the next [`linear_solve`] refactors at the point it is called.
+/// `solve` of the problem's linear solver: `x = J⁻¹ b` with the problem's
+/// current factorization (`DaeProblem::solve_linear`). Returns 0 on success,
+/// `SUNLS_PACKAGE_FAIL_REC` for a recoverable error (IDA retries, with a
+/// fresh matrix if the current one is old, otherwise with a smaller step)
+/// and `SUN_ERR_EXT_FAIL` for a fatal error or panic (IDA then stops with
+/// `IDA_LSOLVE_FAIL`).
 ///
-/// IDA 7.1 never calls it for a matrix-embedded solver: idaLsInitialize sets
-/// IDA's `lsetup` to NULL and idaLsSetup returns at once for this type, so
-/// [`linear_solve`] itself decides when to call `DaeProblem::setup_linear`.
+/// IDA calls it once per Newton iteration as `solve(S, A, x, b, 0)` with
+/// `b = -F(t, y, y')` at the current iterate and `x` zeroed; idaLsSolve then
+/// copies `x` into `b` and itself scales it by `2 / (1 + c_j / c_j,old)`
+/// when the factorization was made at another `c_j`.
 ///
 /// # Safety
-/// As for [`embedded_data`].
-pub(super) unsafe extern "C" fn linear_setup<P>(
+/// `solver` must be a live solver made by `LinearSolver::problem::<P>`, whose
+/// content is NULL or a live `UserData<P>` to which no other reference exists
+/// during the call (SUNDIALS calls the solver only inside `IdaMem::solve`,
+/// which holds `&mut` to the user data); `x` and `b` distinct serial vectors
+/// of the problem's length; the user data's `ida_mem` NULL or the live IDA
+/// memory.
+pub(super) unsafe extern "C" fn linear_solve<P: DaeProblem>(
     solver: sys::SUNLinearSolver,
     _matrix: sys::SUNMatrix,
+    x: sys::N_Vector,
+    b: sys::N_Vector,
+    _tol: sys::sunrealtype,
 ) -> c_int {
-    // SAFETY: guaranteed by the caller.
-    if let Some(data) = unsafe { embedded_data::<P>(solver) } {
-        data.linear.invalidate();
+    // SAFETY: `solver` is live (caller contract).
+    let content = unsafe { (*solver).content };
+    if content.is_null() {
+        return LS_UNRECOVERABLE;
     }
-    0
+    // SAFETY: a non-NULL content is the live, unaliased `UserData<P>`.
+    let data = unsafe { &mut *content.cast::<UserData<P>>() };
+    let n = data.len;
+    // SAFETY: `x` and `b` are distinct live vectors of length n; `x` is
+    // written only through `x_values` and `b` is only read.
+    let (x_values, b_values) = unsafe { (slice_mut(x, n), slice(b, n)) };
+    x_values.copy_from_slice(b_values);
+    let problem = &mut data.problem;
+    let outcome = catch_unwind(AssertUnwindSafe(|| problem.solve_linear(x_values)));
+    let failure = match outcome {
+        Ok(Ok(())) => return sys::SUN_SUCCESS,
+        Ok(Err(CallbackError::Recoverable)) => return LS_RECOVERABLE,
+        Ok(Err(CallbackError::Fatal(message))) => Err(message),
+        Err(payload) => Ok(panic_message(payload.as_ref())),
+    };
+    // SAFETY: `ida_mem` is NULL or the live IDA memory (caller contract).
+    let t = unsafe { current_time(data.ida_mem) };
+    data.record(match failure {
+        Err(message) => Failure::Fatal {
+            origin: Origin::LinearSolve,
+            t,
+            message,
+        },
+        Ok(message) => Failure::Panicked { t, message },
+    });
+    LS_UNRECOVERABLE
+}
+
+/// IDA's current time `tn` (during a step: the time it is attempting), NaN
+/// if unavailable.
+///
+/// # Safety
+/// `ida_mem` must be NULL or the live IDA memory.
+unsafe fn current_time(ida_mem: *mut c_void) -> f64 {
+    let mut t = f64::NAN;
+    if !ida_mem.is_null() {
+        // SAFETY: the IDA memory is live; the out pointer is valid.
+        if unsafe { sys::IDAGetCurrentTime(ida_mem, &mut t) } != sys::IDA_SUCCESS {
+            t = f64::NAN;
+        }
+    }
+    t
 }
 
 /// `free` of the problem's linear solver. The content is the user data,
@@ -387,7 +433,7 @@ pub(super) unsafe extern "C" fn linear_setup<P>(
 /// ops table and the solver, the two allocations of SUNLinSolNewEmpty.
 ///
 /// # Safety
-/// `solver` must be NULL or a live solver made by `LinearSolver::embedded`
+/// `solver` must be NULL or a live solver made by `LinearSolver::problem`
 /// that nothing uses afterwards.
 pub(super) unsafe extern "C" fn linear_free(solver: sys::SUNLinearSolver) -> sys::SUNErrCode {
     if !solver.is_null() {
@@ -400,185 +446,31 @@ pub(super) unsafe extern "C" fn linear_free(solver: sys::SUNLinearSolver) -> sys
     sys::SUN_SUCCESS
 }
 
-/// Where IDA's Newton iteration currently is, read from the IDA memory.
-struct NewtonPoint {
-    t: f64,
-    c_j: f64,
-    y: sys::N_Vector,
-    yp: sys::N_Vector,
-    residual: sys::N_Vector,
-    /// IDA's nonlinear-solver convergence failures so far.
-    conv_fails: c_long,
+/// `getid` of the shell matrix handed to IDA with the problem's own solver.
+pub(super) extern "C" fn shell_matrix_id(_matrix: sys::SUNMatrix) -> sys::SUNMatrix_ID {
+    sys::SUNMatrix_ID_SUNMATRIX_CUSTOM
 }
 
-/// The current Newton iterate: IDAGetNonlinearSystemData gives IDA's `tn`,
-/// `cj`, `yy`, `yp` and `savres` (the residual at `yy`, `yp`, saved by every
-/// nonlinear-system evaluation), i.e. what idaLsSetup would hand a
-/// matrix-based solver's Jacobian. `None` if IDA cannot tell.
-///
-/// # Safety
-/// `ida_mem` must be NULL or the live IDA memory.
-unsafe fn newton_point(ida_mem: *mut c_void) -> Option<NewtonPoint> {
-    if ida_mem.is_null() {
-        return None;
-    }
-    let null = std::ptr::null_mut;
-    let (mut t, mut c_j, mut conv_fails) = (0.0, 0.0, 0);
-    let (mut y_pred, mut yp_pred, mut y, mut yp, mut residual) =
-        (null(), null(), null(), null(), null());
-    let mut user: *mut c_void = std::ptr::null_mut();
-    // SAFETY: the IDA memory is live; all out pointers are valid. IDA hands
-    // out its own vectors (no copies), which stay live during the callback.
-    let flags = unsafe {
-        [
-            sys::IDAGetNonlinearSystemData(
-                ida_mem,
-                &mut t,
-                &mut y_pred,
-                &mut yp_pred,
-                &mut y,
-                &mut yp,
-                &mut residual,
-                &mut c_j,
-                &mut user,
-            ),
-            sys::IDAGetNumNonlinSolvConvFails(ida_mem, &mut conv_fails),
-        ]
-    };
-    let vectors_ok = !y.is_null() && !yp.is_null() && !residual.is_null();
-    (flags == [sys::IDA_SUCCESS; 2] && vectors_ok).then_some(NewtonPoint {
-        t,
-        c_j,
-        y,
-        yp,
-        residual,
-        conv_fails,
-    })
+/// `zero` of the shell matrix: it has no entries, so there is nothing to do
+/// (idaLsSetup zeroes a direct solver's matrix before each Jacobian call).
+pub(super) extern "C" fn shell_matrix_zero(_matrix: sys::SUNMatrix) -> sys::SUNErrCode {
+    sys::SUN_SUCCESS
 }
 
-/// `solve` of the problem's linear solver: `x = J⁻¹ b` with the problem's
-/// factorization of `J = ∂F/∂y + c_j ∂F/∂y'`. Returns 0 on success,
-/// `SUNLS_PACKAGE_FAIL_REC` for a recoverable error (IDA retries with a
-/// smaller step) and `SUN_ERR_EXT_FAIL` for a fatal error or panic (IDA then
-/// stops with `IDA_LSOLVE_FAIL`).
-///
-/// IDA calls it once per Newton iteration as `solve(S, NULL, x, b, tol)`
-/// with `b = -F(t, y, y')` at the current iterate, `x` zeroed and `tol`
-/// meaningless for a direct solve; idaLsSolve copies `x` into its correction.
-/// It never calls `setup` for a matrix-embedded solver, so this function
-/// first (re)factors, by calling `DaeProblem::setup_linear` at IDA's current
-/// `t`, `c_j`, `y`, `y'` and residual (IDAGetNonlinearSystemData: `tn`,
-/// `cj`, `yy`, `yp`, `savres`, exactly what idaLsSetup would pass), when
-/// IDA's rule for its matrix-based solvers would: there is no usable
-/// factorization (first step, after IDAReInit, after a failure), `c_j`
-/// moved outside `[0.6, 1/0.6]` times the factored `c_j`, or a Newton
-/// convergence failure happened since the factorization.
-///
-/// IDA does not rescale the solution of a matrix-embedded solver
-/// (`scalesol` is false for it), so this function applies IDA's matrix-based
-/// correction itself: with a factorization made at `c_j,old`, the solution
-/// is multiplied by `2 / (1 + c_j / c_j,old)`, which compensates for the
-/// stale `c_j ∂F/∂y'` term (exact when that term dominates; no-op after a
-/// refactorization).
+/// `destroy` of the shell matrix: its content is NULL (no storage), so
+/// SUNMatFreeEmpty (ops table and matrix, the two allocations of
+/// SUNMatNewEmpty) frees everything.
 ///
 /// # Safety
-/// As for [`embedded_data`]; `x` and `b` are distinct serial vectors of the
-/// problem's length, and the user data's `ida_mem` is the live IDA memory.
-pub(super) unsafe extern "C" fn linear_solve<P: DaeProblem>(
-    solver: sys::SUNLinearSolver,
-    _matrix: sys::SUNMatrix,
-    x: sys::N_Vector,
-    b: sys::N_Vector,
-    _tol: sys::sunrealtype,
-) -> c_int {
-    // SAFETY: guaranteed by the caller.
-    let Some(data) = (unsafe { embedded_data::<P>(solver) }) else {
-        return LS_UNRECOVERABLE;
-    };
-    let n = data.len;
-    // SAFETY: `ida_mem` is the live IDA memory (set by `IdaMem::init`).
-    let Some(point) = (unsafe { newton_point(data.linear.ida_mem) }) else {
-        data.record(Failure::Fatal {
-            origin: Origin::LinearSolve,
-            t: f64::NAN,
-            message: "internal error: IDA's current iterate is unavailable".into(),
-        });
-        return LS_UNRECOVERABLE;
-    };
-    let NewtonPoint { t, c_j, .. } = point;
-    let UserData {
-        problem,
-        linear,
-        failure,
-        ..
-    } = data;
-    fn fail(slot: &mut Option<Failure>, failure: Failure) -> c_int {
-        slot.get_or_insert(failure);
-        LS_UNRECOVERABLE
-    }
-
-    let reusable = linear.factored_cj.filter(|&cj_old| {
-        (CJ_RATIO_MIN..=CJ_RATIO_MAX).contains(&(c_j / cj_old))
-            && linear.fails_at_setup == point.conv_fails
-    });
-    let cj_old = match reusable {
-        Some(cj_old) => cj_old,
-        None => {
-            linear.factored_cj = None;
-            linear.setups += 1;
-            // SAFETY: IDA's current y, y' and residual (length n) are
-            // distinct from `x` and `b` and not modified during the call.
-            let (y, yp, r) = unsafe {
-                (
-                    slice(point.y, n),
-                    slice(point.yp, n),
-                    slice(point.residual, n),
-                )
-            };
-            match catch_unwind(AssertUnwindSafe(|| problem.setup_linear(t, c_j, y, yp, r))) {
-                Ok(Ok(())) => {
-                    linear.factored_cj = Some(c_j);
-                    linear.fails_at_setup = point.conv_fails;
-                    c_j
-                }
-                Ok(Err(CallbackError::Recoverable)) => return LS_RECOVERABLE,
-                Ok(Err(CallbackError::Fatal(message))) => {
-                    let origin = Origin::LinearSetup;
-                    return fail(failure, Failure::Fatal { origin, t, message });
-                }
-                Err(payload) => {
-                    let message = panic_message(payload.as_ref());
-                    return fail(failure, Failure::Panicked { t, message });
-                }
-            }
-        }
-    };
-
-    // SAFETY: `x` and `b` are distinct live vectors of length n; `x` is
-    // written only through `x_values` and `b` is only read.
-    let (x_values, b_values) = unsafe { (slice_mut(x, n), slice(b, n)) };
-    x_values.copy_from_slice(b_values);
-    linear.solves += 1;
-    match catch_unwind(AssertUnwindSafe(|| problem.solve_linear(x_values))) {
-        Ok(Ok(())) => {
-            if c_j != cj_old {
-                let scale = 2.0 / (1.0 + c_j / cj_old);
-                x_values.iter_mut().for_each(|v| *v *= scale);
-            }
-            0
-        }
-        Ok(Err(CallbackError::Recoverable)) => {
-            // The factorization may be the culprit: make a new one on retry.
-            linear.invalidate();
-            LS_RECOVERABLE
-        }
-        Ok(Err(CallbackError::Fatal(message))) => {
-            let origin = Origin::LinearSolve;
-            fail(failure, Failure::Fatal { origin, t, message })
-        }
-        Err(payload) => {
-            let message = panic_message(payload.as_ref());
-            fail(failure, Failure::Panicked { t, message })
+/// `matrix` must be NULL or a live shell matrix made by `Matrix::shell` that
+/// nothing uses afterwards.
+pub(super) unsafe extern "C" fn shell_matrix_destroy(matrix: sys::SUNMatrix) {
+    if !matrix.is_null() {
+        // SAFETY: the matrix is live and ours (caller contract); its content
+        // is NULL, so nothing else needs freeing.
+        unsafe {
+            (*matrix).content = std::ptr::null_mut();
+            sys::SUNMatFreeEmpty(matrix);
         }
     }
 }

@@ -73,7 +73,7 @@ pub enum IdaError {
     /// [`CallbackError::Fatal`](super::CallbackError::Fatal)
     /// from [`DaeProblem::setup_linear`](super::DaeProblem::setup_linear) or
     /// [`DaeProblem::solve_linear`](super::DaeProblem::solve_linear) (IDA then
-    /// returns `IDA_LSOLVE_FAIL`; a panic there is
+    /// returns `IDA_LSETUP_FAIL` or `IDA_LSOLVE_FAIL`; a panic there is
     /// [`CallbackPanicked`](Self::CallbackPanicked)).
     #[error("linear solver ({operation}) failed at t = {t} s: {message}")]
     LinearSolverFailed {

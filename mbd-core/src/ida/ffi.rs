@@ -3,7 +3,7 @@
 //! Each type owns exactly one SUNDIALS object and frees it in `Drop`. Objects
 //! created from a [`Context`] must be dropped before it, and the linear solver,
 //! matrix and user data must outlive the [`IdaMem`] they are attached to, and
-//! the matrix-embedded linear solver (whose content is the user data) must be
+//! the problem's own linear solver (whose content is the user data) must be
 //! dropped before the user data; the single owner (`Ida` in `mod.rs`)
 //! guarantees this by its field order.
 #![allow(unsafe_code)]
@@ -188,11 +188,13 @@ impl Drop for NVector {
     }
 }
 
-/// An owned dense `n x n` SUNMatrix (column-major storage).
-pub(super) struct DenseMatrix(NonNull<sys::_generic_SUNMatrix>);
+/// An owned SUNMatrix: a dense `n x n` one (column-major storage) for the
+/// dense path, or a shell without storage for the problem's own solver.
+pub(super) struct Matrix(NonNull<sys::_generic_SUNMatrix>);
 
-impl DenseMatrix {
-    pub(super) fn new(n: usize, ctx: &Context) -> Result<Self, IdaError> {
+impl Matrix {
+    /// A dense `n x n` matrix.
+    pub(super) fn dense(n: usize, ctx: &Context) -> Result<Self, IdaError> {
         let n = sys::sunindextype::try_from(n).map_err(|_| setup_error("SUNDenseMatrix", -1))?;
         // SAFETY: `ctx` is a live context; `n` is positive (checked by Ida::new).
         let raw = unsafe { sys::SUNDenseMatrix(n, n, ctx.as_raw()) };
@@ -200,12 +202,39 @@ impl DenseMatrix {
             .map(Self)
             .ok_or_else(|| setup_error("SUNDenseMatrix", -1))
     }
+
+    /// A matrix without storage (NULL content), the "matrix" of the problem's
+    /// own direct solver: IDA needs one to treat the solver as matrix-based,
+    /// but only gets its ID and zeroes it (a no-op) before each Jacobian
+    /// call; the problem keeps the real matrix itself. Its `destroy` op frees
+    /// the two allocations of SUNMatNewEmpty (ops table, matrix).
+    pub(super) fn shell(ctx: &Context) -> Result<Self, IdaError> {
+        // SAFETY: `ctx` is a live context.
+        let raw = unsafe { sys::SUNMatNewEmpty(ctx.as_raw()) };
+        let raw = NonNull::new(raw).ok_or_else(|| setup_error("SUNMatNewEmpty", -1))?;
+        // From here on Drop (SUNMatDestroy) frees it correctly: with a NULL
+        // `destroy` op and content it frees the ops table and the matrix.
+        let matrix = Self(raw);
+        // SAFETY: SUNMatNewEmpty returned a matrix with an allocated,
+        // all-NULL ops table and NULL content; we fill in three ops.
+        unsafe {
+            let ops = &mut *(*raw.as_ptr()).ops;
+            ops.getid = Some(callbacks::shell_matrix_id);
+            ops.zero = Some(callbacks::shell_matrix_zero);
+            ops.destroy = Some(callbacks::shell_matrix_destroy);
+        }
+        Ok(matrix)
+    }
+
+    fn as_raw(&self) -> sys::SUNMatrix {
+        self.0.as_ptr()
+    }
 }
 
-impl Drop for DenseMatrix {
+impl Drop for Matrix {
     fn drop(&mut self) {
         // SAFETY: the matrix is live, owned by us, and no longer used by IDA.
-        unsafe { sys::SUNMatDestroy(self.0.as_ptr()) };
+        unsafe { sys::SUNMatDestroy(self.as_raw()) };
     }
 }
 
@@ -216,25 +245,26 @@ impl LinearSolver {
     /// Dense direct (LU) solver for `matrix`, sized like `template`.
     pub(super) fn dense(
         template: &NVector,
-        matrix: &DenseMatrix,
+        matrix: &Matrix,
         ctx: &Context,
     ) -> Result<Self, IdaError> {
-        // SAFETY: all three objects are live; SUNLinSol_Dense checks sizes and
-        // returns NULL on mismatch.
-        let raw =
-            unsafe { sys::SUNLinSol_Dense(template.as_raw(), matrix.0.as_ptr(), ctx.as_raw()) };
+        // SAFETY: all three objects are live; SUNLinSol_Dense checks the
+        // matrix type and sizes and returns NULL on mismatch.
+        let raw = unsafe { sys::SUNLinSol_Dense(template.as_raw(), matrix.as_raw(), ctx.as_raw()) };
         NonNull::new(raw)
             .map(Self)
             .ok_or_else(|| setup_error("SUNLinSol_Dense", -1))
     }
 
-    /// A matrix-embedded solver (no SUNMatrix) whose setup and solve call the
-    /// problem's `setup_linear` / `solve_linear` (see
-    /// `callbacks::linear_solve`). Its content is `user`, which must outlive
-    /// it (owner field order); its `free` op detaches the content before
-    /// freeing the two allocations of SUNLinSolNewEmpty (ops table, solver),
-    /// so SUNLinSolFree never frees the user data.
-    pub(super) fn embedded<P: DaeProblem>(
+    /// The problem's own solver, a matrix-based direct one (to be attached
+    /// with a `Matrix::shell`): its `solve` op calls the problem's
+    /// `solve_linear` (see `callbacks::linear_solve`), its `setup` op does
+    /// nothing (the problem factors in the Jacobian callback,
+    /// `callbacks::linear_setup_jacobian`). Its content is `user`, which must
+    /// outlive it (owner field order); its `free` op detaches the content
+    /// before freeing the two allocations of SUNLinSolNewEmpty (ops table,
+    /// solver), so SUNLinSolFree never frees the user data.
+    pub(super) fn problem<P: DaeProblem>(
         user: &mut OwnedBox<UserData<P>>,
         ctx: &Context,
     ) -> Result<Self, IdaError> {
@@ -245,30 +275,20 @@ impl LinearSolver {
         // `free` op and content it frees the ops table and the solver.
         let solver = Self(raw);
         // SAFETY: SUNLinSolNewEmpty returned a solver with an allocated,
-        // all-NULL ops table and NULL content, which we now fill in. The
-        // callbacks for `P` match the `UserData<P>` stored as content.
+        // all-NULL ops table and NULL content, which we now fill in (`free`
+        // together with the content, so that SUNLinSolFree never frees it).
+        // The solve callback for `P` matches the `UserData<P>` content.
         unsafe {
             let s = raw.as_ptr();
             let ops = &mut *(*s).ops;
             ops.gettype = Some(callbacks::linear_solver_type);
             ops.getid = Some(callbacks::linear_solver_id);
-            ops.initialize = Some(callbacks::linear_initialize::<P>);
-            ops.setup = Some(callbacks::linear_setup::<P>);
+            ops.setup = Some(callbacks::linear_setup);
             ops.solve = Some(callbacks::linear_solve::<P>);
             ops.free = Some(callbacks::linear_free);
             (*s).content = user.as_ptr().cast();
         }
         Ok(solver)
-    }
-
-    /// SUNLinSolSetup(S, NULL), as an integrator would call it, for tests.
-    /// Taking the user data by `&mut` (as `IdaMem::solve` does) guarantees
-    /// that no Rust reference into it is live during the call.
-    #[cfg(test)]
-    pub(super) fn sundials_setup<P>(&self, _user: &mut OwnedBox<UserData<P>>) -> c_int {
-        // SAFETY: the solver is live; its setup op (if any) only touches the
-        // exclusively borrowed user data.
-        unsafe { sys::SUNLinSolSetup(self.0.as_ptr(), ptr::null_mut()) }
     }
 }
 
@@ -339,9 +359,9 @@ impl IdaMem {
         if flag != sys::IDA_SUCCESS {
             return Err(("IDASetUserData", flag));
         }
-        // The problem's linear solver queries IDA through this pointer; it is
-        // only used inside `solve`, while `self` is live.
-        user.get_mut().linear.ida_mem = self.raw();
+        // The problem's linear solver asks IDA for the time through this
+        // pointer; it is only used inside `solve`, while `self` is live.
+        user.get_mut().ida_mem = self.raw();
         Ok(())
     }
 
@@ -358,9 +378,19 @@ impl IdaMem {
     /// to the difference quotients and must attach a dense matrix).
     pub(super) fn set_jacobian<P: DaeProblem>(&mut self) -> c_int {
         // SAFETY: the IDA memory is live; the trampoline matches the user data
-        // installed by `init::<P>`, and the attached matrix is the dense
-        // `DenseMatrix` the trampoline expects.
+        // installed by `init::<P>`, and checks that the attached matrix is
+        // the dense one it expects.
         unsafe { sys::IDASetJacFn(self.raw(), Some(callbacks::jacobian::<P>)) }
+    }
+
+    /// IDASetJacFn with the trampoline that has the problem `P` (the same `P`
+    /// as `init`) form and factor its own matrix, for the problem's own
+    /// solver. Same order constraints as [`set_jacobian`](Self::set_jacobian)
+    /// (the attached matrix is a `Matrix::shell`, which it ignores).
+    pub(super) fn set_linear_setup<P: DaeProblem>(&mut self) -> c_int {
+        // SAFETY: the IDA memory is live; the trampoline matches the user data
+        // installed by `init::<P>` and does not touch the matrix.
+        unsafe { sys::IDASetJacFn(self.raw(), Some(callbacks::linear_setup_jacobian::<P>)) }
     }
 
     pub(super) fn set_root_direction(&mut self, directions: &mut [c_int]) -> c_int {
@@ -389,17 +419,11 @@ impl IdaMem {
         unsafe { sys::IDASetId(self.raw(), id.as_raw()) }
     }
 
-    /// Attaches `solver` and `matrix` (`None` for the matrix-embedded
-    /// solver); both must outlive `self`.
-    pub(super) fn set_linear_solver(
-        &mut self,
-        solver: &LinearSolver,
-        matrix: Option<&DenseMatrix>,
-    ) -> c_int {
-        let matrix = matrix.map_or(ptr::null_mut(), |m| m.0.as_ptr());
-        // SAFETY: all live (or NULL); IDA keeps both pointers, which the
-        // owner keeps alive until after IDAFree.
-        unsafe { sys::IDASetLinearSolver(self.raw(), solver.0.as_ptr(), matrix) }
+    /// Attaches `solver` and `matrix`; both must outlive `self`.
+    pub(super) fn set_linear_solver(&mut self, solver: &LinearSolver, matrix: &Matrix) -> c_int {
+        // SAFETY: all live; IDA keeps both pointers, which the owner keeps
+        // alive until after IDAFree.
+        unsafe { sys::IDASetLinearSolver(self.raw(), solver.0.as_ptr(), matrix.as_raw()) }
     }
 
     pub(super) fn set_suppress_alg(&mut self, on: bool) -> c_int {

@@ -6,7 +6,7 @@
 //! provides one ([`DaeProblem::has_jacobian`]) and its internal
 //! difference-quotient Jacobian otherwise; or, if the problem has its own
 //! linear solver ([`DaeProblem::has_linear_solver`], e.g. a sparse LU), that
-//! solver as a matrix-embedded SUNDIALS linear solver.
+//! solver, driven by IDA exactly like its own dense one.
 //! SUNDIALS' own printing is disabled; its messages end up in [`IdaError`].
 //!
 //! ```no_run
@@ -40,7 +40,7 @@ use sundials_sys as sys;
 
 pub use error::IdaError;
 
-use callbacks::{Failure, LinearState, Origin, UserData};
+use callbacks::{Failure, Origin, UserData};
 
 /// Error a user callback reports to IDA.
 #[derive(Debug, Clone, PartialEq)]
@@ -119,20 +119,17 @@ pub trait DaeProblem {
         Err(CallbackError::Fatal("no Jacobian".into()))
     }
 
-    /// Whether the problem solves IDA's linear systems itself (a
-    /// "matrix-embedded" SUNDIALS linear solver: no SUNMatrix), through
+    /// Whether the problem solves IDA's linear systems itself, through
     /// [`setup_linear`](Self::setup_linear) and
-    /// [`solve_linear`](Self::solve_linear). Read once, by [`Ida::new`]; when
-    /// true, [`jacobian`](Self::jacobian) is never called (whatever
-    /// [`has_jacobian`](Self::has_jacobian) says) and there are no
-    /// difference-quotient residual evaluations.
+    /// [`solve_linear`](Self::solve_linear) (e.g. with a sparse LU). Read
+    /// once, by [`Ida::new`]; when true, [`jacobian`](Self::jacobian) is never
+    /// called (whatever [`has_jacobian`](Self::has_jacobian) says) and there
+    /// are no difference-quotient residual evaluations.
     ///
-    /// IDA 7.1 drives such a solver a little differently from its dense one:
-    /// it never asks for a setup (the wrapper decides when to call
-    /// [`setup_linear`](Self::setup_linear), by IDA's own rule), and it never
-    /// resets its Newton convergence-rate estimate for it, so expect somewhat
-    /// more steps and error-test failures than with the dense solver (10 to
-    /// 20 % more steps on the Robertson problem) for the same accuracy.
+    /// IDA treats such a solver exactly like its own dense direct solver (it
+    /// is attached as a matrix-based direct SUNDIALS solver with a matrix
+    /// that holds nothing): same decisions on when to form a new matrix, same
+    /// Newton iteration, so the same steps up to round-off.
     fn has_linear_solver(&self) -> bool {
         false
     }
@@ -142,15 +139,13 @@ pub trait DaeProblem {
     /// IDA is attempting (s), `(y, y')` its current Newton iterate (the
     /// predictor on a step's first iteration).
     ///
-    /// Called right before a [`solve_linear`](Self::solve_linear) whenever
-    /// IDA's rule for its own matrix-based solvers asks for a new matrix: on
-    /// the first Newton iteration of the first step (also after
-    /// [`Ida::reinit`]), when `c_j` has moved outside `[0.6, 1/0.6]` times the
-    /// `c_j` of the last factorization, after a Newton convergence failure,
-    /// and after any failed setup or recoverable solve failure. Between calls
-    /// the factorization is reused (modified Newton); for a `c_j` different
-    /// from the factored one the wrapper scales the solution by
-    /// `2 / (1 + c_j / c_j,factored)`, as IDA does for its own solvers.
+    /// Called whenever IDA would evaluate the Jacobian of its dense solver
+    /// (it is IDA's Jacobian callback): on the first step (also after
+    /// [`Ida::reinit`]), when `c_j` has moved outside `[0.6, 1/0.6]` times
+    /// the `c_j` of the last factorization, when a Newton iteration with an
+    /// old matrix failed, and on the retry after a failed step. Between calls
+    /// IDA reuses the factorization (modified Newton) and scales the
+    /// solutions by `2 / (1 + c_j / c_j,factored)` itself.
     ///
     /// [`CallbackError::Recoverable`] makes IDA retry the step with a smaller
     /// step size (and this method is called again); [`CallbackError::Fatal`]
@@ -171,8 +166,9 @@ pub trait DaeProblem {
     /// [`len`](Self::len); on entry the right-hand side, on return `x`).
     /// Called once per Newton iteration, always after a successful setup.
     ///
-    /// [`CallbackError::Recoverable`] makes IDA retry the step with a smaller
-    /// step size after a new [`setup_linear`](Self::setup_linear);
+    /// [`CallbackError::Recoverable`] makes IDA retry: with a new
+    /// [`setup_linear`](Self::setup_linear) if the factorization is an old
+    /// one, otherwise with a smaller step size;
     /// [`CallbackError::Fatal`] stops with [`IdaError::LinearSolverFailed`].
     fn solve_linear(&mut self, _b: &mut [f64]) -> Result<(), CallbackError> {
         Err(CallbackError::Fatal("no linear solver".into()))
@@ -323,17 +319,16 @@ pub struct Statistics {
     pub steps: u64,
     /// Residual evaluations by the integrator (excluding the Jacobian's).
     pub residual_evals: u64,
-    /// Jacobian evaluations.
+    /// Jacobian evaluations (with the problem's own linear solver: calls of
+    /// [`DaeProblem::setup_linear`]).
     pub jacobian_evals: u64,
     /// Residual evaluations for the difference-quotient Jacobian.
     pub linear_residual_evals: u64,
-    /// Linear-solver setups: with the problem's own linear solver, calls of
-    /// [`DaeProblem::setup_linear`] (including failed ones); otherwise IDA's
-    /// count of setups (IDAGetNumLinSolvSetups, one Jacobian each).
+    /// Linear-solver setups (IDAGetNumLinSolvSetups, one Jacobian or
+    /// [`DaeProblem::setup_linear`] call each, including failed ones).
     pub linear_setups: u64,
-    /// Linear solves: with the problem's own linear solver, calls of
-    /// [`DaeProblem::solve_linear`] (including failed ones); otherwise the
-    /// Newton iterations (IDA solves once per iteration).
+    /// Linear solves: the Newton iterations (IDA solves once per iteration,
+    /// with the problem's own solver one [`DaeProblem::solve_linear`] call).
     pub linear_solves: u64,
     /// Newton iterations.
     pub newton_iterations: u64,
@@ -356,10 +351,10 @@ pub struct Ida<P: DaeProblem> {
     // is freed first; every SUNDIALS object was created from the context, so
     // the context goes last.
     mem: ffi::IdaMem,
-    // The matrix-embedded solver's content is the user data: freed before it.
+    // The problem's own solver's content is the user data: freed before it.
     _linear_solver: ffi::LinearSolver,
-    /// `None` with the problem's own (matrix-embedded) linear solver.
-    matrix: Option<ffi::DenseMatrix>,
+    /// Dense, or an empty shell with the problem's own linear solver.
+    _matrix: ffi::Matrix,
     y: ffi::NVector,
     yp: ffi::NVector,
     user: ffi::OwnedBox<UserData<P>>,
@@ -441,14 +436,15 @@ impl<P: DaeProblem> Ida<P> {
             len: n,
             n_roots,
             failure: None,
-            linear: LinearState::new(),
+            ida_mem: std::ptr::null_mut(),
         });
         let (matrix, linear_solver) = if has_linear_solver {
-            (None, ffi::LinearSolver::embedded(&mut user, &ctx)?)
+            let matrix = ffi::Matrix::shell(&ctx)?;
+            (matrix, ffi::LinearSolver::problem(&mut user, &ctx)?)
         } else {
-            let matrix = ffi::DenseMatrix::new(n, &ctx)?;
+            let matrix = ffi::Matrix::dense(n, &ctx)?;
             let solver = ffi::LinearSolver::dense(&y, &matrix, &ctx)?;
-            (Some(matrix), solver)
+            (matrix, solver)
         };
         let mut mem = ffi::IdaMem::new(&ctx)?;
 
@@ -465,12 +461,14 @@ impl<P: DaeProblem> Ida<P> {
         setup(
             &ctx,
             "IDASetLinearSolver",
-            mem.set_linear_solver(&linear_solver, matrix.as_ref()),
+            mem.set_linear_solver(&linear_solver, &matrix),
         )?;
-        if has_jacobian {
-            // After IDASetLinearSolver (which resets the Jacobian to the
-            // difference quotients) and IDASetUserData (which IDASetJacFn
-            // copies as the Jacobian's user data), both done above.
+        // After IDASetLinearSolver (which resets the Jacobian to the
+        // difference quotients) and IDASetUserData (which IDASetJacFn copies
+        // as the Jacobian's user data), both done above.
+        if has_linear_solver {
+            setup(&ctx, "IDASetJacFn", mem.set_linear_setup::<P>())?;
+        } else if has_jacobian {
             setup(&ctx, "IDASetJacFn", mem.set_jacobian::<P>())?;
         }
         let id: Vec<f64> = differential
@@ -516,7 +514,7 @@ impl<P: DaeProblem> Ida<P> {
         Ok(Self {
             mem,
             _linear_solver: linear_solver,
-            matrix,
+            _matrix: matrix,
             y,
             yp,
             user,
@@ -618,9 +616,6 @@ impl<P: DaeProblem> Ida<P> {
             "IDAReInit",
             self.mem.reinit(t0, &self.y, &self.yp),
         )?;
-        let linear = &mut self.user.get_mut().linear;
-        linear.invalidate();
-        (linear.setups, linear.solves) = (0, 0);
         self.t = t0;
         self.root_info.fill(0);
         Ok(())
@@ -656,19 +651,13 @@ impl<P: DaeProblem> Ida<P> {
     pub fn statistics(&self) -> Statistics {
         let s = self.mem.stats();
         let count = |c: c_long| u64::try_from(c).unwrap_or(0);
-        let (linear_setups, linear_solves) = if self.matrix.is_none() {
-            let linear = &self.user.get().linear;
-            (linear.setups, linear.solves)
-        } else {
-            (count(s.linear_setups), count(s.newton_iterations))
-        };
         Statistics {
             steps: count(s.steps),
             residual_evals: count(s.residual_evals),
             jacobian_evals: count(s.jacobian_evals),
             linear_residual_evals: count(s.linear_residual_evals),
-            linear_setups,
-            linear_solves,
+            linear_setups: count(s.linear_setups),
+            linear_solves: count(s.newton_iterations),
             newton_iterations: count(s.newton_iterations),
             newton_failures: count(s.newton_failures),
             error_test_failures: count(s.error_test_failures),

@@ -537,6 +537,8 @@ struct WithJacobian<P> {
     stale_residual: u64,
     /// Time of the last evaluation, s.
     last_t: f64,
+    /// `(t, c_j)` of every evaluation.
+    points: Vec<(f64, f64)>,
 }
 
 impl<P> WithJacobian<P> {
@@ -548,6 +550,7 @@ impl<P> WithJacobian<P> {
             dirty_on_entry: 0,
             stale_residual: 0,
             last_t: f64::NAN,
+            points: Vec::new(),
         }
     }
 }
@@ -594,6 +597,7 @@ impl<P: AnalyticJacobian> DaeProblem for WithJacobian<P> {
     ) -> Result<(), CallbackError> {
         self.evals += 1;
         self.last_t = t;
+        self.points.push((t, c_j));
         assert_eq!(jac.n(), self.len());
         assert_eq!(jac.as_slice().len(), self.len() * self.len());
         if jac.as_slice().iter().any(|&v| v != 0.0) {
@@ -876,6 +880,10 @@ enum LinearMode {
     RecoverableSetupTimes(usize),
     /// Returns `Recoverable` from the first `n` solves with `t > 0.5`.
     RecoverableSolveTimes(usize),
+    /// Returns `Recoverable` once, from the first solve after `t = 0.5`
+    /// that reuses an older factorization (not the first solve after a
+    /// setup).
+    RecoverableStaleSolveOnce,
 }
 
 /// `P` solving its own linear systems: the analytic iteration matrix
@@ -894,6 +902,14 @@ struct WithLinearSolver<P> {
     setup_points: Vec<(f64, f64)>,
     /// Time of the last setup, s.
     last_t: f64,
+    /// Time of the last residual evaluation, s (IDA evaluates the residual
+    /// before each solve, at the time of the step it attempts).
+    residual_t: f64,
+    /// Solves since the last setup.
+    solves_since_setup: u64,
+    /// `(t, number of setups so far)` of a failure injected by
+    /// [`LinearMode::RecoverableStaleSolveOnce`].
+    stale_failure: Option<(f64, u64)>,
 }
 
 impl<P> WithLinearSolver<P> {
@@ -908,6 +924,9 @@ impl<P> WithLinearSolver<P> {
             unprepared_solves: 0,
             setup_points: Vec::new(),
             last_t: f64::NAN,
+            residual_t: f64::NAN,
+            solves_since_setup: 0,
+            stale_failure: None,
         }
     }
 }
@@ -924,6 +943,7 @@ impl<P: AnalyticJacobian> DaeProblem for WithLinearSolver<P> {
         yp: &[f64],
         r: &mut [f64],
     ) -> Result<(), CallbackError> {
+        self.residual_t = t;
         self.inner.residual(t, y, yp, r)
     }
 
@@ -971,6 +991,7 @@ impl<P: AnalyticJacobian> DaeProblem for WithLinearSolver<P> {
         self.setups += 1;
         self.last_t = t;
         self.lu = None;
+        self.solves_since_setup = 0;
         let n = self.len();
         assert_eq!((y.len(), yp.len(), r.len()), (n, n, n));
         let mut expected = vec![0.0; n];
@@ -1007,7 +1028,15 @@ impl<P: AnalyticJacobian> DaeProblem for WithLinearSolver<P> {
 
     fn solve_linear(&mut self, b: &mut [f64]) -> Result<(), CallbackError> {
         self.solves += 1;
+        self.solves_since_setup += 1;
         match self.mode {
+            LinearMode::RecoverableStaleSolveOnce
+                if self.residual_t > 0.5 && self.solves_since_setup > 1 =>
+            {
+                self.mode = LinearMode::Exact;
+                self.stale_failure = Some((self.residual_t, self.setups));
+                return Err(CallbackError::Recoverable);
+            }
             LinearMode::PanicInSolveAt(k) if self.solves == k => {
                 panic!("triangular solve exploded at solve {k}")
             }
@@ -1040,11 +1069,12 @@ fn assert_own_solver_statistics<P: AnalyticJacobian>(ida: &Ida<WithLinearSolver<
     let s = ida.statistics();
     let p = ida.problem();
     assert!(s.linear_setups > 0 && s.linear_solves > 0, "{s:?}");
+    // IDA counts one Jacobian evaluation (= setup_linear call) per setup.
     assert_eq!((s.linear_setups, s.linear_solves), (p.setups, p.solves));
+    assert_eq!(s.jacobian_evals, s.linear_setups, "{s:?}");
     assert_eq!(
-        (s.jacobian_evals, s.linear_residual_evals),
-        (0, 0),
-        "dense Jacobian or difference quotients used: {s:?}"
+        s.linear_residual_evals, 0,
+        "difference quotients used: {s:?}"
     );
     // IDA solves once per Newton iteration, and reuses factorizations.
     assert_eq!(s.linear_solves, s.newton_iterations, "{s:?}");
@@ -1053,22 +1083,46 @@ fn assert_own_solver_statistics<P: AnalyticJacobian>(ida: &Ida<WithLinearSolver<
     assert_eq!(p.unprepared_solves, 0, "solve_linear before setup_linear");
 }
 
+/// Largest relative difference between two solutions.
+fn max_relative_difference(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| ((a - b) / b).abs())
+        .fold(0.0, f64::max)
+}
+
 #[test]
 fn own_linear_solver_matches_the_dense_path() {
-    // Robertson: stiff and nonlinear.
+    // Robertson: stiff and nonlinear. IDA runs the same algorithm for the
+    // problem's solver as for its dense one, so the solutions agree far
+    // below the tolerance, with about the same effort, over the whole range.
     let mut dense = robertson(Robertson);
+    let mut analytic = robertson(WithJacobian::new(Robertson, JacobianMode::Exact));
     let mut own = robertson(WithLinearSolver::new(Robertson, LinearMode::Exact));
     for tout in [0.4, 4.0, 40.0, 4e3, 4e5] {
         dense.solve(tout).unwrap();
+        analytic.solve(tout).unwrap();
         own.solve(tout).unwrap();
-        for (a, b) in own.y().iter().zip(dense.y()) {
-            assert!(
-                ((a - b) / b).abs() < 1e-3,
-                "t = {tout}: own solver {:?} vs dense {:?}",
-                own.y(),
-                dense.y()
-            );
-        }
+        let (to_dense, to_analytic) = (
+            max_relative_difference(own.y(), dense.y()),
+            max_relative_difference(own.y(), analytic.y()),
+        );
+        // Same matrix as the dense path with the analytic Jacobian: only the
+        // LU implementation differs (bit-identical results in practice).
+        assert!(
+            to_analytic < 1e-6,
+            "t = {tout}: own solver {:?} vs dense {:?}: {to_analytic:e}",
+            own.y(),
+            analytic.y()
+        );
+        // Difference quotients change the Newton matrix slightly, and so the
+        // step sequence: differences at the level of the tolerance (1.5e-6).
+        assert!(
+            to_dense < 1e-5,
+            "t = {tout}: own solver {:?} vs dense (difference quotients) {:?}: {to_dense:e}",
+            own.y(),
+            dense.y()
+        );
         if tout == 40.0 {
             let reference = [0.7158270687, 9.185534764e-6, 0.2841637457];
             for (y, r) in own.y().iter().zip(reference) {
@@ -1076,25 +1130,23 @@ fn own_linear_solver_matches_the_dense_path() {
             }
         }
     }
-    let (s_dense, s) = (dense.statistics(), own.statistics());
-    eprintln!("DENSE {s_dense:?}\nOWN {s:?}");
+    let (s_dense, s_analytic, s) = (dense.statistics(), analytic.statistics(), own.statistics());
     assert_own_solver_statistics(&own);
-    assert!(
-        s_dense.linear_setups > 0
-            && s_dense.linear_setups == s_dense.jacobian_evals
-            && s_dense.linear_solves == s_dense.newton_iterations,
-        "{s_dense:?}"
-    );
-    // Same algorithm, so similar effort (not identical: IDA's Newton solver
-    // retries a step with a fresh matrix, the embedded one cannot).
-    assert!(
-        s.steps < 2 * s_dense.steps && s.newton_iterations < 2 * s_dense.newton_iterations,
-        "own {s:?} vs dense {s_dense:?}"
-    );
-    // Every refactorization was at a point IDA was actually at.
-    let p = own.problem();
-    assert!(p.setup_points.iter().all(|&(t, c_j)| t > 0.0 && c_j > 0.0));
-    assert_eq!(p.setup_points.len() as u64, p.setups);
+    // Within 10 % of the dense path in steps and Newton iterations (equal
+    // with the same Jacobian); the difference-quotient matrix happens to
+    // need a few fewer refactorizations (55 vs 62).
+    let within = |a: u64, b: u64, percent: u64| a.abs_diff(b) * 100 <= percent * b;
+    for (name, other, setups_percent) in [
+        ("analytic Jacobian", s_analytic, 10),
+        ("difference quotients", s_dense, 25),
+    ] {
+        assert!(
+            within(s.steps, other.steps, 10)
+                && within(s.newton_iterations, other.newton_iterations, 10)
+                && within(s.linear_setups, other.linear_setups, setups_percent),
+            "own {s:?} vs dense ({name}) {other:?}"
+        );
+    }
 
     // Index-1 spring-mass: linear, algebraic component.
     let mut dense = spring_mass(SpringMass);
@@ -1120,8 +1172,8 @@ fn own_linear_solver_works_with_roots_and_reinit() {
     assert!((t - PI / 2.0).abs() < 1e-8, "root at {t}");
     assert_own_solver_statistics(&ida);
 
-    // New state x = 2 cos(t - 1): counters restart, and the first Newton
-    // iteration refactors at the new initial point.
+    // New state x = 2 cos(t - 1): counters restart, and IDA sets up a new
+    // matrix on the first step from the new initial point.
     ida.reinit(1.0, &[2.0, 0.0], &[0.0, -2.0]).unwrap();
     let s = ida.statistics();
     assert_eq!((s.linear_setups, s.linear_solves), (0, 0), "{s:?}");
@@ -1144,36 +1196,69 @@ fn own_linear_solver_works_with_roots_and_reinit() {
         s.linear_setups > 0 && s.linear_solves == s.newton_iterations,
         "{s:?}"
     );
+    assert_eq!(
+        s.linear_setups as usize,
+        ida.problem().setup_points.len() - setups_before
+    );
 }
 
 #[test]
-fn own_linear_solver_refactors_only_when_needed() {
-    let mut ida = robertson(WithLinearSolver::new(Robertson, LinearMode::Exact));
-    ida.solve(40.0).unwrap();
-    let setups = ida.problem().setups;
-    // Consecutive factorizations differ in c_j by more than IDA's 0.6..1/0.6
-    // window, or follow a Newton failure; in between, c_j drifts inside it.
-    let s = ida.statistics();
-    let points = &ida.problem().setup_points;
-    let big_jumps = points
-        .windows(2)
-        .filter(|w| !(0.6..=1.0 / 0.6).contains(&(w[1].1 / w[0].1)))
-        .count() as u64;
+fn ida_decides_when_the_problem_factors() {
+    // IDA asks the problem's solver for a new matrix exactly where it
+    // evaluates the Jacobian of its dense solver: same points (t, c_j), at
+    // least until round-off in the two LU factorizations makes the runs drift.
+    let mut analytic = robertson(WithJacobian::new(Robertson, JacobianMode::Exact));
+    let mut own = robertson(WithLinearSolver::new(Robertson, LinearMode::Exact));
+    analytic.solve(40.0).unwrap();
+    own.solve(40.0).unwrap();
+    let (dense_points, own_points) = (&analytic.problem().points, &own.problem().setup_points);
+    let same = dense_points
+        .iter()
+        .zip(own_points)
+        .take_while(|((t1, c1), (t2, c2))| {
+            ((t1 - t2) / t1).abs() < 1e-9 && ((c1 - c2) / c1).abs() < 1e-9
+        })
+        .count();
     assert!(
-        big_jumps + s.newton_failures + 1 >= setups,
-        "{setups} setups, {big_jumps} c_j jumps, {s:?}"
+        same >= own_points.len().min(10),
+        "only the first {same} setups coincide: own {own_points:?} vs dense {dense_points:?}"
     );
+    assert!(
+        own_points.len().abs_diff(dense_points.len()) * 10 <= dense_points.len(),
+        "{} setups vs {} Jacobians",
+        own_points.len(),
+        dense_points.len()
+    );
+    // IDA reuses factorizations across steps (modified Newton) and scales
+    // the corrections for the changed c_j itself.
+    assert_own_solver_statistics(&own);
+    let s = own.statistics();
+    assert!(s.linear_setups * 4 < s.steps, "{s:?}");
+}
 
-    // SUNLinSolSetup on the solver (which IDA itself never calls for a
-    // matrix-embedded solver) forgets the factorization.
-    assert!(ida.user.get().linear.factored_cj.is_some());
-    let flag = ida._linear_solver.sundials_setup(&mut ida.user);
-    assert_eq!(flag, 0);
-    assert!(ida.user.get().linear.factored_cj.is_none());
-    ida.solve(41.0).unwrap();
-    assert_eq!(ida.problem().setups, setups + 1, "no refactorization");
-    assert!(ida.problem().last_t > 40.0);
-    assert!(ida.user.get().linear.factored_cj.is_some());
+#[test]
+fn recoverable_solve_with_an_old_matrix_is_retried_with_a_fresh_one() {
+    // A solve with a reused factorization fails: IDA's Newton solver sets up
+    // a new matrix and retries the same step (same t), without a step failure.
+    let mut ida = robertson(WithLinearSolver::new(
+        Robertson,
+        LinearMode::RecoverableStaleSolveOnce,
+    ));
+    ida.solve(40.0).unwrap();
+    let p = ida.problem();
+    let (t_failed, setups_before) = p.stale_failure.expect("no stale solve after t = 0.5");
+    let (t_next, _) = p.setup_points[setups_before as usize];
+    assert_eq!(
+        t_next, t_failed,
+        "the step was not retried with a fresh matrix"
+    );
+    assert!(ida.statistics().newton_failures >= 1);
+    assert!(
+        (ida.y()[0] - 0.7158270687).abs() < 1e-4,
+        "y = {:?}",
+        ida.y()
+    );
+    assert_own_solver_statistics(&ida);
 }
 
 #[test]
