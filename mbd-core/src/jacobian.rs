@@ -271,11 +271,12 @@ impl Dae<'_> {
             unique.dedup();
             scratch.resize(markers.len() * n * 6, 0.0);
             phi_t.resize(n, 0.0);
+            let outer = if c.analytic_jacobian() { 1e-7 } else { 1e-4 };
             for &b_in in &unique {
                 let k0 = self.ws.bodies[b_in];
                 let q0 = k0.coordinates();
                 for col in 0..6 {
-                    let h = step(q0[col]);
+                    let h = outer * (1.0 + q0[col].abs());
                     let mut plus = vec![0.0; 6 * unique.len() + n];
                     for (sign, s) in [(1.0, h), (-1.0, -h)] {
                         let mut qq = q0;

@@ -59,12 +59,18 @@ pub enum ModelError {
         count: usize,
     },
     /// A constraint whose markers are all on one body.
-    #[error("constraint \"{name}\" connects a body to itself (all its markers are on {body})")]
+    #[error("constraint \"{name}\" constrains nothing: all its markers are on {body}")]
     SelfConstraint {
         /// The constraint.
         name: String,
         /// The body (or "ground").
         body: String,
+    },
+    /// A constraint that reads no marker.
+    #[error("constraint \"{name}\" reads no marker: it must act on at least one body")]
+    NoMarkers {
+        /// The constraint.
+        name: String,
     },
     /// A non-finite value somewhere in the model.
     #[error("{element}: {what} is not finite")]
@@ -267,8 +273,16 @@ impl ModelBuilder {
         let mut n_rows = 0;
         for c in &self.constraints {
             check(format!("constraint \"{}\"", c.name()), c.markers())?;
-            let first = self.markers[c.markers()[0].0].body;
-            if c.markers().iter().all(|m| self.markers[m.0].body == first) {
+            let bodies: Vec<BodyRef> = c.markers().iter().map(|m| self.markers[m.0].body).collect();
+            let Some(&first) = bodies.first() else {
+                return Err(ModelError::NoMarkers {
+                    name: c.name().into(),
+                });
+            };
+            // One marker on a moving body is fine (a point held at a height); several markers
+            // all on one body, or only ground, constrain nothing.
+            let one_body = bodies.iter().all(|b| *b == first);
+            if one_body && (bodies.len() > 1 || first == BodyRef::Ground) {
                 let body = match first {
                     BodyRef::Ground => "ground".to_string(),
                     BodyRef::Body(id) => format!("body \"{}\"", self.bodies[id.0].name),
@@ -379,18 +393,49 @@ impl Model {
             BodyRef::Body(id) => &self.bodies[id.0].name,
         }
     }
-    /// A length scale of the model, m: the largest distance of a body or marker from the
-    /// centroid of the bodies (at least 0.01 m).
-    pub fn length_scale(&self) -> f64 {
-        let n = self.bodies.len().max(1) as f64;
-        let c = self.bodies.iter().map(|b| b.position).sum::<Vec3>() / n;
-        let mut l: f64 = 0.0;
+    /// Names of the result channels of a run (see `Simulation::channel_names`): `time`; per
+    /// body `x y z psi theta phi vx vy vz wx wy wz`; per constraint `fx fy fz tx ty tz`.
+    pub fn channel_names(&self) -> Vec<String> {
+        let mut names = vec!["time".to_string()];
         for b in &self.bodies {
-            l = l.max((b.position - c).norm());
+            for c in [
+                "x", "y", "z", "psi", "theta", "phi", "vx", "vy", "vz", "wx", "wy", "wz",
+            ] {
+                names.push(format!("{}.{c}", b.name));
+            }
+        }
+        for c in &self.constraints {
+            for k in ["fx", "fy", "fz", "tx", "ty", "tz"] {
+                names.push(format!("{}.{k}", c.name()));
+            }
+        }
+        names
+    }
+
+    /// A length scale of the model, m: the larger of the diagonal of the box around every
+    /// body's centre of mass and every marker's initial global position, and the largest
+    /// marker offset from its body's centre of mass (at least 0.01 m).
+    pub fn length_scale(&self) -> f64 {
+        let (mut lo, mut hi) = (Vec3::repeat(f64::MAX), Vec3::repeat(f64::MIN));
+        let mut include = |p: Vec3| {
+            lo = lo.inf(&p);
+            hi = hi.sup(&p);
+        };
+        let mut offset: f64 = 0.0;
+        for b in &self.bodies {
+            include(b.position);
         }
         for m in &self.markers {
-            l = l.max(m.frame.origin.norm());
+            match m.body {
+                BodyRef::Ground => include(m.frame.origin),
+                BodyRef::Body(id) => {
+                    let b = &self.bodies[id.0];
+                    include(b.position + b.orientation * m.frame.origin);
+                    offset = offset.max(m.frame.origin.norm());
+                }
+            }
         }
-        l.max(0.01)
+        let extent = if lo.x <= hi.x { (hi - lo).norm() } else { 0.0 };
+        extent.max(offset).max(0.01)
     }
 }

@@ -544,21 +544,7 @@ impl<'m> Simulation<'m> {
     /// `fx fy fz tx ty tz`: the force (N) and torque (N m, about the origin of marker I) the
     /// constraint exerts on the body of its marker I, in marker I's frame.
     pub fn channel_names(&self) -> Vec<String> {
-        let model = self.model();
-        let mut names = vec!["time".to_string()];
-        for b in model.bodies() {
-            for c in [
-                "x", "y", "z", "psi", "theta", "phi", "vx", "vy", "vz", "wx", "wy", "wz",
-            ] {
-                names.push(format!("{}.{c}", b.name));
-            }
-        }
-        for c in model.constraints() {
-            for k in ["fx", "fy", "fz", "tx", "ty", "tz"] {
-                names.push(format!("{}.{k}", c.name()));
-            }
-        }
-        names
+        self.model().channel_names()
     }
 
     /// Values of the channels at the current time, into `row`.

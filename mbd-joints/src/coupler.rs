@@ -145,6 +145,9 @@ impl Constraint for Coupler {
     fn markers(&self) -> &[MarkerId] {
         &self.markers
     }
+    fn analytic_jacobian(&self) -> bool {
+        true
+    }
     fn position(&self, kin: &Kinematics, phi: &mut [f64]) {
         phi[0] = self
             .terms

@@ -170,6 +170,10 @@ impl Constraint for Joint {
         phi_t.fill(0.0);
     }
 
+    fn analytic_jacobian(&self) -> bool {
+        true
+    }
+
     fn acceleration_rhs(&self, kin: &Kinematics, gamma: &mut [f64]) {
         let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
         for (p, r) in self.rows() {

@@ -68,6 +68,9 @@ impl Constraint for AngleMotion {
     fn markers(&self) -> &[MarkerId] {
         &self.markers
     }
+    fn analytic_jacobian(&self) -> bool {
+        true
+    }
 
     fn position(&self, kin: &Kinematics, phi: &mut [f64]) {
         let (i, j, [f, ..]) = self.parts(kin);
@@ -150,6 +153,9 @@ impl Constraint for DisplacementMotion {
     }
     fn markers(&self) -> &[MarkerId] {
         &self.markers
+    }
+    fn analytic_jacobian(&self) -> bool {
+        true
     }
     fn position(&self, kin: &Kinematics, phi: &mut [f64]) {
         let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));

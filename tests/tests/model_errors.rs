@@ -74,7 +74,7 @@ fn duplicate_and_self_referencing_elements_are_refused() {
     let m2 = mb.add_marker("a.2", BodyRef::Body(a), Frame::at(Vec3::x()));
     mb.add_constraint(Joint::spherical("loop", m1, m2));
     let m = message(&mb.build().err().unwrap());
-    assert!(m.contains("\"loop\" connects a body to itself"), "{m}");
+    assert!(m.contains("\"loop\" constrains nothing"), "{m}");
 }
 
 /// A door on two hinges about the same axis: the second hinge's equations repeat the first's.
@@ -180,4 +180,43 @@ fn consistent_initial_state_zeroes_the_residual() {
         let worst = r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         assert!(worst < 1e-10, "{drive:?}: largest residual {worst:e}");
     }
+}
+
+/// A constraint on one marker of one body is a real constraint (a point held at a height);
+/// one that reads no marker is refused by name.
+#[test]
+fn one_marker_constraints_are_accepted_and_markerless_ones_refused() {
+    use mbd_core::MarkerId;
+    use mbd_core::constraint::Constraint;
+    use mbd_core::kinematics::Kinematics;
+    struct Height(Vec<MarkerId>);
+    impl Constraint for Height {
+        fn name(&self) -> &str {
+            "height"
+        }
+        fn n_equations(&self) -> usize {
+            1
+        }
+        fn markers(&self) -> &[MarkerId] {
+            &self.0
+        }
+        fn position(&self, kin: &Kinematics, phi: &mut [f64]) {
+            phi[0] = kin.marker(self.0[0]).origin().z - 0.5;
+        }
+    }
+    let mut mb = ModelBuilder::new();
+    let b = mb.add_body(Body::new("puck", 1.0, Mat3::identity()).at(Vec3::new(0.0, 0.0, 0.4)));
+    let m = mb.add_marker("puck.centre", BodyRef::Body(b), Frame::identity());
+    mb.add_constraint(Height(vec![m]));
+    let model = mb.build().unwrap();
+    let sim = Simulation::new(&model, &SimulationOptions::default()).unwrap();
+    assert!(
+        (sim.body(b).position.z - 0.5).abs() < 1e-12,
+        "assembled onto the plane"
+    );
+    let mut mb = ModelBuilder::new();
+    mb.add_body(Body::new("puck", 1.0, Mat3::identity()));
+    mb.add_constraint(Height(vec![]));
+    let m = message(&mb.build().err().unwrap());
+    assert!(m.contains("\"height\" reads no marker"), "{m}");
 }

@@ -73,6 +73,13 @@ pub trait Constraint: Send + Sync {
     fn phi_t(&self, kin: &Kinematics, phi_t: &mut [f64]) {
         numeric::phi_t(self, kin, phi_t);
     }
+    /// Whether [`Constraint::jacobian`] is analytic (true for the built-in joints). The sparse
+    /// iteration matrix differentiates `Φ_q` once more for its curvature terms, with a step
+    /// near the square root of round-off for an analytic `Φ_q` and a larger one (1e-4) for
+    /// the finite-difference default, whose own round-off would otherwise swamp them.
+    fn analytic_jacobian(&self) -> bool {
+        false
+    }
     /// `γ = Φ_q q'' − Φ''`: minus the part of the second time derivative of `Φ` that does not
     /// multiply the accelerations `q''`. Default: extrapolated second differences along the
     /// current velocities ([`numeric::acceleration_rhs`]).

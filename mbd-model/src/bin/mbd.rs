@@ -1,0 +1,344 @@
+//! `mbd`: check and run RON multibody models.
+//!
+//! ```text
+//! mbd check MODEL.ron
+//! mbd run MODEL.ron [--t-end T] [--out results.csv] [--summary summary.json]
+//! ```
+//!
+//! Exit status: 0 success; 1 the model cannot be assembled (`check`) or the simulation
+//! failed (`run`: the CSV up to the failure is kept); 2 bad input (a model file with an
+//! error, a bad argument, an output file that cannot be created).
+
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use mbd_core::results::CsvSink;
+use mbd_model::spec::JointSpec;
+use mbd_model::{LoadError, LoadedModel, Registry, load_file};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "mbd",
+    version,
+    about = "Check and run multibody models written in RON (docs/model-format.md)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Validate a model and report its bodies, constraints, degrees of freedom, redundant
+    /// constraints and assembly residual, without integrating.
+    Check {
+        /// The model file.
+        model: PathBuf,
+    },
+    /// Simulate a model, writing CSV channels as it goes and optionally a JSON summary.
+    Run {
+        /// The model file.
+        model: PathBuf,
+        /// End time, s (overrides `solver.end_time`).
+        #[arg(long, allow_hyphen_values = true)]
+        t_end: Option<f64>,
+        /// CSV file (overrides `output.csv`; default `results.csv`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// JSON summary file: solver statistics, wall time, final state, max residual.
+        #[arg(long)]
+        summary: Option<PathBuf>,
+    },
+}
+
+/// Exit status for bad input.
+const BAD_INPUT: u8 = 2;
+/// Exit status for a model that cannot be assembled or a run that failed.
+const FAILED: u8 = 1;
+
+/// A failure outside the model file (arguments, output files, the simulation).
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
+#[error("{message}")]
+struct Failure {
+    message: String,
+    #[help]
+    help: Option<String>,
+}
+
+fn report(e: impl miette::Diagnostic + Send + Sync + 'static) {
+    eprintln!("{:?}", miette::Report::new(e));
+}
+
+fn fail(message: impl Into<String>, help: Option<String>) {
+    report(Failure {
+        message: message.into(),
+        help,
+    });
+}
+
+/// The user-constraint types the command line knows.
+fn registry() -> Registry {
+    Registry::new()
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    // Wrap reports to the terminal's width; unwrapped into files and pipes (logs, tests).
+    let wrap = std::io::stderr().is_terminal();
+    let _ = miette::set_hook(Box::new(move |_| {
+        Box::new(miette::MietteHandlerOpts::new().wrap_lines(wrap).build())
+    }));
+    let registry = registry();
+    match cli.command {
+        Command::Check { model } => check(&model, &registry),
+        Command::Run {
+            model,
+            t_end,
+            out,
+            summary,
+        } => run(&model, &registry, t_end, out, summary),
+    }
+}
+
+fn load(path: &Path, registry: &Registry) -> Result<LoadedModel, ExitCode> {
+    load_file(path, registry).map_err(|e: LoadError| {
+        report(e);
+        ExitCode::from(BAD_INPUT)
+    })
+}
+
+fn joint_label(j: &JointSpec) -> String {
+    match j {
+        JointSpec::Spherical(_) => "spherical".into(),
+        JointSpec::Universal(_) => "universal".into(),
+        JointSpec::Revolute(_) => "revolute".into(),
+        JointSpec::Cylindrical(_) => "cylindrical".into(),
+        JointSpec::Translational(_) => "translational".into(),
+        JointSpec::Planar(_) => "planar".into(),
+        JointSpec::Fixed(_) => "fixed".into(),
+        JointSpec::InLine(_) => "in-line".into(),
+        JointSpec::InPlane(_) => "in-plane".into(),
+        JointSpec::Custom { .. } => "custom".into(),
+        JointSpec::User { type_name, .. } => format!("user \"{type_name}\""),
+    }
+}
+
+fn check(path: &Path, registry: &Registry) -> ExitCode {
+    let loaded = match load(path, registry) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
+    let model = &loaded.model;
+    println!("model {}", path.display());
+    println!("bodies: {}", model.bodies().len());
+    let width = model
+        .bodies()
+        .iter()
+        .map(|b| b.name.len())
+        .chain(model.constraints().iter().map(|c| c.name().len()))
+        .max()
+        .unwrap_or(0);
+    for b in model.bodies() {
+        let p = b.position;
+        println!(
+            "  {:width$}  mass {} kg  at ({}, {}, {}) m",
+            b.name, b.mass, p.x, p.y, p.z
+        );
+    }
+    println!(
+        "constraints: {} ({} equations)",
+        model.constraints().len(),
+        model.n_constraint_rows()
+    );
+    let labels = loaded.spec.joints.iter().map(joint_label).chain(
+        loaded
+            .spec
+            .motions
+            .iter()
+            .map(|_| "angle motion".to_string()),
+    );
+    for (c, label) in model.constraints().iter().zip(labels) {
+        let markers: Vec<&str> = c
+            .markers()
+            .iter()
+            .map(|m| model.markers()[m.0].name.as_str())
+            .collect();
+        println!(
+            "  {:width$}  {:14} {} equation{}  {}",
+            c.name(),
+            label,
+            c.n_equations(),
+            if c.n_equations() == 1 { " " } else { "s" },
+            markers.join(" -> ")
+        );
+    }
+    println!("forces: {}", model.forces().len());
+    for f in model.forces() {
+        println!("  {}", f.name());
+    }
+    let r = mbd_core::assembly::check(model, loaded.options.t_start);
+    println!(
+        "degrees of freedom: {} (Grübler count 6 × {} − {} = {})",
+        r.dof, r.n_bodies, r.n_equations, r.gruebler_dof
+    );
+    if r.redundant_equations.is_empty() {
+        println!("redundant constraints: none");
+    } else {
+        println!(
+            "redundant constraints: {}",
+            r.redundant_equations.join(", ")
+        );
+    }
+    println!(
+        "assembly residual: {:.3e} (largest |Φ| after position assembly)",
+        r.position_residual
+    );
+    match r.outcome {
+        Ok(()) => {
+            println!("initial conditions: consistent");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            println!("initial conditions: FAILED");
+            let help = (!r.redundant_equations.is_empty()).then(|| {
+                "remove the redundant equations: replace a joint in each closed loop by one with \
+                 fewer equations (e.g. a revolute by an InLine primitive), see docs/model-format.md"
+                    .to_string()
+            });
+            fail(format!("{}: {e}", path.display()), help);
+            ExitCode::from(FAILED)
+        }
+    }
+}
+
+fn create(path: &Path, what: &str) -> Result<std::fs::File, ExitCode> {
+    if let Some(dir) = path.parent()
+        && !dir.as_os_str().is_empty()
+        && let Err(e) = std::fs::create_dir_all(dir)
+    {
+        fail(
+            format!(
+                "cannot create the folder {} for the {what}: {e}",
+                dir.display()
+            ),
+            None,
+        );
+        return Err(ExitCode::from(BAD_INPUT));
+    }
+    std::fs::File::create(path).map_err(|e| {
+        fail(
+            format!("cannot create the {what} {}: {e}", path.display()),
+            None,
+        );
+        ExitCode::from(BAD_INPUT)
+    })
+}
+
+fn run(
+    path: &Path,
+    registry: &Registry,
+    t_end: Option<f64>,
+    out: Option<PathBuf>,
+    summary_path: Option<PathBuf>,
+) -> ExitCode {
+    let loaded = match load(path, registry) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
+    let t_end = match t_end {
+        Some(t) if !(t.is_finite() && t > 0.0) => {
+            fail(
+                format!("--t-end must be a positive time in seconds, got {t}"),
+                None,
+            );
+            return ExitCode::from(BAD_INPUT);
+        }
+        Some(t) => t,
+        None => loaded.end_time,
+    };
+    let csv_path = out
+        .or_else(|| loaded.output.csv.clone())
+        .unwrap_or_else(|| PathBuf::from("results.csv"));
+    let csv_file = match create(&csv_path, "CSV file") {
+        Ok(f) => f,
+        Err(code) => return code,
+    };
+    let summary_file = match &summary_path {
+        Some(p) => match create(p, "summary file") {
+            Ok(f) => Some(f),
+            Err(code) => return code,
+        },
+        None => None,
+    };
+    let mut sink = CsvSink::new(std::io::BufWriter::new(csv_file));
+    let bar = if std::io::stderr().is_terminal() {
+        let n = (t_end / loaded.output_step).ceil().max(1.0) as u64;
+        let bar = ProgressBar::with_draw_target(Some(n), ProgressDrawTarget::stderr());
+        if let Ok(style) =
+            ProgressStyle::with_template("{bar:40} {percent:>3}% {msg} [{elapsed_precise}]")
+        {
+            bar.set_style(style);
+        }
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let h = loaded.output_step;
+    let (summary, failure) = mbd_model::run::run(
+        &loaded,
+        &path.display().to_string(),
+        t_end,
+        &mut sink,
+        |t| {
+            bar.set_position((t / h).round() as u64);
+            bar.set_message(format!("t = {t:.4} s"));
+        },
+    );
+    bar.finish_and_clear();
+    drop(sink);
+    let mut code = ExitCode::SUCCESS;
+    if let Some(e) = &failure {
+        let kept = if summary.rows > 0 {
+            format!(
+                "results up to t = {} s ({} rows) are in {}",
+                summary.t_end_s,
+                summary.rows,
+                csv_path.display()
+            )
+        } else {
+            format!(
+                "no results were computed; {} has the header only",
+                csv_path.display()
+            )
+        };
+        fail(
+            format!("{}: simulation failed: {e}", path.display()),
+            Some(kept),
+        );
+        code = ExitCode::from(FAILED);
+    } else {
+        println!(
+            "{}: simulated to t = {} s in {:.3} s wall, {} steps; {} rows in {}; max |Φ| {:.3e}",
+            path.display(),
+            summary.t_end_s,
+            summary.wall_time_s,
+            summary.statistics.steps,
+            summary.rows,
+            csv_path.display(),
+            summary.max_constraint_residual
+        );
+    }
+    if let (Some(file), Some(p)) = (summary_file, &summary_path) {
+        let written = serde_json::to_writer_pretty(std::io::BufWriter::new(file), &summary);
+        if let Err(e) = written {
+            fail(
+                format!("cannot write the summary {}: {e}", p.display()),
+                None,
+            );
+            return ExitCode::from(FAILED);
+        }
+    }
+    code
+}

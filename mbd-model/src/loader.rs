@@ -1,0 +1,110 @@
+//! Reading a model file: RON text → [`ModelSpec`] → [`LoadedModel`], with located errors.
+
+use crate::compile::{self, channel_matches};
+use crate::error::LoadError;
+use crate::locate;
+use crate::registry::Registry;
+use crate::spec::ModelSpec;
+use mbd_core::{Model, SimulationOptions};
+use std::path::{Path, PathBuf};
+
+/// Output settings of a loaded model.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct OutputSettings {
+    /// CSV file from the model (relative paths are relative to the working directory).
+    pub csv: Option<PathBuf>,
+    /// Channel selection (exact names or prefixes ending in `*`); `None` = every channel.
+    pub channels: Option<Vec<String>>,
+}
+
+impl OutputSettings {
+    /// Indices into `all` (the simulation's channel names) of the selected channels, `time`
+    /// (index 0) always first.
+    pub fn select(&self, all: &[String]) -> Vec<usize> {
+        match &self.channels {
+            None => (0..all.len()).collect(),
+            Some(patterns) => std::iter::once(0)
+                .chain(
+                    (1..all.len())
+                        .filter(|&k| patterns.iter().any(|p| channel_matches(p, &all[k]))),
+                )
+                .collect(),
+        }
+    }
+}
+
+/// A model ready to run.
+pub struct LoadedModel {
+    /// The validated model.
+    pub model: Model,
+    /// Integrator settings from `solver`.
+    pub options: SimulationOptions,
+    /// Simulated time, s.
+    pub end_time: f64,
+    /// Interval between output rows, s.
+    pub output_step: f64,
+    /// What to write.
+    pub output: OutputSettings,
+    /// The parsed file, by name.
+    pub spec: ModelSpec,
+}
+
+/// The ron options every model file is read with: `Some(..)` may be left out
+/// (`implicit_some`), and `Revolute(name: ..)` needs no inner parentheses
+/// (`unwrap_variant_newtypes`).
+pub fn ron_options() -> ron::Options {
+    ron::Options::default().with_default_extension(
+        ron::extensions::Extensions::IMPLICIT_SOME
+            | ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES,
+    )
+}
+
+/// Parse model text into its spec (no semantic checks); `file_name` is used in errors.
+pub fn parse_str(source: &str, file_name: &str) -> Result<ModelSpec, LoadError> {
+    ron_options()
+        .from_str::<ModelSpec>(source)
+        .map_err(|e| LoadError::syntax(source, file_name, &e))
+}
+
+/// Load a model from RON text; `file_name` is used in errors, `registry` resolves `User`
+/// constraints. Never panics.
+pub fn load_str(
+    source: &str,
+    file_name: &str,
+    registry: &Registry,
+) -> Result<LoadedModel, LoadError> {
+    let spec = parse_str(source, file_name)?;
+    match compile::compile(&spec, registry) {
+        Ok(c) => Ok(LoadedModel {
+            model: c.model,
+            options: c.options,
+            end_time: c.end_time,
+            output_step: c.output_step,
+            output: OutputSettings {
+                csv: spec
+                    .output
+                    .as_ref()
+                    .and_then(|o| o.csv.as_ref())
+                    .map(PathBuf::from),
+                channels: spec.output.as_ref().and_then(|o| o.channels.clone()),
+            },
+            spec,
+        }),
+        Err(problem) => {
+            let tree = locate::parse(source);
+            Err(LoadError::from_problem(
+                source,
+                file_name,
+                tree.as_ref(),
+                *problem,
+            ))
+        }
+    }
+}
+
+/// Load a model file (see [`load_str`]).
+pub fn load_file(path: impl AsRef<Path>, registry: &Registry) -> Result<LoadedModel, LoadError> {
+    let path = path.as_ref();
+    let source = std::fs::read_to_string(path).map_err(|e| LoadError::io(path, e))?;
+    load_str(&source, &path.display().to_string(), registry)
+}

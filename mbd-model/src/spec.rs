@@ -1,0 +1,420 @@
+//! The RON schema: what a model file says, by name, before anything is resolved.
+//!
+//! Every struct here maps one-to-one onto the text of a model file (see
+//! `docs/model-format.md`). Units are SI (m, kg, kg m², s, N, N m, rad/s) except where a type
+//! says otherwise: angles are always typed ([`Angle::Deg`] or [`Angle::Rad`]) and prescribed
+//! speeds are typed ([`AngularSpeed::Rpm`], ...). Nothing here has a default for a physical
+//! quantity; the few defaults (`rtol`, `output_step`, empty lists, marker axes parallel to the
+//! body axes) are documented on their fields.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// A 3-vector written `(x, y, z)`.
+pub type Triple = [f64; 3];
+
+/// A whole model file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec {
+    /// Version of the format; must be 1.
+    pub format: u32,
+    /// Gravitational acceleration, global frame, m/s² (write `(0.0, 0.0, 0.0)` for none).
+    pub gravity: Triple,
+    /// The rigid bodies.
+    pub bodies: Vec<BodySpec>,
+    /// Frames on bodies (or ground) where joints and forces act; none if omitted.
+    #[serde(default)]
+    pub markers: Vec<MarkerSpec>,
+    /// Joints and user constraints between markers; none if omitted.
+    #[serde(default)]
+    pub joints: Vec<JointSpec>,
+    /// Prescribed joint coordinates; none if omitted.
+    #[serde(default)]
+    pub motions: Vec<MotionSpec>,
+    /// Applied forces and torques; none if omitted.
+    #[serde(default)]
+    pub forces: Vec<ForceSpec>,
+    /// How to integrate.
+    pub solver: SolverSpec,
+    /// What to write; the command line's defaults if omitted.
+    #[serde(default)]
+    pub output: Option<OutputSpec>,
+}
+
+/// An angle, typed by its unit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Angle {
+    /// Degrees.
+    Deg(f64),
+    /// Radians.
+    Rad(f64),
+}
+
+impl Angle {
+    /// The angle in radians.
+    pub fn radians(self) -> f64 {
+        match self {
+            Angle::Deg(d) => d.to_radians(),
+            Angle::Rad(r) => r,
+        }
+    }
+}
+
+/// An angular speed, typed by its unit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum AngularSpeed {
+    /// Revolutions per minute.
+    Rpm(f64),
+    /// Radians per second.
+    RadPerS(f64),
+    /// Degrees per second.
+    DegPerS(f64),
+}
+
+impl AngularSpeed {
+    /// The speed in rad/s.
+    pub fn rad_per_s(self) -> f64 {
+        match self {
+            AngularSpeed::Rpm(n) => n * std::f64::consts::TAU / 60.0,
+            AngularSpeed::RadPerS(w) => w,
+            AngularSpeed::DegPerS(d) => d.to_radians(),
+        }
+    }
+}
+
+/// A rigid body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodySpec {
+    /// Unique name; `"ground"` is reserved.
+    pub name: String,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Inertia tensor about the centre of mass in the body frame, kg m².
+    pub inertia: InertiaSpec,
+    /// Initial position of the centre of mass, global frame, m.
+    pub position: Triple,
+    /// Initial orientation of the body frame.
+    pub orientation: OrientationSpec,
+    /// Initial velocity of the centre of mass, global frame, m/s; stated components are kept
+    /// by the velocity projection, the others are free (the projection computes them).
+    #[serde(default)]
+    pub velocity: Option<ComponentsSpec>,
+    /// Initial angular velocity, global frame, rad/s; stated components are kept.
+    #[serde(default)]
+    pub angular_velocity: Option<ComponentsSpec>,
+    /// Global position components `(x, y, z)` the assembly must not move; none if omitted.
+    #[serde(default)]
+    pub fixed_position: Option<[bool; 3]>,
+    /// Keep the initial orientation exactly during assembly; `false` if omitted.
+    #[serde(default)]
+    pub fixed_orientation: Option<bool>,
+}
+
+/// Inertia tensor about the centre of mass, body frame, kg m².
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum InertiaSpec {
+    /// Principal moments `(Ixx, Iyy, Izz)` along the body axes.
+    Diagonal(f64, f64, f64),
+    /// The full symmetric tensor by rows, products of inertia with the tensor's sign
+    /// (`Jxy = −∫ x y dm`).
+    Full(Triple, Triple, Triple),
+}
+
+/// Orientation of a body frame (or marker frame) relative to the global frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum OrientationSpec {
+    /// Axes parallel to the global axes.
+    Global,
+    /// Body-fixed 3-1-3 Euler angles: `A = Rz(psi) Rx(theta) Rz(phi)`.
+    Euler313 {
+        /// First rotation, about global z.
+        psi: Angle,
+        /// Second rotation, about the line of nodes.
+        theta: Angle,
+        /// Third rotation, about body z.
+        phi: Angle,
+    },
+    /// The body x and z axes in the global frame (need not be unit length; `x` is made
+    /// perpendicular to `z` by removing its component along `z`).
+    Axes {
+        /// A direction in the body's xz plane, not parallel to `z`.
+        x: Triple,
+        /// The body z axis.
+        z: Triple,
+    },
+}
+
+/// Per-component initial values, global frame; a component left out is free.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComponentsSpec {
+    /// Global x component.
+    #[serde(default)]
+    pub x: Option<f64>,
+    /// Global y component.
+    #[serde(default)]
+    pub y: Option<f64>,
+    /// Global z component.
+    #[serde(default)]
+    pub z: Option<f64>,
+}
+
+/// A marker: a frame fixed to a body or to ground.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarkerSpec {
+    /// Unique name, by convention `"body.what"`.
+    pub name: String,
+    /// The body it is fixed to, or `"ground"`.
+    pub body: String,
+    /// Origin in the body frame (relative to the centre of mass), m; in the global frame if
+    /// `global` is true.
+    pub origin: Triple,
+    /// The marker z axis in the same frame as `origin`; parallel to the body z axis if omitted.
+    #[serde(default)]
+    pub z_axis: Option<Triple>,
+    /// A direction in the marker's xz plane (needs `z_axis`); chosen automatically if omitted.
+    #[serde(default)]
+    pub x_axis: Option<Triple>,
+    /// Give `origin` and the axes in the global frame at the initial configuration;
+    /// `false` if omitted.
+    #[serde(default)]
+    pub global: Option<bool>,
+}
+
+/// A marker axis, for [`PrimitiveSpec::Perpendicular`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum AxisSpec {
+    /// x axis.
+    X,
+    /// y axis.
+    Y,
+    /// z axis.
+    Z,
+}
+
+/// One joint primitive, for [`JointSpec::Custom`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PrimitiveSpec {
+    /// Origins coincide (3 equations).
+    AtPoint,
+    /// Origin of J on the z axis of I (2 equations).
+    InLine,
+    /// Origin of J in the xy plane of I (1 equation).
+    InPlane,
+    /// Axis of I perpendicular to axis of J (1 equation).
+    Perpendicular(AxisSpec, AxisSpec),
+}
+
+/// The two markers of a joint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointMarkers {
+    /// Unique constraint name.
+    pub name: String,
+    /// Marker I.
+    pub i: String,
+    /// Marker J.
+    pub j: String,
+}
+
+/// A joint, a bare primitive, a custom primitive list, or a user constraint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum JointSpec {
+    /// Coincident origins (3 equations).
+    Spherical(JointMarkers),
+    /// Coincident origins, `z_i ⟂ z_j` (4).
+    Universal(JointMarkers),
+    /// Coincident origins, parallel z axes (5).
+    Revolute(JointMarkers),
+    /// J on the z axis of I, parallel z axes (4).
+    Cylindrical(JointMarkers),
+    /// J on the z axis of I, parallel z axes, no rotation about z (5).
+    Translational(JointMarkers),
+    /// J in the xy plane of I, parallel z axes (3).
+    Planar(JointMarkers),
+    /// No relative motion (6).
+    Fixed(JointMarkers),
+    /// The in-line primitive alone: J on the z axis of I (2).
+    InLine(JointMarkers),
+    /// The in-plane primitive alone: J in the xy plane of I (1).
+    InPlane(JointMarkers),
+    /// A joint from an explicit primitive list.
+    Custom {
+        /// Unique constraint name.
+        name: String,
+        /// Marker I.
+        i: String,
+        /// Marker J.
+        j: String,
+        /// The primitives, in the order of their equations.
+        primitives: Vec<PrimitiveSpec>,
+    },
+    /// A constraint from the [`crate::Registry`], by its type name.
+    User {
+        /// The registered type name.
+        #[serde(rename = "type")]
+        type_name: String,
+        /// Unique constraint name.
+        name: String,
+        /// Marker I.
+        i: String,
+        /// Marker J, if the type needs one.
+        #[serde(default)]
+        j: Option<String>,
+        /// Numeric parameters by name, in the units the type documents; none if omitted.
+        #[serde(default)]
+        params: BTreeMap<String, f64>,
+    },
+}
+
+impl JointSpec {
+    /// The constraint name.
+    pub fn name(&self) -> &str {
+        match self {
+            JointSpec::Spherical(m)
+            | JointSpec::Universal(m)
+            | JointSpec::Revolute(m)
+            | JointSpec::Cylindrical(m)
+            | JointSpec::Translational(m)
+            | JointSpec::Planar(m)
+            | JointSpec::Fixed(m)
+            | JointSpec::InLine(m)
+            | JointSpec::InPlane(m) => &m.name,
+            JointSpec::Custom { name, .. } | JointSpec::User { name, .. } => name,
+        }
+    }
+}
+
+/// One harmonic term of a prescribed angle: `amplitude · sin(2π frequency t + phase)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HarmonicSpec {
+    /// Amplitude.
+    pub amplitude: Angle,
+    /// Frequency, Hz.
+    pub frequency: f64,
+    /// Phase at t = 0.
+    pub phase: Angle,
+}
+
+/// A prescribed motion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum MotionSpec {
+    /// The angle of J about `z_i`, from `x_i` to `x_j`:
+    /// `θ(t) = start + speed · t + Σ amplitude · sin(2π f t + phase)`.
+    Angle {
+        /// Unique constraint name.
+        name: String,
+        /// Marker I (usually the I marker of a revolute joint).
+        i: String,
+        /// Marker J.
+        j: String,
+        /// Angle at t = 0 (before the harmonic terms).
+        start: Angle,
+        /// Constant speed.
+        speed: AngularSpeed,
+        /// Harmonic terms added to the ramp; none if omitted.
+        #[serde(default)]
+        harmonics: Vec<HarmonicSpec>,
+    },
+}
+
+impl MotionSpec {
+    /// The constraint name.
+    pub fn name(&self) -> &str {
+        match self {
+            MotionSpec::Angle { name, .. } => name,
+        }
+    }
+}
+
+/// The frame a load vector is given in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DirectionSpec {
+    /// Global axes.
+    Global,
+    /// The axes of the marker where the load acts (they turn with its body).
+    Marker,
+}
+
+/// A dimensionless factor of time, multiplying a load.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum TimeFunctionSpec {
+    /// Piecewise linear through `(time s, factor)` points with strictly increasing times,
+    /// held at the end values outside them.
+    Table(Vec<(f64, f64)>),
+}
+
+/// The parts of a force or torque.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadSpec {
+    /// Unique force name.
+    pub name: String,
+    /// The marker where it acts.
+    pub marker: String,
+    /// The frame `value` is given in.
+    pub direction: DirectionSpec,
+    /// The load vector: N for a force, N m for a torque.
+    pub value: Triple,
+    /// A factor of time multiplying `value`; 1 if omitted.
+    #[serde(default)]
+    pub scale: Option<TimeFunctionSpec>,
+}
+
+/// An applied load.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ForceSpec {
+    /// A force at the marker origin, N.
+    Force(LoadSpec),
+    /// A pure torque on the marker's body, N m.
+    Torque(LoadSpec),
+}
+
+impl ForceSpec {
+    /// The load's parts.
+    pub fn load(&self) -> &LoadSpec {
+        match self {
+            ForceSpec::Force(l) | ForceSpec::Torque(l) => l,
+        }
+    }
+}
+
+/// Integration settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSpec {
+    /// Simulated time, s (the run starts at 0).
+    pub end_time: f64,
+    /// Interval between output rows, s; `end_time / 1000` if omitted.
+    #[serde(default)]
+    pub output_step: Option<f64>,
+    /// Relative tolerance of the integrator; 1e-6 if omitted.
+    #[serde(default)]
+    pub rtol: Option<f64>,
+    /// Largest integrator step, s; unlimited if omitted.
+    #[serde(default)]
+    pub max_step: Option<f64>,
+    /// Largest BDF order, 1 to 5; 5 if omitted.
+    #[serde(default)]
+    pub max_order: Option<usize>,
+}
+
+/// What to write.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// CSV file, relative to the working directory of `mbd run`.
+    #[serde(default)]
+    pub csv: Option<String>,
+    /// Channels to write (`time` is always first); exact names or a prefix ending in `*`
+    /// (`"crank.*"`); every channel if omitted.
+    #[serde(default)]
+    pub channels: Option<Vec<String>>,
+}

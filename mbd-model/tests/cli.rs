@@ -1,0 +1,210 @@
+//! The `mbd` binary: exit status 0 / 1 / 2, its reports, and a failed run keeping its CSV.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn mbd(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mbd"))
+        .args(args)
+        .current_dir(dir)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("running mbd")
+}
+
+fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// A fresh scratch folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("mbd-model-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn model(rel: &str) -> String {
+    common::workspace().join(rel).display().to_string()
+}
+
+fn test_model(name: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+#[test]
+fn check_reports_a_good_model_and_exits_0() {
+    let dir = scratch("check-ok");
+    let o = mbd(&["check", &model("examples/models/slider_crank.ron")], &dir);
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
+    for want in [
+        "bodies: 3",
+        "constraints: 4 (17 equations)",
+        "crankpin      in-line        2 equations  crank.pin -> conrod.big_end",
+        "degrees of freedom: 1 (Grübler count 6 × 3 − 17 = 1)",
+        "redundant constraints: none",
+        "assembly residual: ",
+        "initial conditions: consistent",
+    ] {
+        assert!(out.contains(want), "missing {want:?} in\n{out}");
+    }
+}
+
+#[test]
+fn check_names_the_redundant_joints_of_an_all_revolute_four_bar_and_exits_1() {
+    let dir = scratch("check-redundant");
+    let o = mbd(
+        &["check", &test_model("models/four_bar_revolutes.ron")],
+        &dir,
+    );
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}\n{err}");
+    assert!(out.contains("Grübler count 6 × 3 − 21 = -3"), "{out}");
+    assert!(
+        out.contains(
+            r#"redundant constraints: "d" (equation 3), "d" (equation 4), "d" (equation 5)"#
+        ),
+        "{out}"
+    );
+    assert!(err.contains("InLine"), "{err}");
+}
+
+#[test]
+fn check_of_a_model_that_cannot_be_assembled_exits_1() {
+    let dir = scratch("check-unassemblable");
+    let o = mbd(&["check", &test_model("models/unassemblable.ron")], &dir);
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}\n{err}");
+    assert!(out.contains("initial conditions: FAILED"), "{out}");
+    assert!(err.contains("cannot be assembled at t = 0 s"), "{err}");
+}
+
+#[test]
+fn bad_input_exits_2_with_a_located_message() {
+    let dir = scratch("bad-input");
+    let file = test_model("malformed/unknown_marker.ron");
+    for cmd in ["check", "run"] {
+        let o = mbd(&[cmd, &file], &dir);
+        let (out, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {out}\n{err}");
+        assert!(err.contains("unknown_marker.ron:19:55"), "{err}");
+        assert!(err.contains(r#"did you mean "rod.pivot"?"#), "{err}");
+        assert!(err.contains("not defined"), "{err}");
+    }
+    let o = mbd(&["check", "no/such/model.ron"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).1.contains("cannot read the model file"),
+        "{}",
+        text(&o).1
+    );
+    let o = mbd(
+        &[
+            "run",
+            &model("examples/models/pendulum.ron"),
+            "--t-end",
+            "-1",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).1.contains("--t-end must be a positive time"));
+    let o = mbd(&["frobnicate"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn run_writes_csv_and_summary_and_exits_0() {
+    let dir = scratch("run-ok");
+    let o = mbd(
+        &[
+            "run",
+            &model("examples/models/pendulum.ron"),
+            "--t-end",
+            "0.2",
+            "--out",
+            "out/p.csv",
+            "--summary",
+            "out/p.json",
+        ],
+        &dir,
+    );
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
+    let csv = std::fs::read_to_string(dir.join("out/p.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    // The file selects "rod.*" and "pivot.*"; time comes first.
+    assert!(
+        lines[0].starts_with("time,rod.x,rod.y,rod.z,rod.psi"),
+        "{}",
+        lines[0]
+    );
+    assert!(lines[0].ends_with("pivot.tz"), "{}", lines[0]);
+    assert_eq!(lines.len(), 1 + 21, "header + 21 rows at 0.01 s to 0.2 s");
+    assert!(lines[21].starts_with("2e-1,"), "{}", lines[21]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/p.json")).unwrap()).unwrap();
+    assert_eq!(json["status"], "ok");
+    assert_eq!(json["t_end_s"], 0.2);
+    assert_eq!(json["final_state"]["time"], 0.2);
+    assert!(json["statistics"]["steps"].as_u64().unwrap() > 0);
+    assert!(json["max_constraint_residual"].as_f64().unwrap() < 1e-8);
+    assert!(json["wall_time_s"].as_f64().unwrap() > 0.0);
+    // Every channel's last value, also those the CSV leaves out.
+    let final_vy = json["final_state"]["rod.vy"].as_f64().unwrap();
+    assert!(final_vy.is_finite());
+    assert!(json["final_state"].as_object().unwrap().len() == 1 + 12 + 6);
+}
+
+/// The locking slider-crank fails at t = 0.0524 s (crank angle 30°): exit 1, a message with
+/// the simulated time and the cause, and the CSV kept up to the last output before it.
+#[test]
+fn failing_run_exits_1_and_keeps_its_csv() {
+    let dir = scratch("run-fail");
+    let o = mbd(
+        &[
+            "run",
+            &test_model("models/locking_slider_crank.ron"),
+            "--out",
+            "lock.csv",
+            "--summary",
+            "lock.json",
+        ],
+        &dir,
+    );
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}\n{err}");
+    assert!(err.contains("simulation failed"), "{err}");
+    assert!(err.contains("t = 0.0523"), "{err}");
+    assert!(
+        err.contains("results up to t = 0.05 s (11 rows) are in lock.csv"),
+        "{err}"
+    );
+    let csv = std::fs::read_to_string(dir.join("lock.csv")).unwrap();
+    let times: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(times.len(), 11);
+    assert!((times[10] - 0.05).abs() < 1e-12, "{times:?}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("lock.json")).unwrap()).unwrap();
+    assert_eq!(json["status"], "failed");
+    assert!(
+        json["error"].as_str().unwrap().contains("t = 0.0523"),
+        "{}",
+        json["error"]
+    );
+    assert_eq!(json["final_state"]["time"], 0.05);
+}
