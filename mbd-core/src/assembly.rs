@@ -18,6 +18,13 @@ use crate::math::{Euler313, Mat3, Vec3};
 use crate::model::Model;
 use nalgebra::{DMatrix, DVector};
 
+/// The sparse index-1 system, cached per model (its pattern is fixed by the topology).
+pub(crate) struct KktSystem {
+    pattern: crate::jacobian::JacobianPattern,
+    lu: crate::sparse_lu::SystemLu,
+    vals: Vec<f64>,
+}
+
 /// Why a model could not be put into a consistent initial state.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -302,15 +309,24 @@ impl Dae<'_> {
         self.update_kinematics(y);
         self.update_constraints(t, true);
         self.update_forces(t);
-        let jac = self.dense_jacobian();
         let n = 6 * nb;
-        let mut kkt = DMatrix::zeros(n + m, n + m);
-        let mut rhs = DVector::zeros(n + m);
+        if self.kkt.is_none() {
+            self.kkt = Some(
+                self.kkt_system()
+                    .map_err(|_| AssemblyError::SingularAccelerations { t })?,
+            );
+        }
+        let mut kkt = self.kkt.take().expect("just built");
+        kkt.vals.fill(0.0);
+        let mut rhs = vec![0.0; n + m];
+        let at = |p: &crate::jacobian::JacobianPattern, r: usize, c: usize| {
+            p.index(r, c).expect("in the KKT pattern")
+        };
         for b in 0..nb {
             let body = &self.model.bodies()[b];
             let k = self.ws.bodies[b];
             for i in 0..3 {
-                kkt[(6 * b + i, 6 * b + i)] = body.mass;
+                kkt.vals[at(&kkt.pattern, 6 * b + i, 6 * b + i)] = body.mass;
                 rhs[6 * b + i] = self.ws.force[b][i];
             }
             let mr = k.b.transpose() * body.inertia * k.b;
@@ -320,31 +336,35 @@ impl Dae<'_> {
             let f = self.d_t_d_e(b) + self.q_e(b) - bias;
             for i in 0..3 {
                 for j in 0..3 {
-                    kkt[(6 * b + 3 + i, 6 * b + 3 + j)] = mr[(i, j)];
+                    kkt.vals[at(&kkt.pattern, 6 * b + 3 + i, 6 * b + 3 + j)] = mr[(i, j)];
                 }
                 rhs[6 * b + 3 + i] = f[i];
             }
         }
-        for r in 0..m {
-            for c in 0..n {
-                kkt[(n + r, c)] = jac[(r, c)];
-                kkt[(c, n + r)] = jac[(r, c)];
-            }
-            rhs[n + r] = self.ws.gamma[r];
+        {
+            let (pattern, vals) = (&kkt.pattern, &mut kkt.vals);
+            self.for_each_jacobian_entry(|row, b, col, v| {
+                vals[at(pattern, n + row, 6 * b + col)] += v;
+                vals[at(pattern, 6 * b + col, n + row)] += v;
+            });
         }
-        let sol = kkt
-            .lu()
-            .solve(&rhs)
-            .ok_or(AssemblyError::SingularAccelerations { t })?;
-        if !sol.iter().all(|v| v.is_finite()) {
+        rhs[n..].copy_from_slice(&self.ws.gamma);
+        let solved = kkt
+            .lu
+            .refactor(&kkt.vals)
+            .and_then(|_| kkt.lu.solve_in_place(&mut rhs));
+        self.kkt = Some(kkt);
+        if solved.is_err() || !rhs.iter().all(|v| v.is_finite()) {
             return Err(AssemblyError::SingularAccelerations { t });
         }
-        let lambda = &sol.as_slice()[n..];
+        let sol = rhs;
+        let lambda = &sol[n..];
         y[l.lambda()].copy_from_slice(lambda);
         y[l.mu()].fill(0.0);
         yp[l.lambda()].fill(0.0);
         yp[l.mu()].fill(0.0);
-        let jtl = jac.transpose() * DVector::from_column_slice(lambda);
+        let mut jtl = vec![0.0; n];
+        self.for_each_jacobian_entry(|row, b, col, v| jtl[6 * b + col] += v * lambda[row]);
         for b in 0..nb {
             let (q, u, g) = (l.q(b), l.u(b), l.gamma(b));
             for i in 0..6 {
@@ -358,6 +378,43 @@ impl Dae<'_> {
             yp[g].copy_from_slice(d_gamma.as_slice());
         }
         Ok(())
+    }
+
+    /// Pattern and symbolic LU of the index-1 system `[M Φ_qᵀ; Φ_q 0]`: the mass blocks and,
+    /// for every constraint, full 6-column blocks of the bodies it reads (a superset of any
+    /// values it can take).
+    fn kkt_system(&self) -> Result<KktSystem, String> {
+        let l = self.layout;
+        let n = 6 * l.n_bodies;
+        let mut entries = std::collections::BTreeSet::new();
+        for b in 0..l.n_bodies {
+            for i in 0..3 {
+                entries.insert((6 * b + i, 6 * b + i));
+                for j in 0..3 {
+                    entries.insert((6 * b + 3 + j, 6 * b + 3 + i));
+                }
+            }
+        }
+        for (ci, c) in self.model.constraints().iter().enumerate() {
+            for m in c.markers() {
+                let Some(b) = self.model.markers()[m.0].body.id() else {
+                    continue;
+                };
+                for row in self.model.constraint_rows(ci) {
+                    for col in 0..6 {
+                        entries.insert((6 * b.0 + col, n + row));
+                        entries.insert((n + row, 6 * b.0 + col));
+                    }
+                }
+            }
+        }
+        let pattern = crate::jacobian::JacobianPattern::from_entries(n + l.n_rows, &entries);
+        let lu = crate::sparse_lu::SystemLu::new(&pattern)?;
+        Ok(KktSystem {
+            vals: vec![0.0; pattern.nnz()],
+            pattern,
+            lu,
+        })
     }
 
     /// The state before assembly: stated positions, angles `(0, π/2, 0)` about each body's

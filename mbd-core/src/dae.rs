@@ -62,6 +62,8 @@ pub struct Dae<'m> {
     pub(crate) pattern: Option<crate::jacobian::JacobianPattern>,
     /// The sparse linear solver, when IDA's linear systems are solved here.
     pub(crate) linear: Option<SparseSystem>,
+    /// The index-1 acceleration system, built on first use.
+    pub(crate) kkt: Option<crate::assembly::KktSystem>,
 }
 
 /// The faer sparse LU of the iteration matrix and its value buffer.
@@ -99,6 +101,7 @@ impl<'m> Dae<'m> {
             rebase_threshold,
             pattern: None,
             linear: None,
+            kkt: None,
             ws: Workspace {
                 bodies: vec![BodyKin::ground(); nb],
                 ground: BodyKin::ground(),

@@ -36,7 +36,7 @@ pub struct JacobianPattern {
 }
 
 impl JacobianPattern {
-    fn from_entries(n: usize, entries: &BTreeSet<(usize, usize)>) -> Self {
+    pub(crate) fn from_entries(n: usize, entries: &BTreeSet<(usize, usize)>) -> Self {
         // `entries` holds (col, row), so iteration is column-major with sorted rows.
         let mut col_ptr = vec![0; n + 1];
         let mut row_idx = Vec::with_capacity(entries.len());
