@@ -385,7 +385,7 @@ impl DaeProblem for Dae<'_> {
     fn solve_linear(&mut self, b: &mut [f64]) -> Result<(), CallbackError> {
         let sys = self
             .linear
-            .as_ref()
+            .as_mut()
             .ok_or(CallbackError::Fatal("no sparse system".into()))?;
         sys.lu.solve_in_place(b).map_err(CallbackError::Fatal)?;
         if b.iter().all(|v| v.is_finite()) {

@@ -54,12 +54,6 @@ impl JacobianPattern {
         }
     }
 
-    /// A pattern from `(col, row)` entries (for tests of code that takes a pattern).
-    #[doc(hidden)]
-    pub fn from_entries_for_tests(n: usize, entries: &BTreeSet<(usize, usize)>) -> Self {
-        Self::from_entries(n, entries)
-    }
-
     /// Matrix dimension.
     pub fn n(&self) -> usize {
         self.n
