@@ -64,6 +64,8 @@ pub struct Dae<'m> {
     pub(crate) linear: Option<SparseSystem>,
     /// The index-1 acceleration system, built on first use.
     pub(crate) kkt: Option<crate::assembly::KktSystem>,
+    /// Buffers of the sparse Jacobian assembly, built on first use.
+    pub(crate) jac_scratch: Option<crate::jacobian::JacobianScratch>,
 }
 
 /// The faer sparse LU of the iteration matrix and its value buffer.
@@ -102,6 +104,7 @@ impl<'m> Dae<'m> {
             pattern: None,
             linear: None,
             kkt: None,
+            jac_scratch: None,
             ws: Workspace {
                 bodies: vec![BodyKin::ground(); nb],
                 ground: BodyKin::ground(),
@@ -371,7 +374,7 @@ impl DaeProblem for Dae<'_> {
         let mut sys = self
             .linear
             .take()
-            .ok_or(CallbackError::Fatal("no sparse system".into()))?;
+            .ok_or_else(|| CallbackError::Fatal("no sparse system".into()))?;
         self.jacobian_values(t, y, c_j, &mut sys.vals);
         // A singular matrix at this step size: IDA retries with a smaller one.
         let factored = sys
@@ -386,7 +389,7 @@ impl DaeProblem for Dae<'_> {
         let sys = self
             .linear
             .as_mut()
-            .ok_or(CallbackError::Fatal("no sparse system".into()))?;
+            .ok_or_else(|| CallbackError::Fatal("no sparse system".into()))?;
         sys.lu.solve_in_place(b).map_err(CallbackError::Fatal)?;
         if b.iter().all(|v| v.is_finite()) {
             Ok(())

@@ -19,7 +19,6 @@
 //! The term `∂(Φ_qᵀμ)/∂q` is left out: `μ` vanishes on the exact solution and stays at the
 //! Newton tolerance, so Newton converges as with the full matrix (a modified Newton).
 
-use crate::body::BodyRef;
 use crate::constraint::JacobianBlocks;
 use crate::dae::Dae;
 use crate::force::ForceSink;
@@ -226,20 +225,70 @@ impl Dae<'_> {
         self.assemble_forces(t, sink);
     }
 
+    /// Topology lists and buffers for the assembly, built once (no allocation per call).
+    fn scratch(&self) -> JacobianScratch {
+        let model = self.model;
+        let body_of = |m: &crate::body::MarkerId| model.markers()[m.0].body.id().map(|b| b.0);
+        let distinct = |list: &[Option<usize>]| {
+            let mut u: Vec<usize> = list.iter().flatten().copied().collect();
+            u.sort_unstable();
+            u.dedup();
+            u
+        };
+        let constraint_bodies: Vec<(Vec<Option<usize>>, Vec<usize>)> = model
+            .constraints()
+            .iter()
+            .map(|c| {
+                let b: Vec<Option<usize>> = c.markers().iter().map(body_of).collect();
+                let u = distinct(&b);
+                (b, u)
+            })
+            .collect();
+        let force_bodies: Vec<Vec<usize>> = model
+            .forces()
+            .iter()
+            .map(|f| distinct(&f.markers().iter().map(body_of).collect::<Vec<_>>()))
+            .collect();
+        let max_rows = model
+            .constraints()
+            .iter()
+            .map(|c| c.n_equations())
+            .max()
+            .unwrap_or(0);
+        let max_markers = model
+            .constraints()
+            .iter()
+            .map(|c| c.markers().len())
+            .max()
+            .unwrap_or(0);
+        let max_bodies = constraint_bodies
+            .iter()
+            .map(|(_, u)| u.len())
+            .chain(force_bodies.iter().map(Vec::len))
+            .max()
+            .unwrap_or(0);
+        let nb = self.layout.n_bodies;
+        JacobianScratch {
+            constraint_bodies,
+            force_bodies,
+            blocks: vec![0.0; max_markers * max_rows * 6],
+            phi_t: vec![0.0; max_rows],
+            plus: vec![0.0; 6 * max_bodies + max_rows],
+            force: vec![Vec3::zeros(); nb],
+            torque: vec![Vec3::zeros(); nb],
+            dq: vec![Vec3::zeros(); 2 * max_bodies],
+        }
+    }
+
     fn assemble_constraints(&mut self, t: f64, y: &[f64], sink: &mut dyn Sink) {
         let l = self.layout;
         let model = self.model;
         let lambda = &y[l.lambda()];
-        let mut scratch = Vec::new();
-        let mut phi_t = Vec::new();
+        let mut s = self.jac_scratch.take().unwrap_or_else(|| self.scratch());
         for (ci, c) in model.constraints().iter().enumerate() {
             let rows = model.constraint_rows(ci);
             let n = rows.len();
-            let markers = c.markers();
-            let bodies: Vec<Option<usize>> = markers
-                .iter()
-                .map(|m| model.markers()[m.0].body.id().map(|b| b.0))
-                .collect();
+            let (bodies, unique) = &s.constraint_bodies[ci];
             let start = self.ws.block_start[ci];
             // First derivatives: Φ_q into the λ and μ rows, Φ_qᵀ into the body rows.
             for (k, b) in bodies.iter().enumerate() {
@@ -260,41 +309,38 @@ impl Dae<'_> {
                 }
             }
             // Curvature: ∂(Φ_qᵀλ)/∂q into the body rows, ∂(Φ_q u + Φ_t)/∂q into the μ rows.
-            let mut unique: Vec<usize> = bodies.iter().flatten().copied().collect();
-            unique.sort_unstable();
-            unique.dedup();
-            scratch.resize(markers.len() * n * 6, 0.0);
-            phi_t.resize(n, 0.0);
             let outer = if c.analytic_jacobian() { 1e-7 } else { 1e-4 };
-            for &b_in in &unique {
+            let nblk = bodies.len() * n * 6;
+            let nplus = 6 * unique.len() + n;
+            for &b_in in unique {
                 let k0 = self.ws.bodies[b_in];
                 let q0 = k0.coordinates();
                 for col in 0..6 {
                     let h = outer * (1.0 + q0[col].abs());
-                    let mut plus = vec![0.0; 6 * unique.len() + n];
-                    for (sign, s) in [(1.0, h), (-1.0, -h)] {
+                    s.plus[..nplus].fill(0.0);
+                    for (sign, step) in [(1.0, h), (-1.0, -h)] {
                         let mut qq = q0;
-                        qq[col] += s;
+                        qq[col] += step;
                         let kp = k0.with_coordinates(&qq);
                         let kin = Kinematics::new(t, model, &self.ws.bodies, &self.ws.ground)
                             .replacing(b_in, &kp);
-                        scratch.fill(0.0);
-                        c.jacobian(&kin, &mut JacobianBlocks::new(n, &mut scratch));
-                        c.phi_t(&kin, &mut phi_t);
+                        s.blocks[..nblk].fill(0.0);
+                        c.jacobian(&kin, &mut JacobianBlocks::new(n, &mut s.blocks[..nblk]));
+                        c.phi_t(&kin, &mut s.phi_t[..n]);
                         // Σ over markers of blockᵀλ (per body) and block·u + Φ_t (per row).
                         for (k, b) in bodies.iter().enumerate() {
                             let Some(b) = *b else { continue };
                             let slot = unique.iter().position(|x| *x == b).expect("listed");
                             for r in 0..n {
                                 for cc in 0..6 {
-                                    let v = scratch[(k * n + r) * 6 + cc];
-                                    plus[6 * slot + cc] += sign * v * lambda[rows.start + r];
-                                    plus[6 * unique.len() + r] += sign * v * y[l.u(b).start + cc];
+                                    let v = s.blocks[(k * n + r) * 6 + cc];
+                                    s.plus[6 * slot + cc] += sign * v * lambda[rows.start + r];
+                                    s.plus[6 * unique.len() + r] += sign * v * y[l.u(b).start + cc];
                                 }
                             }
                         }
                         for r in 0..n {
-                            plus[6 * unique.len() + r] += sign * phi_t[r];
+                            s.plus[6 * unique.len() + r] += sign * s.phi_t[r];
                         }
                     }
                     let qcol = l.q(b_in).start + col;
@@ -303,7 +349,7 @@ impl Dae<'_> {
                             sink.add(
                                 body_row(&l, b_out, cc),
                                 qcol,
-                                plus[6 * slot + cc] / (2.0 * h),
+                                s.plus[6 * slot + cc] / (2.0 * h),
                             );
                         }
                     }
@@ -311,58 +357,48 @@ impl Dae<'_> {
                         sink.add(
                             l.mu().start + rows.start + r,
                             qcol,
-                            plus[6 * unique.len() + r] / (2.0 * h),
+                            s.plus[6 * unique.len() + r] / (2.0 * h),
                         );
                     }
                 }
             }
         }
+        self.jac_scratch = Some(s);
     }
 
     fn assemble_forces(&mut self, t: f64, sink: &mut dyn Sink) {
         let l = self.layout;
         let model = self.model;
-        let nb = l.n_bodies;
-        let mut force = vec![Vec3::zeros(); nb];
-        let mut torque = vec![Vec3::zeros(); nb];
-        for element in model.forces() {
-            let mut unique: Vec<usize> = element
-                .markers()
-                .iter()
-                .filter_map(|m| match model.markers()[m.0].body {
-                    BodyRef::Body(b) => Some(b.0),
-                    BodyRef::Ground => None,
-                })
-                .collect();
-            unique.sort_unstable();
-            unique.dedup();
-            for &b_in in &unique {
+        let mut s = self.jac_scratch.take().unwrap_or_else(|| self.scratch());
+        for (fi, element) in model.forces().iter().enumerate() {
+            let unique = &s.force_bodies[fi];
+            for &b_in in unique {
                 let k0 = self.ws.bodies[b_in];
                 let (q0, u0) = (k0.coordinates(), k0.velocities());
                 for col in 0..12 {
                     let x = if col < 6 { q0[col] } else { u0[col - 6] };
                     let h = step(x);
-                    let mut dq = vec![Vec3::zeros(); 2 * unique.len()];
-                    for (sign, s) in [(1.0, h), (-1.0, -h)] {
+                    s.dq[..2 * unique.len()].fill(Vec3::zeros());
+                    for (sign, st) in [(1.0, h), (-1.0, -h)] {
                         let (mut qq, mut uu) = (q0, u0);
                         if col < 6 {
-                            qq[col] += s
+                            qq[col] += st
                         } else {
-                            uu[col - 6] += s
+                            uu[col - 6] += st
                         }
                         let kp = BodyKin::new(&k0.r_ref, &qq, &uu[..3], &uu[3..]);
                         let kin = Kinematics::new(t, model, &self.ws.bodies, &self.ws.ground)
                             .replacing(b_in, &kp);
-                        for &b in &unique {
-                            force[b] = Vec3::zeros();
-                            torque[b] = Vec3::zeros();
+                        for &b in unique {
+                            s.force[b] = Vec3::zeros();
+                            s.torque[b] = Vec3::zeros();
                         }
-                        element.load(&kin, &mut ForceSink::new(&mut force, &mut torque));
+                        element.load(&kin, &mut ForceSink::new(&mut s.force, &mut s.torque));
                         for (slot, &b) in unique.iter().enumerate() {
                             let kb = if b == b_in { kp } else { self.ws.bodies[b] };
-                            let qe = kb.b.transpose() * (kb.a.transpose() * torque[b]);
-                            dq[2 * slot] += sign * force[b];
-                            dq[2 * slot + 1] += sign * qe;
+                            let qe = kb.b.transpose() * (kb.a.transpose() * s.torque[b]);
+                            s.dq[2 * slot] += sign * s.force[b];
+                            s.dq[2 * slot + 1] += sign * qe;
                         }
                     }
                     let ycol = if col < 6 {
@@ -371,7 +407,7 @@ impl Dae<'_> {
                         l.u(b_in).start + col - 6
                     };
                     for (slot, &b_out) in unique.iter().enumerate() {
-                        let (df, dqe) = (dq[2 * slot], dq[2 * slot + 1]);
+                        let (df, dqe) = (s.dq[2 * slot], s.dq[2 * slot + 1]);
                         for i in 0..3 {
                             sink.add(l.u(b_out).start + i, ycol, -df[i] / (2.0 * h));
                             sink.add(l.gamma(b_out).start + i, ycol, -dqe[i] / (2.0 * h));
@@ -380,5 +416,20 @@ impl Dae<'_> {
                 }
             }
         }
+        self.jac_scratch = Some(s);
     }
+}
+
+/// Topology lists and buffers of the Jacobian assembly.
+pub(crate) struct JacobianScratch {
+    /// Per constraint: the body of every marker (`None` for ground) and the distinct bodies.
+    constraint_bodies: Vec<(Vec<Option<usize>>, Vec<usize>)>,
+    /// Per force element: the distinct bodies of its markers.
+    force_bodies: Vec<Vec<usize>>,
+    blocks: Vec<f64>,
+    phi_t: Vec<f64>,
+    plus: Vec<f64>,
+    force: Vec<Vec3>,
+    torque: Vec<Vec3>,
+    dq: Vec<Vec3>,
 }

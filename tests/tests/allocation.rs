@@ -1,0 +1,83 @@
+//! No allocation in the hot path: residual, iteration-matrix assembly, sparse refactorization
+//! and solve, counted with a counting global allocator after a warm-up call of each.
+
+use engine_models::crank_train::CrankTrain;
+use engine_models::gas::GaussianPressure;
+use mbd_core::ModelBuilder;
+use mbd_core::dae::Dae;
+use mbd_core::ida::DaeProblem;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `alloc` above with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: as for `alloc` and `dealloc`.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn count(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    f();
+    ALLOCATIONS.load(Ordering::Relaxed) - before
+}
+
+/// The rigid four-cylinder crank train (joints, in-line primitives, gas forces, a torque): after
+/// one warm-up call, 10 residuals, 10 matrix setups and 10 solves allocate nothing.
+#[test]
+fn residual_jacobian_and_solve_allocate_nothing() {
+    let mut mb = ModelBuilder::new();
+    CrankTrain::benchmark_four_cylinder()
+        .add_rigid(&mut mb, Arc::new(GaussianPressure::benchmark()))
+        .unwrap();
+    let model = mb.build().unwrap();
+    let mut dae = Dae::new(&model, 0.5);
+    let (y, yp) = dae.consistent_initial_state(0.0).unwrap();
+    dae.use_sparse_solver().unwrap();
+    let n = y.len();
+    let mut r = vec![0.0; n];
+    let mut b = vec![1.0; n];
+    // Warm-up: first uses size the buffers and the LU factors.
+    dae.residual(0.0, &y, &yp, &mut r).unwrap();
+    dae.setup_linear(0.0, 1e4, &y, &yp, &r).unwrap();
+    dae.solve_linear(&mut b).unwrap();
+    let residuals = count(|| {
+        for k in 0..10 {
+            dae.residual(1e-5 * k as f64, &y, &yp, &mut r).unwrap();
+        }
+    });
+    let setups = count(|| {
+        for k in 0..10 {
+            dae.setup_linear(1e-5 * k as f64, 1e4 * (1.0 + 0.1 * k as f64), &y, &yp, &r)
+                .unwrap();
+        }
+    });
+    let solves = count(|| {
+        for _ in 0..10 {
+            b.fill(1.0);
+            dae.solve_linear(&mut b).unwrap();
+        }
+    });
+    println!("allocations: residual {residuals}, setup {setups}, solve {solves}");
+    assert_eq!(residuals, 0, "residual evaluation allocates");
+    assert_eq!(setups, 0, "matrix assembly or refactorization allocates");
+    assert_eq!(solves, 0, "the sparse solve allocates");
+}
