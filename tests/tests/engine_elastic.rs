@@ -51,3 +51,75 @@ fn elastic_crank_train_frequencies_at_rest() {
         }
     }
 }
+
+/// 0.5 s of the elastic engine from firing TDC at 3600 rpm: the flywheel's order-2 speed
+/// fluctuation is the peer's 76 rpm within 5 % (measured 73.8, converged in rtol and BDF
+/// order); unlike the rigid shaft (half orders below 1 rpm) the elastic shaft carries strong
+/// half orders (seed 002, eqs 3-5: torsion-deflection keeps the half orders), and the twist
+/// between the front journal and the flywheel stays within the peer's ±0.065 rad (with 20 %
+/// margin for the resonant response, which is sensitive to the mean speed).
+#[test]
+fn elastic_crank_train_speed_orders_and_twist() {
+    use engine_models::orders::order_spectrum;
+    use mbd_core::math::Vec3;
+    use std::f64::consts::PI;
+    let mut mb = ModelBuilder::new();
+    let journals: Vec<f64> = (0..5).map(|k| 0.09 * k as f64).collect();
+    let parts = CrankTrain::benchmark_four_cylinder()
+        .add_elastic(
+            &mut mb,
+            Arc::new(GaussianPressure::benchmark()),
+            &journals,
+            &ShaftElasticity::benchmark(),
+        )
+        .unwrap();
+    let model = mb.build().unwrap();
+    // BDF order 2 (A-stable): the elastic elements put lightly damped modes far above the
+    // orders of interest (DESIGN.md §6).
+    let mut sim = Simulation::new(
+        &model,
+        &SimulationOptions {
+            rtol: 1e-6,
+            max_order: Some(2),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let (fly, front) = (*parts.shaft.last().unwrap(), parts.shaft[0]);
+    let angle = |sim: &Simulation, b| {
+        let x = sim.body(b).orientation * Vec3::x();
+        (-x.y).atan2(x.z)
+    };
+    let (mut a_fly, mut speed, mut twist_max) = (vec![], vec![], 0.0f64);
+    let (mut u_fly, mut u_front) = (
+        examples::unwrap::AngleUnwrap::default(),
+        examples::unwrap::AngleUnwrap::default(),
+    );
+    for k in 0..=5000 {
+        sim.advance_to(k as f64 * 1e-4).unwrap();
+        let af = u_fly.update(angle(&sim, fly));
+        let a1 = u_front.update(angle(&sim, front));
+        a_fly.push(af);
+        speed.push(sim.body(fly).angular_velocity.x * 30.0 / PI);
+        if k > 1000 {
+            twist_max = twist_max.max((a1 - af).abs());
+        }
+    }
+    let s = order_spectrum(&a_fly, &speed, 4.0 * PI, 10, 8.0).unwrap();
+    let o = |x: f64| s.amplitude_at(x).unwrap();
+    println!(
+        "elastic: flywheel mean {:.1} rpm, orders 2 {:.1} (76), 3.5 {:.1} (55), 4 {:.1} (22); max twist {twist_max:.4} rad (0.065)",
+        s.mean,
+        o(2.0),
+        o(3.5),
+        o(4.0)
+    );
+    assert!((o(2.0) / 76.0 - 1.0).abs() < 0.05, "order 2: {}", o(2.0));
+    assert!(
+        o(3.5) > 10.0 && o(2.5) > 1.0,
+        "half orders: 2.5 {} 3.5 {}",
+        o(2.5),
+        o(3.5)
+    );
+    assert!(twist_max < 1.2 * 0.065, "twist {twist_max}");
+}
