@@ -76,16 +76,16 @@ impl FlexibleShaft {
             .map(|k| {
                 let lambda = if k == 0 || k == n { 0.5 * h } else { h };
                 let m = density * section.area * lambda;
-                let transverse =
-                    density * section.iyy.max(section.izz) * lambda + m * lambda * lambda / 12.0;
+                // Rotary inertia of the slice about y and z: ρ λ I_yy (or I_zz) + m λ²/12.
+                let about = |i_area: f64| density * i_area * lambda + m * lambda * lambda / 12.0;
                 ShaftStation {
                     name: format!("station{k}"),
                     position: k as f64 * h,
                     mass: m,
                     inertia: Mat3::from_diagonal(&Vec3::new(
                         density * section.ixx * lambda,
-                        transverse,
-                        transverse,
+                        about(section.iyy),
+                        about(section.izz),
                     )),
                 }
             })

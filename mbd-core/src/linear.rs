@@ -200,10 +200,15 @@ pub fn static_equilibrium(model: &Model, t: f64) -> Result<OperatingPoint, Linea
         let c = r[n..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
         (f, c)
     };
+    // Force imbalance accepted: 1e-10 of the weight, or the round-off floor of the stiffest
+    // element, `K · ulp(x)` (an elastic force cannot be computed more precisely than that: a
+    // stiff steel cantilever's is 1e-7 N), whichever is larger; updated from each Jacobian.
+    let length = model.length_scale();
+    let mut force_tol = 1e-10 * force_scale;
     for _ in 0..max_iter {
         dae.static_residual(t, &mut y, &q, &lambda, &mut r);
         let (fr, cr) = norms(&r);
-        if fr < 1e-10 * force_scale && cr < 1e-12 {
+        if fr < force_tol && cr < 1e-12 * length.max(1.0) {
             // Re-base so that every body sits at θ = π/2 for what follows.
             for b in 0..l.n_bodies {
                 dae.rebase(b, &mut y);
@@ -234,6 +239,10 @@ pub fn static_equilibrium(model: &Model, t: f64) -> Result<OperatingPoint, Linea
                 jac[(c, n + row)] = phi_q[(row, c)];
             }
         }
+        let stiffness = (0..n)
+            .flat_map(|i| (0..n).map(move |c| (i, c)))
+            .fold(0.0f64, |a, (i, c)| a.max(jac[(i, c)].abs()));
+        force_tol = (1e-10 * force_scale).max(256.0 * f64::EPSILON * stiffness * length);
         let rhs = -DVector::from_column_slice(&r);
         let Ok(dx) = jac.svd(true, true).solve(&rhs, 1e-13) else {
             break;

@@ -4,6 +4,8 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod spectrum;
+
 use std::f64::consts::PI;
 
 /// Complete elliptic integral of the first kind `K(k)` (modulus `k`, `0 <= k < 1`), by the
