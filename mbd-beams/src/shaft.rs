@@ -11,7 +11,8 @@
 //!
 //! [`FlexibleShaft::uniform`] lumps a uniform shaft: each station gets half of the mass and
 //! rotary inertia of each adjacent segment (density `ρ`: mass `ρ A λ`, polar inertia
-//! `ρ Ixx λ`, transverse `ρ Iyy λ + m λ²/12` over the length `λ` it stands for). The polar
+//! `ρ Ixx λ`, transverse `ρ Iyy λ + m λ²/12` about y and `ρ Izz λ + m λ²/12` about z, over
+//! the length `λ` it stands for). The polar
 //! term treats `Ixx` as the polar second moment, true of circular sections.
 
 use crate::beam::{Beam, BeamSection};
