@@ -145,6 +145,8 @@ pub struct SimulationOptions {
     pub init_step: Option<f64>,
     /// Largest BDF order (1-5; 2 is the largest A-stable one).
     pub max_order: Option<usize>,
+    /// Newton iterations per step before IDA declares a convergence failure (IDA: 4).
+    pub max_nonlinear_iterations: Option<usize>,
     /// Internal steps allowed between two outputs.
     pub max_steps_per_output: usize,
     /// `|sin θ|` below which a body is re-based.
@@ -162,6 +164,7 @@ impl Default for SimulationOptions {
             max_step: None,
             init_step: None,
             max_order: None,
+            max_nonlinear_iterations: None,
             max_steps_per_output: 100_000,
             rebase_threshold: 0.5,
             linear_solver: LinearSolver::default(),
@@ -277,6 +280,7 @@ impl<'m> Simulation<'m> {
             max_step: options.max_step,
             init_step: options.init_step,
             max_order: options.max_order,
+            max_nonlinear_iterations: options.max_nonlinear_iterations,
             max_num_steps: Some(options.max_steps_per_output),
             suppress_algebraic_error_test: true,
             stop_time: None,

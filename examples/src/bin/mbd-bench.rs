@@ -32,8 +32,11 @@ struct Args {
     #[arg(long)]
     json: Option<std::path::PathBuf>,
     /// Linear solver inside IDA.
-    #[arg(long, value_enum, default_value_t = Linear::Dense)]
+    #[arg(long, value_enum, default_value_t = Linear::Sparse)]
     linear: Linear,
+    /// Newton iterations per step before a convergence failure (IDA's default: 4).
+    #[arg(long)]
+    newton_iterations: Option<usize>,
 }
 
 #[derive(serde::Serialize)]
@@ -224,6 +227,7 @@ fn main() -> anyhow::Result<()> {
         } else {
             LinearSolver::Dense
         },
+        max_nonlinear_iterations: args.newton_iterations,
         ..Default::default()
     };
     let cases = [

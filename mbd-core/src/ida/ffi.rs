@@ -441,6 +441,11 @@ impl IdaMem {
         unsafe { sys::IDASetInitStep(self.raw(), h) }
     }
 
+    pub(super) fn set_max_nonlinear_iterations(&mut self, iterations: c_int) -> c_int {
+        // SAFETY: the IDA memory is live.
+        unsafe { sys::IDASetMaxNonlinIters(self.raw(), iterations) }
+    }
+
     pub(super) fn set_max_order(&mut self, order: c_int) -> c_int {
         // SAFETY: the IDA memory is live.
         unsafe { sys::IDASetMaxOrd(self.raw(), order) }

@@ -263,6 +263,9 @@ pub struct IdaOptions {
     pub init_step: Option<f64>,
     /// Largest BDF order, 1..=5. `None`: 5.
     pub max_order: Option<usize>,
+    /// Newton iterations allowed per step before a convergence failure (IDASetMaxNonlinIters).
+    /// `None`: IDA's default, 4.
+    pub max_nonlinear_iterations: Option<usize>,
     /// Largest number of internal steps per `solve` call. `None`: IDA's
     /// default (500); the `Default` options use 100 000.
     pub max_num_steps: Option<usize>,
@@ -282,6 +285,7 @@ impl Default for IdaOptions {
             max_step: None,
             init_step: None,
             max_order: None,
+            max_nonlinear_iterations: None,
             max_num_steps: Some(100_000),
             suppress_algebraic_error_test: false,
             stop_time: None,
@@ -491,6 +495,14 @@ impl<P: DaeProblem> Ida<P> {
         }
         if let Some(k) = max_order {
             setup(&ctx, "IDASetMaxOrd", mem.set_max_order(k))?;
+        }
+        if let Some(k) = options.max_nonlinear_iterations {
+            let k = c_int::try_from(k).unwrap_or(c_int::MAX);
+            setup(
+                &ctx,
+                "IDASetMaxNonlinIters",
+                mem.set_max_nonlinear_iterations(k),
+            )?;
         }
         if let Some(steps) = options.max_num_steps {
             let steps = c_long::try_from(steps).unwrap_or(c_long::MAX);
