@@ -45,7 +45,6 @@
 //! translations the element is exactly conservative without damping; in general 3-D
 //! rotation only to first order in `θ` (as the linear beam itself).
 
-use crate::Report;
 use crate::error::{Check, ElementError};
 use crate::relative::{LocalWrench, RelativeMotion, apply_pair, marker_axes};
 use mbd_core::MarkerId;
@@ -305,9 +304,7 @@ impl ForceElement for Beam {
         let a_j = marker_axes(&j);
         apply_pair(sink, &i, &j, &(a_j * w.force), &(a_j * w.torque));
     }
-}
 
-impl Report for Beam {
     fn channel_names(&self) -> Vec<String> {
         [
             "dx", "dy", "dz", "ax", "ay", "az", "fx", "fy", "fz", "tx", "ty", "tz",

@@ -18,7 +18,6 @@
 //! about a fixed axis, and to first order in `θ` otherwise (the linear bushing, like ADAMS's,
 //! is meant for small relative rotations).
 
-use crate::Report;
 use crate::error::{Check, ElementError};
 use crate::relative::{LocalWrench, RelativeMotion, apply_pair, marker_axes};
 use mbd_core::MarkerId;
@@ -180,9 +179,7 @@ impl ForceElement for Bushing {
         let a_j = marker_axes(&j);
         apply_pair(sink, &i, &j, &(a_j * w.force), &(a_j * w.torque));
     }
-}
 
-impl Report for Bushing {
     fn channel_names(&self) -> Vec<String> {
         [
             "dx", "dy", "dz", "ax", "ay", "az", "fx", "fy", "fz", "tx", "ty", "tz",

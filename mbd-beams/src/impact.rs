@@ -29,7 +29,6 @@
 //! `SimulationOptions::max_step` to a small fraction of the contact duration (the test uses
 //! 1/500).
 
-use crate::Report;
 use crate::error::{Check, ElementError};
 use crate::relative::{RelativeMotion, apply_pair, marker_axes};
 use mbd_core::MarkerId;
@@ -165,9 +164,7 @@ impl ForceElement for Impact {
             apply_pair(sink, &i, &j, &(z_j * f), &Vec3::zeros());
         }
     }
-}
 
-impl Report for Impact {
     fn channel_names(&self) -> Vec<String> {
         ["gap", "rate", "force"]
             .iter()

@@ -49,14 +49,3 @@ pub use relative::{LocalWrench, RelativeMotion};
 pub use shaft::{FlexibleShaft, ShaftIds, ShaftStation};
 pub use snapshot::Snapshot;
 pub use spring::{RotationalSpringDamper, TranslationalSpringDamper};
-
-use mbd_core::kinematics::Kinematics;
-
-/// Output channels of an element, evaluated at given kinematics (for result files).
-pub trait Report {
-    /// Channel names, `"{element}.{quantity}"`, in the order of
-    /// [`Report::channel_values`].
-    fn channel_names(&self) -> Vec<String>;
-    /// The channel values at `kin`, appended to `row`.
-    fn channel_values(&self, kin: &Kinematics, row: &mut Vec<f64>);
-}

@@ -30,7 +30,6 @@
 //! (±π): the element is meant for relative rotations well inside one turn. When the z axes
 //! are parallel `θ'` is the exact rate of `θ` and the undamped spring is conservative.
 
-use crate::Report;
 use crate::error::{Check, ElementError};
 use crate::relative::marker_axes;
 use mbd_core::MarkerId;
@@ -193,9 +192,7 @@ impl ForceElement for TranslationalSpringDamper {
         sink.add_force_at_marker(&i, &(u * f));
         sink.add_force_at_marker(&j, &(u * -f));
     }
-}
 
-impl Report for TranslationalSpringDamper {
     fn channel_names(&self) -> Vec<String> {
         ["length", "rate", "force"]
             .iter()
@@ -313,9 +310,7 @@ impl ForceElement for RotationalSpringDamper {
         sink.add_torque(i.body_ref, &(z_j * t));
         sink.add_torque(j.body_ref, &(z_j * -t));
     }
-}
 
-impl Report for RotationalSpringDamper {
     fn channel_names(&self) -> Vec<String> {
         ["angle", "rate", "torque"]
             .iter()

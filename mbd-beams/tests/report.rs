@@ -5,9 +5,10 @@ mod common;
 
 use common::{snapshot, two_bodies};
 use mbd_beams::{
-    Beam, BeamSection, Bushing, BushingProperties, Impact, ImpactProperties, Report,
+    Beam, BeamSection, Bushing, BushingProperties, Impact, ImpactProperties,
     RotationalSpringDamper, TranslationalSpringDamper,
 };
+use mbd_core::force::ForceElement;
 use mbd_core::math::Vec3;
 
 #[test]
@@ -45,7 +46,7 @@ fn channels_match_the_report_methods() {
         },
     )
     .unwrap();
-    let elements: [(&dyn Report, usize); 5] = [
+    let elements: [(&dyn ForceElement, usize); 5] = [
         (&beam, 12),
         (&bushing, 12),
         (&spring, 3),

@@ -2,7 +2,8 @@
 //! stays undeformed (large rigid motion of a chain of beams), and a clamped shaft settles to
 //! the cantilever's closed-form tip deflection and slope.
 
-use mbd_beams::{BeamSection, ElementError, FlexibleShaft, Report, Snapshot};
+use mbd_beams::{BeamSection, ElementError, FlexibleShaft, Snapshot};
+use mbd_core::force::ForceElement;
 use mbd_core::force::{Applied, Direction};
 use mbd_core::math::{Frame, Rot3, Vec3};
 use mbd_core::{BodyRef, ModelBuilder, Simulation, SimulationOptions};

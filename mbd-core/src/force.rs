@@ -23,6 +23,14 @@ pub trait ForceElement: Send + Sync {
     fn markers(&self) -> &[MarkerId];
     /// Add the element's loads at the current kinematics.
     fn load(&self, kin: &Kinematics, sink: &mut ForceSink);
+    /// Names of the element's result channels, `"{element}.{quantity}"` (a beam's forces and
+    /// deformations, an impact's contact force), in the order of
+    /// [`ForceElement::channel_values`]. None by default.
+    fn channel_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// The channel values at `kin`, appended to `row`.
+    fn channel_values(&self, _kin: &Kinematics, _row: &mut Vec<f64>) {}
 }
 
 /// Accumulates per-body resultant force and torque about the centre of mass (global frame).

@@ -394,7 +394,8 @@ impl Model {
         }
     }
     /// Names of the result channels of a run (see `Simulation::channel_names`): `time`; per
-    /// body `x y z psi theta phi vx vy vz wx wy wz`; per constraint `fx fy fz tx ty tz`.
+    /// body `x y z psi theta phi vx vy vz wx wy wz`; per constraint `fx fy fz tx ty tz`; then
+    /// each force element's own channels.
     pub fn channel_names(&self) -> Vec<String> {
         let mut names = vec!["time".to_string()];
         for b in &self.bodies {
@@ -408,6 +409,9 @@ impl Model {
             for k in ["fx", "fy", "fz", "tx", "ty", "tz"] {
                 names.push(format!("{}.{k}", c.name()));
             }
+        }
+        for f in &self.forces {
+            names.extend(f.channel_names());
         }
         names
     }

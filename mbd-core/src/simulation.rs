@@ -546,7 +546,8 @@ impl<'m> Simulation<'m> {
     /// Names of the result channels: `time`; per body `x y z psi theta phi vx vy vz wx wy wz`
     /// (3-1-3 angles of the orientation, rad; angular velocity global, rad/s); per constraint
     /// `fx fy fz tx ty tz`: the force (N) and torque (N m, about the origin of marker I) the
-    /// constraint exerts on the body of its marker I, in marker I's frame.
+    /// constraint exerts on the body of its marker I, in marker I's frame; then each force
+    /// element's own channels ([`crate::force::ForceElement::channel_names`]).
     pub fn channel_names(&self) -> Vec<String> {
         self.model().channel_names()
     }
@@ -567,6 +568,14 @@ impl<'m> Simulation<'m> {
             let w = self.reaction_in_marker_frame(c);
             row.extend(w.force.iter());
             row.extend(w.torque.iter());
+        }
+        // Kinematics at the output state (refreshed by `constraint_violation`).
+        self.constraint_violation();
+        let t = self.ida.t();
+        let dae = self.ida.problem();
+        let kin = Kinematics::new(t, dae.model(), &dae.ws.bodies, &dae.ws.ground);
+        for f in dae.model().forces() {
+            f.channel_values(&kin, row);
         }
     }
 

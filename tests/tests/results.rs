@@ -120,3 +120,29 @@ fn check_reports_freedoms_and_redundancy() {
     );
     assert!(report.outcome.is_err());
 }
+
+/// Force elements report their own channels: a mass hanging on a vertical bushing carries its
+/// weight, and the bushing's force channel says so (`mbd_beams::Bushing` channels follow the
+/// body and joint channels in the CSV).
+#[test]
+fn force_element_channels_are_written() {
+    use mbd_beams::{Bushing, BushingProperties};
+    let mut mb = ModelBuilder::new();
+    mb.gravity(Vec3::new(0.0, 0.0, -9.81));
+    let m = mb.add_body(Body::new("mass", 2.0, cuboid_inertia(2.0, 0.1, 0.1, 0.1)));
+    let g = mb.add_marker("ground.mount", BodyRef::Ground, Frame::identity());
+    let b = mb.add_marker("mass.mount", BodyRef::Body(m), Frame::identity());
+    let props = BushingProperties::new(Vec3::repeat(1e5), Vec3::repeat(1e3))
+        .with_damping(Vec3::repeat(200.0), Vec3::repeat(2.0));
+    mb.add_force(Bushing::new("mount", b, g, props).unwrap());
+    let model = mb.build().unwrap();
+    let names = model.channel_names();
+    assert!(names.iter().any(|n| n.starts_with("mount.")), "{names:?}");
+    let mut sim = Simulation::new(&model, &SimulationOptions::default()).unwrap();
+    let mut h = History::default();
+    sim.run(1.0, 0.05, &mut h).unwrap();
+    let fz = h.channel("mount.fz").expect("bushing force channel");
+    // Settled under its weight: the bushing pushes up with m g (damped, 1 s ≫ 0.2 s decay).
+    let last = *fz.last().unwrap();
+    assert!((last - 2.0 * 9.81).abs() < 1e-3, "mount.fz = {last}");
+}
