@@ -81,6 +81,79 @@ fn list(v: &[(String, f64)]) -> String {
         .join(", ")
 }
 
+/// Minimum-norm solution of an underdetermined sparse system through the normal equations
+/// (see `Dae::min_norm_step`); `None` if they are singular or the result does not satisfy
+/// `J dx = rhs` to `tol` of `rhs`.
+fn sparse_min_norm(
+    entries: &[(usize, usize, f64)],
+    free: &[bool],
+    w: &DVector<f64>,
+    rhs: &[f64],
+    tol: f64,
+) -> Option<Vec<f64>> {
+    let m = rhs.len();
+    let n = free.len();
+    // Rows touching each column, to form A = J S Jᵀ (S = W⁻² on free columns) by columns of J.
+    let mut by_col: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+    for &(r, c, v) in entries {
+        if free[c] {
+            by_col[c].push((r, v));
+        }
+    }
+    let mut a = std::collections::BTreeMap::new();
+    for (c, rows) in by_col.iter().enumerate() {
+        let s = 1.0 / (w[c] * w[c]);
+        for &(r1, v1) in rows {
+            for &(r2, v2) in rows {
+                *a.entry((r2, r1)).or_insert(0.0) += s * v1 * v2;
+            }
+        }
+    }
+    for r in 0..m {
+        a.entry((r, r)).or_insert(0.0);
+    }
+    let keys: std::collections::BTreeSet<(usize, usize)> = a.keys().copied().collect();
+    let pattern = crate::jacobian::JacobianPattern::from_entries(m, &keys);
+    let mut vals = vec![0.0; pattern.nnz()];
+    for (&(c, r), v) in &a {
+        vals[pattern.index(r, c)?] = *v;
+    }
+    let mut lu = crate::sparse_lu::SystemLu::new(&pattern).ok()?;
+    lu.refactor(&vals).ok()?;
+    // dx = S Jᵀ z, and its residual rhs − J dx; one step of iterative refinement on z (the
+    // normal equations square J's condition number, which grows with a chain's length).
+    let step_of = |z: &[f64]| -> Vec<f64> {
+        let mut dx = vec![0.0; n];
+        for (c, rows) in by_col.iter().enumerate() {
+            let s = 1.0 / (w[c] * w[c]);
+            dx[c] = s * rows.iter().map(|&(r, v)| v * z[r]).sum::<f64>();
+        }
+        dx
+    };
+    let residual_of = |dx: &[f64]| -> Vec<f64> {
+        let mut res = rhs.to_vec();
+        for &(r, c, v) in entries {
+            res[r] -= v * dx[c];
+        }
+        res
+    };
+    let mut z = rhs.to_vec();
+    lu.solve_in_place(&mut z).ok()?;
+    let mut correction = residual_of(&step_of(&z));
+    lu.solve_in_place(&mut correction).ok()?;
+    for (zi, ci) in z.iter_mut().zip(&correction) {
+        *zi += ci;
+    }
+    let dx = step_of(&z);
+    let res = residual_of(&dx);
+    let scale = rhs
+        .iter()
+        .fold(0.0f64, |a, v| a.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
+    let ok = dx.iter().all(|v| v.is_finite()) && res.iter().all(|v| v.abs() <= tol * scale);
+    ok.then_some(dx)
+}
+
 /// Initial state vector before assembly: every body at its stated position and orientation,
 /// with `R_ref` chosen so that its Euler angles are `(0, π/2, 0)`.
 pub(crate) fn initial_references(model: &Model) -> Vec<Mat3> {
@@ -143,16 +216,13 @@ impl Dae<'_> {
             if iter == max_iter || !norm.is_finite() {
                 break;
             }
-            let jac = self.dense_jacobian();
-            let cols: Vec<usize> = (0..6 * l.n_bodies).filter(|&c| free[c]).collect();
-            let js = DMatrix::from_fn(l.n_rows, cols.len(), |r, k| jac[(r, cols[k])] / w[cols[k]]);
-            let rhs = -DVector::from_column_slice(&self.ws.phi);
-            let Ok(z) = js.svd(true, true).solve(&rhs, 1e-12) else {
+            let rhs: Vec<f64> = self.ws.phi.iter().map(|v| -v).collect();
+            let entries = self.jacobian_entries();
+            let Some(dq) = self.min_norm_step(&entries, &free, &w, &rhs) else {
                 break;
             };
-            for (k, &c) in cols.iter().enumerate() {
-                let b = c / 6;
-                y[l.q(b).start + c % 6] += z[k] / w[c];
+            for (c, d) in dq.iter().enumerate() {
+                y[l.q(c / 6).start + c % 6] += d;
             }
         }
         Err(AssemblyError::NotAssembled {
@@ -160,6 +230,57 @@ impl Dae<'_> {
             iterations: max_iter,
             worst: self.worst_constraints(&self.ws.phi.clone()),
         })
+    }
+
+    /// The nonzero entries `(row, column, value)` of `Φ_q` (columns 6 per body).
+    fn jacobian_entries(&self) -> Vec<(usize, usize, f64)> {
+        let mut e = Vec::new();
+        self.for_each_jacobian_entry(|row, b, col, v| e.push((row, 6 * b + col, v)));
+        e
+    }
+
+    /// The smallest weighted change `dx` (minimizing `Σ (w_c dx_c)²` over the columns marked
+    /// free, the others kept at zero) with `J dx = rhs`, for `J` given by `entries`. Small
+    /// systems: dense SVD least squares (robust to redundant rows). Large ones: the normal
+    /// equations `(J W⁻² Jᵀ) z = rhs`, `dx = W⁻² Jᵀ z`, with faer's sparse LU (they need `J`
+    /// of full row rank; a failure falls back to the dense path while it is affordable).
+    fn min_norm_step(
+        &self,
+        entries: &[(usize, usize, f64)],
+        free: &[bool],
+        w: &DVector<f64>,
+        rhs: &[f64],
+    ) -> Option<Vec<f64>> {
+        let m = rhs.len();
+        let n = free.len();
+        if m > 600 {
+            if let Some(dx) = sparse_min_norm(entries, free, w, rhs, 1e-10) {
+                return Some(dx);
+            }
+        }
+        if (m as f64) * (m as f64) * (n as f64) > 2e10 {
+            return None;
+        }
+        let cols: Vec<usize> = (0..n).filter(|&c| free[c]).collect();
+        let mut index = vec![usize::MAX; n];
+        for (k, &c) in cols.iter().enumerate() {
+            index[c] = k;
+        }
+        let mut js = DMatrix::zeros(m, cols.len());
+        for &(r, c, v) in entries {
+            if index[c] != usize::MAX {
+                js[(r, index[c])] += v / w[c];
+            }
+        }
+        let z = js
+            .svd(true, true)
+            .solve(&DVector::from_column_slice(rhs), 1e-12)
+            .ok()?;
+        let mut dx = vec![0.0; n];
+        for (k, &c) in cols.iter().enumerate() {
+            dx[c] = z[k] / w[c];
+        }
+        Some(dx)
     }
 
     fn free_position_columns(&self) -> Vec<bool> {
@@ -177,8 +298,29 @@ impl Dae<'_> {
 
     /// Rank check of `Φ_q` at the current kinematics: the equations that depend on earlier ones.
     pub(crate) fn check_redundancy(&self) -> Result<(), AssemblyError> {
-        let jac = self.dense_jacobian();
+        let (m, n) = (self.layout.n_rows, 6 * self.layout.n_bodies);
         let w = self.weights();
+        if (m as f64) * (m as f64) * (n as f64) > 2e10 {
+            // Too large for Gram-Schmidt: full row rank iff `J W⁻² Jᵀ` is regular, tested by
+            // solving it for a generic right-hand side. Redundant equations are then reported
+            // without their names.
+            let entries = self.jacobian_entries();
+            let rhs: Vec<f64> = (0..m)
+                .map(|r| 1.0 + ((r * 7919) % 104_729) as f64 / 104_729.0)
+                .collect();
+            // A rank-deficient J makes the normal equations singular: a residual of order one,
+            // far above the 1e-4 accepted here for a merely ill-conditioned one.
+            return match sparse_min_norm(&entries, &vec![true; n], &w, &rhs, 1e-4) {
+                Some(_) => Ok(()),
+                None => Err(AssemblyError::Redundant {
+                    equations: vec![format!(
+                        "some of the {m} equations (too many to name them one by one)"
+                    )],
+                    constraints: Vec::new(),
+                }),
+            };
+        }
+        let jac = self.dense_jacobian();
         let mut basis: Vec<DVector<f64>> = Vec::new();
         let mut equations = Vec::new();
         let mut constraints: Vec<String> = Vec::new();
@@ -227,28 +369,29 @@ impl Dae<'_> {
         let l = self.layout;
         self.update_kinematics(y);
         self.update_constraints(t, false);
-        let jac = self.dense_jacobian();
         // Map from (v, ω) to (v, e'): e' = B⁻¹ Aᵀ ω; its columns give J_ω = Φ_e B⁻¹ Aᵀ.
         let nb = l.n_bodies;
-        let mut jw = jac.clone();
-        let mut rate_maps = Vec::with_capacity(nb);
-        for b in 0..nb {
-            let k = &self.ws.bodies[b];
-            let map = k.b.try_inverse().expect("B is regular: |sin θ| > 0.1") * k.a.transpose();
-            rate_maps.push(map);
-            for r in 0..l.n_rows {
-                let row = Vec3::new(
-                    jac[(r, 6 * b + 3)],
-                    jac[(r, 6 * b + 4)],
-                    jac[(r, 6 * b + 5)],
-                );
-                let new = map.transpose() * row;
+        let rate_maps: Vec<Mat3> = (0..nb)
+            .map(|b| {
+                let k = &self.ws.bodies[b];
+                k.b.try_inverse().expect("B is regular: |sin θ| > 0.1") * k.a.transpose()
+            })
+            .collect();
+        // Entries of J_ω: translation columns as they are, rotation columns mapped.
+        let mut entries = Vec::new();
+        self.for_each_jacobian_entry(|row, b, col, v| {
+            if col < 3 {
+                entries.push((row, 6 * b + col, v));
+            } else {
                 for i in 0..3 {
-                    jw[(r, 6 * b + 3 + i)] = new[i];
+                    let mv = rate_maps[b][(col - 3, i)] * v;
+                    if mv != 0.0 {
+                        entries.push((row, 6 * b + 3 + i, mv));
+                    }
                 }
             }
-        }
-        let mut x = DVector::zeros(6 * nb);
+        });
+        let mut x = vec![0.0; 6 * nb];
         let mut free = vec![true; 6 * nb];
         for (b, body) in self.model.bodies().iter().enumerate() {
             for i in 0..3 {
@@ -263,33 +406,38 @@ impl Dae<'_> {
             }
         }
         let w = self.weights();
-        let target = -DVector::from_column_slice(&self.ws.phi_t);
-        let res = &target - &jw * &x;
-        let cols: Vec<usize> = (0..6 * nb).filter(|&c| free[c]).collect();
-        if !cols.is_empty() && l.n_rows > 0 {
-            let js = DMatrix::from_fn(l.n_rows, cols.len(), |r, k| jw[(r, cols[k])] / w[cols[k]]);
-            let z = js
-                .svd(true, true)
-                .solve(&res, 1e-12)
-                .expect("SVD with both factors");
-            for (k, &c) in cols.iter().enumerate() {
-                x[c] += z[k] / w[c];
+        let apply = |x: &[f64]| {
+            let mut out = vec![0.0; l.n_rows];
+            for &(r, c, v) in &entries {
+                out[r] += v * x[c];
+            }
+            out
+        };
+        let jx = apply(&x);
+        let res: Vec<f64> = (0..l.n_rows).map(|r| -self.ws.phi_t[r] - jx[r]).collect();
+        if free.iter().any(|f| *f) && l.n_rows > 0 {
+            if let Some(dx) = self.min_norm_step(&entries, &free, &w, &res) {
+                for (xi, d) in x.iter_mut().zip(&dx) {
+                    *xi += d;
+                }
             }
         }
-        let miss = &jw * &x - &target;
-        let scale = 1e-9 * (1.0 + x.amax());
-        if miss.amax() > scale {
-            let worst = self.worst_constraints(miss.as_slice());
+        let jx = apply(&x);
+        let miss: Vec<f64> = (0..l.n_rows).map(|r| jx[r] + self.ws.phi_t[r]).collect();
+        let worst_miss = miss.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let scale = 1e-9 * (1.0 + x.iter().fold(0.0f64, |a, v| a.max(v.abs())));
+        if worst_miss > scale {
+            let worst = self.worst_constraints(&miss);
             return Err(AssemblyError::InconsistentVelocities {
                 constraints: worst.iter().map(|(n, _)| format!("\"{n}\"")).collect(),
-                residual: miss.amax(),
+                residual: worst_miss,
             });
         }
         for b in 0..nb {
             let u = l.u(b);
             let omega = Vec3::new(x[6 * b + 3], x[6 * b + 4], x[6 * b + 5]);
             let rates = rate_maps[b] * omega;
-            y[u.start..u.start + 3].copy_from_slice(&x.as_slice()[6 * b..6 * b + 3]);
+            y[u.start..u.start + 3].copy_from_slice(&x[6 * b..6 * b + 3]);
             y[u.start + 3..u.end].copy_from_slice(rates.as_slice());
         }
         Ok(())

@@ -251,6 +251,10 @@ fn main() -> anyhow::Result<()> {
             name: "chain-100",
             run: |o| chain(100, o),
         },
+        Case {
+            name: "chain-1000",
+            run: |o| chain(1000, o),
+        },
     ];
     println!(
         "{:<24} {:>8} {:>8} {:>7} {:>9} {:>7} {:>9} {:>7} {:>8} {:>7}  check",
