@@ -253,10 +253,10 @@ impl Dae<'_> {
     ) -> Option<Vec<f64>> {
         let m = rhs.len();
         let n = free.len();
-        if m > 600 {
-            if let Some(dx) = sparse_min_norm(entries, free, w, rhs, 1e-10) {
-                return Some(dx);
-            }
+        if m > 600
+            && let Some(dx) = sparse_min_norm(entries, free, w, rhs, 1e-10)
+        {
+            return Some(dx);
         }
         if (m as f64) * (m as f64) * (n as f64) > 2e10 {
             return None;
@@ -415,11 +415,12 @@ impl Dae<'_> {
         };
         let jx = apply(&x);
         let res: Vec<f64> = (0..l.n_rows).map(|r| -self.ws.phi_t[r] - jx[r]).collect();
-        if free.iter().any(|f| *f) && l.n_rows > 0 {
-            if let Some(dx) = self.min_norm_step(&entries, &free, &w, &res) {
-                for (xi, d) in x.iter_mut().zip(&dx) {
-                    *xi += d;
-                }
+        if free.iter().any(|f| *f)
+            && l.n_rows > 0
+            && let Some(dx) = self.min_norm_step(&entries, &free, &w, &res)
+        {
+            for (xi, d) in x.iter_mut().zip(&dx) {
+                *xi += d;
             }
         }
         let jx = apply(&x);
