@@ -12,9 +12,12 @@ use mbd_core::constraint::Constraint;
 use mbd_core::force::{Applied, Direction};
 use mbd_core::math::{Euler313, Frame, Mat3, Rot3, Vec3};
 use mbd_core::{MarkerId, Model, ModelBuilder, ModelError, SimulationOptions};
-use mbd_joints::{AngleMotion, Axis, Joint, JointKind, Primitive};
+use mbd_joints::{AngleMotion, Axis, DisplacementMotion, Joint, JointKind, Primitive};
 use std::collections::HashMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
+
+mod couplers;
+mod elements;
 
 type Result<T> = std::result::Result<T, Box<Problem>>;
 
@@ -80,6 +83,100 @@ fn angle(path: &SpecPath, element: &str, what: &str, a: Angle) -> Result<f64> {
     };
     finite(&inner, element, what, raw)?;
     finite(&inner, element, what, r)
+}
+
+/// The markers of the spec, resolved: names (for did-you-mean) and the body of each.
+struct Markers<'s> {
+    names: Vec<&'s str>,
+    bodies: Vec<BodyRef>,
+    body_names: Vec<&'s str>,
+}
+
+impl Markers<'_> {
+    /// Marker `name` of `element` at `path`, with did-you-mean if unknown.
+    fn resolve(
+        &self,
+        mb: &ModelBuilder,
+        path: SpecPath,
+        element: &str,
+        name: &str,
+    ) -> Result<MarkerId> {
+        marker(mb, &self.names, path, element, name)
+    }
+
+    fn body_label(&self, b: BodyRef) -> String {
+        match b {
+            BodyRef::Ground => "ground".to_string(),
+            BodyRef::Body(id) => format!("body \"{}\"", self.body_names[id.0]),
+        }
+    }
+
+    /// Markers `i` and `j` (at `p.i`, `p.j`) must be on different bodies.
+    fn two_bodies(
+        &self,
+        p: &SpecPath,
+        element: &str,
+        i: MarkerId,
+        j: MarkerId,
+        help: &str,
+    ) -> Result<()> {
+        let (bi, bj) = (self.bodies[i.0], self.bodies[j.0]);
+        if bi == bj {
+            return Err(Box::new(
+                Problem::new(
+                    ErrorKind::InvalidValue,
+                    p.field("j"),
+                    format!(
+                        "{element} connects {} to itself: markers i and j are both on it",
+                        self.body_label(bi)
+                    ),
+                    "on the same body as marker i",
+                )
+                .related(p.field("i"), "marker i")
+                .help(help),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// One harmonic term `(amplitude, 2π frequency, phase)`, frequency checked.
+fn harmonic(
+    hp: &SpecPath,
+    element: &str,
+    amplitude: f64,
+    frequency: f64,
+    phase: Angle,
+) -> Result<(f64, f64, f64)> {
+    let f = finite(&hp.field("frequency"), element, "frequency", frequency)?;
+    if f < 0.0 {
+        return Err(problem(
+            ErrorKind::InvalidValue,
+            hp.field("frequency"),
+            format!("{element}: harmonic frequency must not be negative, got {f} Hz"),
+            "negative",
+        ));
+    }
+    let phase = angle(&hp.field("phase"), element, "phase", phase)?;
+    Ok((amplitude, std::f64::consts::TAU * f, phase))
+}
+
+/// `f(t) = start + speed t + Σ a sin(ω t + φ)` with its first two derivatives.
+fn profile(
+    start: f64,
+    speed: f64,
+    terms: Vec<(f64, f64, f64)>,
+) -> impl Fn(f64) -> [f64; 3] + Send + Sync + 'static {
+    move |t| {
+        let mut v = [start + speed * t, speed, 0.0];
+        for &(a, w, phase) in &terms {
+            let (s, c) = (w * t + phase).sin_cos();
+            v[0] += a * s;
+            v[1] += a * w * c;
+            v[2] -= a * w * w * s;
+        }
+        v
+    }
 }
 
 /// Names of `kind` must be unique (and not empty); "ground" is reserved for bodies.
@@ -593,20 +690,21 @@ pub(crate) fn compile(spec: &ModelSpec, registry: &Registry) -> Result<Compiled>
             mb.add_marker(m.name.clone(), body, frame);
         }
     }
-    let marker_names: Vec<&str> = spec.markers.iter().map(|m| m.name.as_str()).collect();
-    let marker_body: Vec<BodyRef> = spec
-        .markers
-        .iter()
-        .map(|m| mb.body_ref("", &m.body).unwrap_or(BodyRef::Ground))
-        .collect();
-    let body_label = |b: BodyRef| match b {
-        BodyRef::Ground => "ground".to_string(),
-        BodyRef::Body(id) => format!("body \"{}\"", spec.bodies[id.0].name),
+    let markers = Markers {
+        names: spec.markers.iter().map(|m| m.name.as_str()).collect(),
+        bodies: spec
+            .markers
+            .iter()
+            .map(|m| mb.body_ref("", &m.body).unwrap_or(BodyRef::Ground))
+            .collect(),
+        body_names: spec.bodies.iter().map(|b| b.name.as_str()).collect(),
     };
+    let marker_names = &markers.names;
 
-    // Constraint names: joints and motions together.
+    // Constraint names: joints, motions and couplers together.
     let jp = root.field("joints");
     let op = root.field("motions");
+    let cp = root.field("couplers");
     unique_names(
         "constraint",
         spec.joints
@@ -618,26 +716,22 @@ pub(crate) fn compile(spec: &ModelSpec, registry: &Registry) -> Result<Compiled>
                     .iter()
                     .enumerate()
                     .map(|(k, m)| (op.index(k), m.name())),
+            )
+            .chain(
+                spec.couplers
+                    .iter()
+                    .enumerate()
+                    .map(|(k, c)| (cp.index(k), c.name())),
             ),
     )?;
     let two_bodies = |p: &SpecPath, element: &str, i: MarkerId, j: MarkerId| -> Result<()> {
-        let (bi, bj) = (marker_body[i.0], marker_body[j.0]);
-        if bi == bj {
-            return Err(Box::new(
-                Problem::new(
-                    ErrorKind::InvalidValue,
-                    p.field("j"),
-                    format!(
-                        "{element} connects {} to itself: markers i and j are both on it",
-                        body_label(bi)
-                    ),
-                    "on the same body as marker i",
-                )
-                .related(p.field("i"), "marker i")
-                .help("a joint acts between two different bodies (or a body and ground)"),
-            ));
-        }
-        Ok(())
+        markers.two_bodies(
+            p,
+            element,
+            i,
+            j,
+            "a joint acts between two different bodies (or a body and ground)",
+        )
     };
 
     for (k, js) in spec.joints.iter().enumerate() {
@@ -672,9 +766,9 @@ pub(crate) fn compile(spec: &ModelSpec, registry: &Registry) -> Result<Compiled>
                         .help(help),
                     ));
                 };
-                let mi = marker(&mb, &marker_names, p.field("i"), &element, i)?;
+                let mi = marker(&mb, marker_names, p.field("i"), &element, i)?;
                 let mj = match j {
-                    Some(j) => Some(marker(&mb, &marker_names, p.field("j"), &element, j)?),
+                    Some(j) => Some(marker(&mb, marker_names, p.field("j"), &element, j)?),
                     None => None,
                 };
                 for (key, v) in params {
@@ -738,8 +832,8 @@ pub(crate) fn compile(spec: &ModelSpec, registry: &Registry) -> Result<Compiled>
                 primitives,
             } => {
                 let element = format!("joint \"{name}\"");
-                let mi = marker(&mb, &marker_names, p.field("i"), &element, i)?;
-                let mj = marker(&mb, &marker_names, p.field("j"), &element, j)?;
+                let mi = marker(&mb, marker_names, p.field("i"), &element, i)?;
+                let mj = marker(&mb, marker_names, p.field("j"), &element, j)?;
                 two_bodies(&p, &element, mi, mj)?;
                 if primitives.is_empty() {
                     return Err(problem(
@@ -768,8 +862,8 @@ pub(crate) fn compile(spec: &ModelSpec, registry: &Registry) -> Result<Compiled>
             | JointSpec::InLine(m)
             | JointSpec::InPlane(m) => {
                 let element = format!("joint \"{}\"", m.name);
-                let mi = marker(&mb, &marker_names, p.field("i"), &element, &m.i)?;
-                let mj = marker(&mb, &marker_names, p.field("j"), &element, &m.j)?;
+                let mi = marker(&mb, marker_names, p.field("i"), &element, &m.i)?;
+                let mj = marker(&mb, marker_names, p.field("j"), &element, &m.j)?;
                 two_bodies(&p, &element, mi, mj)?;
                 let name = m.name.clone();
                 Box::new(match js {
@@ -804,74 +898,106 @@ pub(crate) fn compile(spec: &ModelSpec, registry: &Registry) -> Result<Compiled>
 
     for (k, ms) in spec.motions.iter().enumerate() {
         let p = op.index(k);
-        let MotionSpec::Angle {
-            name,
-            i,
-            j,
-            start,
-            speed,
-            harmonics,
-        } = ms;
-        let element = format!("motion \"{name}\"");
-        let mi = marker(&mb, &marker_names, p.field("i"), &element, i)?;
-        let mj = marker(&mb, &marker_names, p.field("j"), &element, j)?;
-        two_bodies(&p, &element, mi, mj)?;
-        let start = angle(&p.field("start"), &element, "start", *start)?;
-        let raw = match speed {
-            AngularSpeed::Rpm(v) | AngularSpeed::RadPerS(v) | AngularSpeed::DegPerS(v) => *v,
+        let (name, i, j) = match ms {
+            MotionSpec::Angle { name, i, j, .. } | MotionSpec::Displacement { name, i, j, .. } => {
+                (name, i, j)
+            }
         };
-        finite(&p.field("speed").index(0), &element, "speed", raw)?;
-        let omega = finite(
-            &p.field("speed").index(0),
-            &element,
-            "speed",
-            speed.rad_per_s(),
-        )?;
-        if harmonics.is_empty() {
-            mb.add_constraint(AngleMotion::constant_speed(
-                name.clone(),
-                mi,
-                mj,
+        let element = format!("motion \"{name}\"");
+        let mi = marker(&mb, marker_names, p.field("i"), &element, i)?;
+        let mj = marker(&mb, marker_names, p.field("j"), &element, j)?;
+        two_bodies(&p, &element, mi, mj)?;
+        match ms {
+            MotionSpec::Angle {
                 start,
-                omega,
-            ));
-            continue;
-        }
-        let mut terms = Vec::with_capacity(harmonics.len());
-        for (n, h) in harmonics.iter().enumerate() {
-            let hp = p.field("harmonics").index(n);
-            let a = angle(&hp.field("amplitude"), &element, "amplitude", h.amplitude)?;
-            let f = finite(&hp.field("frequency"), &element, "frequency", h.frequency)?;
-            if f < 0.0 {
-                return Err(problem(
-                    ErrorKind::InvalidValue,
-                    hp.field("frequency"),
-                    format!("{element}: harmonic frequency must not be negative, got {f} Hz"),
-                    "negative",
+                speed,
+                harmonics,
+                ..
+            } => {
+                let start = angle(&p.field("start"), &element, "start", *start)?;
+                let raw = match speed {
+                    AngularSpeed::Rpm(v) | AngularSpeed::RadPerS(v) | AngularSpeed::DegPerS(v) => {
+                        *v
+                    }
+                };
+                finite(&p.field("speed").index(0), &element, "speed", raw)?;
+                let omega = finite(
+                    &p.field("speed").index(0),
+                    &element,
+                    "speed",
+                    speed.rad_per_s(),
+                )?;
+                if harmonics.is_empty() {
+                    mb.add_constraint(AngleMotion::constant_speed(
+                        name.clone(),
+                        mi,
+                        mj,
+                        start,
+                        omega,
+                    ));
+                    continue;
+                }
+                let mut terms = Vec::with_capacity(harmonics.len());
+                for (n, h) in harmonics.iter().enumerate() {
+                    let hp = p.field("harmonics").index(n);
+                    let a = angle(&hp.field("amplitude"), &element, "amplitude", h.amplitude)?;
+                    terms.push(harmonic(&hp, &element, a, h.frequency, h.phase)?);
+                }
+                mb.add_constraint(AngleMotion::new(
+                    name.clone(),
+                    mi,
+                    mj,
+                    profile(start, omega, terms),
                 ));
             }
-            let phase = angle(&hp.field("phase"), &element, "phase", h.phase)?;
-            terms.push((a, std::f64::consts::TAU * f, phase));
-        }
-        mb.add_constraint(AngleMotion::new(name.clone(), mi, mj, move |t| {
-            let mut v = [start + omega * t, omega, 0.0];
-            for &(a, w, phase) in &terms {
-                let (s, c) = (w * t + phase).sin_cos();
-                v[0] += a * s;
-                v[1] += a * w * c;
-                v[2] -= a * w * w * s;
+            MotionSpec::Displacement {
+                start,
+                speed,
+                harmonics,
+                ..
+            } => {
+                let start = finite(&p.field("start"), &element, "start (m)", *start)?;
+                let speed = finite(&p.field("speed"), &element, "speed (m/s)", *speed)?;
+                let mut terms = Vec::with_capacity(harmonics.len());
+                for (n, h) in harmonics.iter().enumerate() {
+                    let hp = p.field("harmonics").index(n);
+                    let a = finite(
+                        &hp.field("amplitude"),
+                        &element,
+                        "amplitude (m)",
+                        h.amplitude,
+                    )?;
+                    terms.push(harmonic(&hp, &element, a, h.frequency, h.phase)?);
+                }
+                mb.add_constraint(DisplacementMotion::new(
+                    name.clone(),
+                    mi,
+                    mj,
+                    profile(start, speed, terms),
+                ));
             }
-            v
-        }));
+        }
+    }
+
+    for (k, cs) in spec.couplers.iter().enumerate() {
+        let c = couplers::coupler(&mb, &markers, &cp.index(k), cs)?;
+        mb.add_constraint(c);
     }
 
     let fp = root.field("forces");
+    let ep = root.field("elements");
     unique_names(
-        "force",
+        "force element",
         spec.forces
             .iter()
             .enumerate()
-            .map(|(k, f)| (fp.index(k), f.load().name.as_str())),
+            .map(|(k, f)| (fp.index(k), f.load().name.as_str()))
+            .chain(
+                spec.elements
+                    .iter()
+                    .enumerate()
+                    .map(|(k, e)| (ep.index(k), e.name())),
+            ),
     )?;
     for (k, fs) in spec.forces.iter().enumerate() {
         let p = fp.index(k);
@@ -880,7 +1006,7 @@ pub(crate) fn compile(spec: &ModelSpec, registry: &Registry) -> Result<Compiled>
             ForceSpec::Force(_) => (format!("force \"{}\"", l.name), "force"),
             ForceSpec::Torque(_) => (format!("torque \"{}\"", l.name), "torque"),
         };
-        let m = marker(&mb, &marker_names, p.field("marker"), &element, &l.marker)?;
+        let m = marker(&mb, marker_names, p.field("marker"), &element, &l.marker)?;
         let value = finite3(&p.field("value"), &element, unit, &l.value)?;
         let table = match &l.scale {
             Some(tf) => time_function(&p.field("scale"), &element, tf)?,
@@ -895,6 +1021,11 @@ pub(crate) fn compile(spec: &ModelSpec, registry: &Registry) -> Result<Compiled>
             ForceSpec::Force(_) => mb.add_force(Applied::force(l.name.clone(), m, direction, f)),
             ForceSpec::Torque(_) => mb.add_force(Applied::torque(l.name.clone(), m, direction, f)),
         };
+    }
+
+    for (k, es) in spec.elements.iter().enumerate() {
+        let element = elements::element(&mb, &markers, &ep.index(k), es)?;
+        mb.add_boxed_force(element);
     }
 
     let model = mb.build().map_err(|e| model_problem(spec, e))?;
@@ -944,6 +1075,18 @@ fn model_problem(spec: &ModelSpec, e: ModelError) -> Box<Problem> {
                     .iter()
                     .position(|m| m.name() == name)
                     .map(|k| root.field("motions").index(k))
+            })
+            .or_else(|| {
+                spec.couplers
+                    .iter()
+                    .position(|c| c.name() == name)
+                    .map(|k| root.field("couplers").index(k))
+            })
+            .or_else(|| {
+                spec.elements
+                    .iter()
+                    .position(|e| e.name() == name)
+                    .map(|k| root.field("elements").index(k))
             })
             .unwrap_or_else(SpecPath::root)
     };

@@ -138,8 +138,14 @@ impl LoadError {
         let found = src[start..end].chars().take(40).collect::<String>();
         let field = context_field(src, start);
         let element = enclosing_name(src, start);
-        let (message, label, help) =
-            describe_ron(&e.code, field.as_deref(), element.as_deref(), &found);
+        let variant = enclosing_variant(src, start);
+        let (message, label, help) = describe_ron(
+            &e.code,
+            field.as_deref(),
+            element.as_deref(),
+            variant.as_deref(),
+            &found,
+        );
         let mut err = LoadError(Box::new(Inner {
             kind: ErrorKind::Syntax,
             message,
@@ -449,8 +455,19 @@ fn element_word(outer: &str) -> Option<&'static str> {
         "MarkerSpec" => "marker",
         "JointMarkers" | "Custom" => "joint",
         "User" => "user constraint",
-        "Angle" => "motion",
+        "Angle" | "Displacement" => "motion",
+        "DisplacementHarmonicSpec" => "harmonic",
         "LoadSpec" => "force",
+        "Gear" => "gear coupler",
+        "Linear" => "coupler",
+        "CouplerTermSpec" => "coupler term",
+        "MarkerPair" => "marker pair",
+        "Beam" => "beam",
+        "Bushing" => "bushing",
+        "SpringDamper" => "spring-damper",
+        "TorsionSpring" => "torsion spring",
+        "Impact" => "impact",
+        "General" | "Circular" | "Tube" => "section",
         "SolverSpec" => "solver",
         "OutputSpec" => "output",
         "ComponentsSpec" => "velocity components",
@@ -474,15 +491,16 @@ fn variant_word(outer: &str) -> Option<&'static str> {
         "PrimitiveSpec" => "primitive",
         "AxisSpec" => "axis",
         "TimeFunctionSpec" => "time function",
+        "CouplerSpec" => "coupler type",
+        "CoordinateSpec" => "joint coordinate",
+        "ElementSpec" => "element type",
+        "SectionSpec" => "section form",
         _ => return None,
     })
 }
 
-/// The `name: "..."` of the innermost parenthesized element enclosing byte `i`, if it is
-/// written before `i` (a hint for messages only).
-fn enclosing_name(src: &str, i: usize) -> Option<String> {
-    let b = &src.as_bytes()[..i.min(src.len())];
-    // Byte ranges of strings and comments before `i`, so brackets inside them are skipped.
+/// Which bytes of `b` are inside strings or `//` comments (their brackets do not count).
+fn strings_and_comments(b: &[u8]) -> Vec<bool> {
     let mut skip = vec![false; b.len()];
     let mut k = 0;
     while k < b.len() {
@@ -507,6 +525,48 @@ fn enclosing_name(src: &str, i: usize) -> Option<String> {
         }
         k += 1;
     }
+    skip
+}
+
+/// The name of the innermost named value (`Displacement(..)`, `Beam(..)`) enclosing byte
+/// `i`, `Some(..)` wrappers left out (a hint for messages only).
+fn enclosing_variant(src: &str, i: usize) -> Option<String> {
+    let b = &src.as_bytes()[..i.min(src.len())];
+    let skip = strings_and_comments(b);
+    let mut depth = 0usize;
+    for k in (0..b.len()).rev() {
+        if skip[k] {
+            continue;
+        }
+        match b[k] {
+            b')' | b']' | b'}' => depth += 1,
+            b'(' | b'[' | b'{' if depth > 0 => depth -= 1,
+            b'(' => {
+                let head = src[..k].trim_end();
+                let start = head
+                    .char_indices()
+                    .rev()
+                    .take_while(|(_, c)| c.is_ascii_alphanumeric() || *c == '_')
+                    .last()
+                    .map(|(s, _)| s);
+                if let Some(s) = start {
+                    let name = &head[s..];
+                    if name != "Some" && !name.starts_with(|c: char| c.is_ascii_digit()) {
+                        return Some(name.to_string());
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
+/// The `name: "..."` of the innermost parenthesized element enclosing byte `i`, if it is
+/// written before `i` (a hint for messages only).
+fn enclosing_name(src: &str, i: usize) -> Option<String> {
+    let b = &src.as_bytes()[..i.min(src.len())];
+    let skip = strings_and_comments(b);
     let mut depth = 0usize;
     let mut open = None;
     for k in (0..b.len()).rev() {
@@ -551,10 +611,15 @@ fn enclosing_name(src: &str, i: usize) -> Option<String> {
     None
 }
 
-/// What a field of the format expects, for hints.
-fn expected_form(field: &str) -> Option<&'static str> {
+/// What a field of the format expects, for hints; `variant` is the named value the field
+/// is in (`Displacement`, `Beam`, ...), where the same field name means different things.
+fn expected_form(field: &str, variant: Option<&str>) -> Option<&'static str> {
+    let translational = matches!(variant, Some("Displacement" | "DisplacementHarmonicSpec"));
+    let vector = matches!(variant, Some("Bushing"));
     Some(match field {
-        "psi" | "theta" | "phi" | "start" | "amplitude" | "phase" => {
+        "start" | "amplitude" if translational => "a number, m",
+        "speed" if translational => "a number, m/s",
+        "psi" | "theta" | "phi" | "start" | "amplitude" | "phase" | "offset" | "free_angle" => {
             "an angle with its unit: `Deg(30.0)` or `Rad(0.5236)`"
         }
         "speed" => {
@@ -568,6 +633,26 @@ fn expected_form(field: &str) -> Option<&'static str> {
         }
         "direction" => "`Global` or `Marker`",
         "scale" => "`Table([(time, factor), ...])`",
+        "coordinate" => "`Rotation` or `Translation`",
+        "section" => {
+            "`General(e: .., g: .., area: .., ixx: .., iyy: .., izz: ..)`, `Circular(e: .., g: .., diameter: ..)` or `Tube(e: .., g: .., outer_diameter: .., inner_diameter: ..)`"
+        }
+        "driver" | "driven" => "the markers of a joint: `(i: \"..\", j: \"..\")`",
+        "terms" => {
+            "a list of 2 or 3 terms `(i: \"..\", j: \"..\", coordinate: Rotation, ratio: ..)`"
+        }
+        "table" => "a list of `(deflection m, force N)` points",
+        "shear_area_ratios" => "two numbers `(asy, asz)`",
+        "stiffness"
+        | "damping"
+        | "torsional_stiffness"
+        | "torsional_damping"
+        | "preload_force"
+        | "preload_torque"
+            if vector =>
+        {
+            "three numbers `(x, y, z)` in marker J's axes"
+        }
         "position" | "origin" | "z_axis" | "x_axis" | "gravity" | "value" | "x" | "z" => {
             "three numbers `(x, y, z)`"
         }
@@ -576,6 +661,8 @@ fn expected_form(field: &str) -> Option<&'static str> {
         }
         "mass" => "a number, kg",
         "end_time" | "output_step" | "max_step" => "a number, s",
+        "length" | "free_length" | "diameter" | "outer_diameter" | "inner_diameter"
+        | "penetration" | "trigger" => "a number, m",
         "name" | "body" | "marker" | "i" | "j" | "type" | "csv" => "a string in double quotes",
         _ => return None,
     })
@@ -586,6 +673,7 @@ fn describe_ron(
     code: &ron::Error,
     field: Option<&str>,
     element: Option<&str>,
+    variant: Option<&str>,
     found: &str,
 ) -> (String, String, Option<String>) {
     use ron::Error as E;
@@ -615,7 +703,7 @@ fn describe_ron(
     } else {
         format!("`{found}`")
     };
-    let form = field.and_then(expected_form);
+    let form = field.and_then(|f| expected_form(f, variant));
     let form_help = form.map(|f| format!("`{}` takes {f}", field.unwrap_or_default()));
     let expected = |what: &str| {
         (
@@ -659,7 +747,7 @@ fn describe_ron(
         E::MissingStructField { field, outer } => (
             format!("missing field `{field}`{}", within(outer)),
             format!("`{field}` is required here"),
-            Some(match expected_form(field) {
+            Some(match expected_form(field, outer.as_deref().or(variant)) {
                 Some(f) => format!("add `{field}: ...` with {f} (see docs/model-format.md)"),
                 None => format!("add `{field}: ...` (see docs/model-format.md)"),
             }),

@@ -4,8 +4,9 @@
 //! MuJoCo's MJCF → mjSpec → mjModel:
 //!
 //! 1. RON text → [`ModelSpec`] (serde; names, typed angles, SI units);
-//! 2. [`ModelSpec`] → [`mbd_core::Model`]: names resolved, values checked, joints built from
-//!    `mbd-joints`, user constraints from a [`Registry`];
+//! 2. [`ModelSpec`] → [`mbd_core::Model`]: names resolved, values checked, joints, motions
+//!    and couplers built from `mbd-joints`, elastic and contact elements from `mbd-beams`,
+//!    user constraints from a [`Registry`];
 //! 3. errors at either step become a [`LoadError`], a [`miette::Diagnostic`] that names the
 //!    file, line and column and points at the offending text.
 //!
@@ -39,6 +40,7 @@ mod compile;
 pub mod error;
 mod loader;
 pub mod locate;
+pub mod modes;
 pub mod registry;
 pub mod run;
 pub mod spec;

@@ -35,6 +35,13 @@ pub struct ModelSpec {
     /// Applied forces and torques; none if omitted.
     #[serde(default)]
     pub forces: Vec<ForceSpec>,
+    /// Linear relations between joint coordinates (gears); none if omitted.
+    #[serde(default)]
+    pub couplers: Vec<CouplerSpec>,
+    /// Elastic and contact elements between two markers (beams, bushings, springs,
+    /// impacts); none if omitted.
+    #[serde(default)]
+    pub elements: Vec<ElementSpec>,
     /// How to integrate.
     pub solver: SolverSpec,
     /// What to write; the command line's defaults if omitted.
@@ -302,6 +309,18 @@ pub struct HarmonicSpec {
     pub phase: Angle,
 }
 
+/// One harmonic term of a prescribed displacement: `amplitude · sin(2π frequency t + phase)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisplacementHarmonicSpec {
+    /// Amplitude, m.
+    pub amplitude: f64,
+    /// Frequency, Hz.
+    pub frequency: f64,
+    /// Phase at t = 0.
+    pub phase: Angle,
+}
+
 /// A prescribed motion.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -323,13 +342,291 @@ pub enum MotionSpec {
         #[serde(default)]
         harmonics: Vec<HarmonicSpec>,
     },
+    /// The displacement of J's origin along `z_i`, `s = z_i·(p_j − p_i)`:
+    /// `s(t) = start + speed · t + Σ amplitude · sin(2π f t + phase)`.
+    Displacement {
+        /// Unique constraint name.
+        name: String,
+        /// Marker I (usually the I marker of a translational joint).
+        i: String,
+        /// Marker J.
+        j: String,
+        /// Displacement at t = 0 (before the harmonic terms), m.
+        start: f64,
+        /// Constant speed, m/s.
+        speed: f64,
+        /// Harmonic terms added to the ramp; none if omitted.
+        #[serde(default)]
+        harmonics: Vec<DisplacementHarmonicSpec>,
+    },
 }
 
 impl MotionSpec {
     /// The constraint name.
     pub fn name(&self) -> &str {
         match self {
-            MotionSpec::Angle { name, .. } => name,
+            MotionSpec::Angle { name, .. } | MotionSpec::Displacement { name, .. } => name,
+        }
+    }
+}
+
+/// Two markers whose joint coordinate a coupler reads.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarkerPair {
+    /// Marker I (the coordinate is measured in its frame).
+    pub i: String,
+    /// Marker J.
+    pub j: String,
+}
+
+/// Which coordinate of a joint a coupler term reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CoordinateSpec {
+    /// The angle from `x_i` to `x_j` about `z_i`, rad (revolute, cylindrical joints);
+    /// continuous over many turns.
+    Rotation,
+    /// The displacement of J's origin along `z_i`, m (translational, cylindrical joints).
+    Translation,
+}
+
+/// One term `ratio · s` of a [`CouplerSpec::Linear`] coupler.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouplerTermSpec {
+    /// Marker I of the joint.
+    pub i: String,
+    /// Marker J of the joint.
+    pub j: String,
+    /// Which coordinate `s` of the joint.
+    pub coordinate: CoordinateSpec,
+    /// The factor `r` of `s` (non-zero; units so that `r s` has the units of `constant`).
+    pub ratio: f64,
+}
+
+/// A coupler: one equation relating two or three joint coordinates linearly.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum CouplerSpec {
+    /// A gear pair: `θ_driven = ratio · θ_driver + offset`, both rotations.
+    Gear {
+        /// Unique constraint name.
+        name: String,
+        /// The driver's joint markers (a revolute joint's I and J, say).
+        driver: MarkerPair,
+        /// The driven joint's markers.
+        driven: MarkerPair,
+        /// Speed ratio driven/driver, non-zero (negative for an external pair: `−z1/z2`).
+        ratio: f64,
+        /// Driven angle when the driver is at 0; 0 if omitted.
+        #[serde(default)]
+        offset: Option<Angle>,
+    },
+    /// The general linear coupler `Σ ratio_k s_k = constant` over 2 or 3 terms.
+    Linear {
+        /// Unique constraint name.
+        name: String,
+        /// The terms (2 or 3).
+        terms: Vec<CouplerTermSpec>,
+        /// The right-hand side, in the units of `ratio · s` (rad or m); 0 if omitted.
+        #[serde(default)]
+        constant: Option<f64>,
+    },
+}
+
+impl CouplerSpec {
+    /// The constraint name.
+    pub fn name(&self) -> &str {
+        match self {
+            CouplerSpec::Gear { name, .. } | CouplerSpec::Linear { name, .. } => name,
+        }
+    }
+}
+
+/// Material and cross-section of a [`ElementSpec::Beam`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum SectionSpec {
+    /// Every section property given.
+    General {
+        /// Young's modulus `E`, Pa.
+        e: f64,
+        /// Shear modulus `G`, Pa.
+        g: f64,
+        /// Cross-section area, m².
+        area: f64,
+        /// Torsion constant (polar moment for a circle), m⁴.
+        ixx: f64,
+        /// Second moment of area about the section's y axis (bending in J's xz plane), m⁴.
+        iyy: f64,
+        /// Second moment of area about the section's z axis (bending in J's xy plane), m⁴.
+        izz: f64,
+    },
+    /// A solid circle: `A = πd²/4`, `Iyy = Izz = πd⁴/64`, `Ixx = πd⁴/32`.
+    Circular {
+        /// Young's modulus `E`, Pa.
+        e: f64,
+        /// Shear modulus `G`, Pa.
+        g: f64,
+        /// Diameter, m.
+        diameter: f64,
+    },
+    /// A tube (hollow circle).
+    Tube {
+        /// Young's modulus `E`, Pa.
+        e: f64,
+        /// Shear modulus `G`, Pa.
+        g: f64,
+        /// Outer diameter, m.
+        outer_diameter: f64,
+        /// Inner diameter, m (below the outer one).
+        inner_diameter: f64,
+    },
+}
+
+/// An elastic or contact element between markers I and J (see `mbd-beams`): the force and
+/// torque act on I, and J receives the equal and opposite load.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ElementSpec {
+    /// The Euler-Bernoulli beam field from J (root, x axis along the beam) to I (tip).
+    Beam {
+        /// Unique force-element name.
+        name: String,
+        /// Marker I, the tip.
+        i: String,
+        /// Marker J, the root; its x axis points along the beam towards I.
+        j: String,
+        /// Undeformed length, m.
+        length: f64,
+        /// Material and cross-section.
+        section: SectionSpec,
+        /// Stiffness-proportional damping `c_ratio` (`D = c_ratio K`), s; a mode of circular
+        /// frequency ω gets the damping ratio `c_ratio ω / 2`.
+        damping: f64,
+        /// Shear-area ratios `(ASY, ASZ)` for the Timoshenko correction; `(0, 0)`
+        /// (Euler-Bernoulli) if omitted.
+        #[serde(default)]
+        shear_area_ratios: Option<(f64, f64)>,
+    },
+    /// The six-component linear bushing, J's frame, componentwise.
+    Bushing {
+        /// Unique force-element name.
+        name: String,
+        /// Marker I (loaded).
+        i: String,
+        /// Marker J (deformation measured in its frame).
+        j: String,
+        /// Translational stiffness along J's x, y, z, N/m.
+        stiffness: Triple,
+        /// Rotational stiffness about J's x, y, z, N m/rad.
+        torsional_stiffness: Triple,
+        /// Translational damping, N s/m.
+        damping: Triple,
+        /// Rotational damping, N m s/rad.
+        torsional_damping: Triple,
+        /// Force on I when undeformed, J's frame, N; none if omitted.
+        #[serde(default)]
+        preload_force: Option<Triple>,
+        /// Torque on I when undeformed, J's frame, N m; none if omitted.
+        #[serde(default)]
+        preload_torque: Option<Triple>,
+    },
+    /// A translational spring-damper along the line between the marker origins.
+    SpringDamper {
+        /// Unique force-element name.
+        name: String,
+        /// Marker I.
+        i: String,
+        /// Marker J.
+        j: String,
+        /// Linear stiffness `k`, N/m; give it or `table`, not both.
+        #[serde(default)]
+        stiffness: Option<f64>,
+        /// Damping `c`, N s/m.
+        damping: f64,
+        /// Free length `l0`, m.
+        free_length: f64,
+        /// Force pushing the markers apart at any length, N; 0 if omitted.
+        #[serde(default)]
+        preload: Option<f64>,
+        /// Spring force (N, positive in tension) against deflection `l − l0` (m), at least
+        /// two points with strictly increasing deflections, extended linearly; replaces
+        /// `stiffness`.
+        #[serde(default)]
+        table: Option<Vec<(f64, f64)>>,
+    },
+    /// A torsional spring-damper about the common z axis of I and J.
+    TorsionSpring {
+        /// Unique force-element name.
+        name: String,
+        /// Marker I.
+        i: String,
+        /// Marker J (the angle of `x_i` is measured about `z_j` from `x_j`).
+        j: String,
+        /// Stiffness `k`, N m/rad.
+        stiffness: f64,
+        /// Damping `c`, N m s/rad.
+        damping: f64,
+        /// Angle at which the spring is relaxed.
+        free_angle: Angle,
+        /// Torque on I about `z_j` at any angle, N m; 0 if omitted.
+        #[serde(default)]
+        preload: Option<f64>,
+    },
+    /// A one-sided contact along J's z axis: `F = k (x1 − x)^e − STEP(..) x'` for gap
+    /// `x < x1`.
+    Impact {
+        /// Unique force-element name.
+        name: String,
+        /// Marker I (pushed along `z_j`).
+        i: String,
+        /// Marker J (the gap is the z of I's origin in J's frame).
+        j: String,
+        /// Stiffness `k`, N/m^e.
+        stiffness: f64,
+        /// Force exponent `e`, at least 1 (1.5 for Hertzian point contact).
+        exponent: f64,
+        /// Largest damping `c_max`, N s/m, reached at `penetration`.
+        damping: f64,
+        /// Penetration depth `d` at which the damping reaches `damping`, m (positive).
+        penetration: f64,
+        /// Trigger gap `x1`: contact while the gap is below it, m.
+        trigger: f64,
+    },
+}
+
+impl ElementSpec {
+    /// The element's name.
+    pub fn name(&self) -> &str {
+        match self {
+            ElementSpec::Beam { name, .. }
+            | ElementSpec::Bushing { name, .. }
+            | ElementSpec::SpringDamper { name, .. }
+            | ElementSpec::TorsionSpring { name, .. }
+            | ElementSpec::Impact { name, .. } => name,
+        }
+    }
+
+    /// The element's kind in words ("beam", "bushing", ...), as messages name it.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ElementSpec::Beam { .. } => "beam",
+            ElementSpec::Bushing { .. } => "bushing",
+            ElementSpec::SpringDamper { .. } => "spring-damper",
+            ElementSpec::TorsionSpring { .. } => "torsion spring",
+            ElementSpec::Impact { .. } => "impact",
+        }
+    }
+
+    /// Markers I and J by name.
+    pub fn markers(&self) -> (&str, &str) {
+        match self {
+            ElementSpec::Beam { i, j, .. }
+            | ElementSpec::Bushing { i, j, .. }
+            | ElementSpec::SpringDamper { i, j, .. }
+            | ElementSpec::TorsionSpring { i, j, .. }
+            | ElementSpec::Impact { i, j, .. } => (i, j),
         }
     }
 }

@@ -208,3 +208,175 @@ fn failing_run_exits_1_and_keeps_its_csv() {
     );
     assert_eq!(json["final_state"]["time"], 0.05);
 }
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// `mbd modes` on the spring-mass example (a `SpringDamper` holding a mass on a vertical
+/// guide under gravity): the JSON gives `sqrt(k/m)/2π` and `ζ = c/(2 sqrt(km))` within 1e-6,
+/// the damped frequency `f sqrt(1 − ζ²)`, and the static deflection `m g / k`.
+#[test]
+fn modes_of_the_spring_mass_example_match_the_closed_form() {
+    let dir = scratch("modes-spring");
+    let o = mbd(
+        &[
+            "modes",
+            &model("examples/models/spring_mass.ron"),
+            "--json",
+            "out/modes.json",
+        ],
+        &dir,
+    );
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
+    assert!(
+        out.contains("1 mode about the static equilibrium at t = 0 s (1 degree of freedom)"),
+        "{out}"
+    );
+    assert!(out.contains("mass  100.00 %"), "{out}");
+    let j = json(&dir.join("out/modes.json"));
+    let (m, k, c, g): (f64, f64, f64, f64) = (0.8, 2000.0, 6.0, 9.81);
+    let f = (k / m).sqrt() / (2.0 * std::f64::consts::PI);
+    let zeta = c / (2.0 * (k * m).sqrt());
+    assert_eq!(j["dof"], 1);
+    assert_eq!(j["operating_point"]["kind"], "static equilibrium");
+    let mode = &j["modes"][0];
+    let got_f = mode["frequency_hz"].as_f64().unwrap();
+    let got_zeta = mode["damping_ratio"].as_f64().unwrap();
+    let got_fd = mode["damped_frequency_hz"].as_f64().unwrap();
+    println!(
+        "spring-mass: {got_f:.9} Hz (exact {f:.9}, rel. error {:.1e}), ζ {got_zeta:.9} (exact {zeta:.9}, error {:.1e}), damped {got_fd:.9} Hz",
+        (got_f / f - 1.0).abs(),
+        (got_zeta - zeta).abs()
+    );
+    assert!((got_f / f - 1.0).abs() < 1e-6, "{got_f} Hz vs {f} Hz");
+    assert!((got_zeta - zeta).abs() < 1e-6, "ζ {got_zeta} vs {zeta}");
+    assert!((got_fd / (f * (1.0 - zeta * zeta).sqrt()) - 1.0).abs() < 1e-6);
+    let s = mode["eigenvalue"]["re"].as_f64().unwrap();
+    assert!(
+        (s + zeta * 2.0 * std::f64::consts::PI * f).abs() < 1e-6 * f,
+        "{s}"
+    );
+    let z = j["operating_point"]["bodies"][0]["position"][2]
+        .as_f64()
+        .unwrap();
+    assert!((z / (-m * g / k) - 1.0).abs() < 1e-9, "equilibrium z = {z}");
+    let body = &mode["bodies"][0];
+    assert_eq!(body["name"], "mass");
+    assert!((body["energy_fraction"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    assert!((body["energy_translation"][2].as_f64().unwrap() - 1.0).abs() < 1e-9);
+    assert!((body["translation"][2].as_f64().unwrap().abs() - 1.0).abs() < 1e-9);
+
+    // About the running state (the mass released from its unstretched position and
+    // oscillating at t = 0.3 s), the linear system has the same mode.
+    let o = mbd(
+        &[
+            "modes",
+            &model("examples/models/spring_mass.ron"),
+            "--at-time",
+            "0.3",
+            "--json",
+            "running.json",
+        ],
+        &dir,
+    );
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
+    assert!(
+        out.contains("about the running state at t = 0.3 s"),
+        "{out}"
+    );
+    let j = json(&dir.join("running.json"));
+    assert_eq!(j["operating_point"]["kind"], "running state");
+    assert_eq!(j["operating_point"]["t_s"], 0.3);
+    let vz = j["operating_point"]["bodies"][0]["velocity"][2]
+        .as_f64()
+        .unwrap();
+    assert!(vz.abs() > 1e-3, "the mass is moving at 0.3 s: vz = {vz}");
+    let got_f = j["modes"][0]["frequency_hz"].as_f64().unwrap();
+    assert!((got_f / f - 1.0).abs() < 1e-6, "{got_f} Hz vs {f} Hz");
+}
+
+/// `mbd modes` on the pendulum example, released 30° off: the equilibrium hangs straight
+/// down and its mode is `sqrt(m g l / I_o) / 2π` within 1e-6.
+#[test]
+fn modes_of_the_pendulum_example_match_the_small_oscillation_frequency() {
+    let dir = scratch("modes-pendulum");
+    let o = mbd(
+        &[
+            "modes",
+            &model("examples/models/pendulum.ron"),
+            "--json",
+            "p.json",
+        ],
+        &dir,
+    );
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
+    let j = json(&dir.join("p.json"));
+    let (m, g, l, izz): (f64, f64, f64, f64) = (1.2, 9.81, 0.25, 0.02509);
+    let i_o = izz + m * l * l;
+    let f = (m * g * l / i_o).sqrt() / (2.0 * std::f64::consts::PI);
+    let got = j["modes"][0]["frequency_hz"].as_f64().unwrap();
+    println!(
+        "pendulum: {got:.9} Hz, exact {f:.9} Hz, rel. error {:.1e}",
+        (got / f - 1.0).abs()
+    );
+    assert!((got / f - 1.0).abs() < 1e-6, "{got} Hz vs {f} Hz");
+    assert_eq!(j["modes"][0]["damping_ratio"], 0.0);
+    assert_eq!(j["modes"][0]["largest_energy"]["body"], "rod");
+    let p = &j["operating_point"]["bodies"][0]["position"];
+    assert!(p[0].as_f64().unwrap().abs() < 1e-10, "{p}");
+    assert!((p[1].as_f64().unwrap() + l).abs() < 1e-10, "{p}");
+}
+
+#[test]
+fn modes_exit_codes() {
+    let dir = scratch("modes-codes");
+    // Bad input: 2.
+    let pendulum = model("examples/models/pendulum.ron");
+    for args in [
+        vec!["modes", pendulum.as_str(), "--at-time", "-1"],
+        vec!["modes", pendulum.as_str(), "--at-time", "NaN"],
+    ] {
+        let o = mbd(&args, &dir);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {:?}", text(&o));
+        assert!(
+            text(&o).1.contains("--at-time must be a time"),
+            "{:?}",
+            text(&o)
+        );
+    }
+    let bad = test_model("malformed/unknown_marker.ron");
+    let o = mbd(&["modes", &bad], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).1.contains("unknown_marker.ron:19:55"));
+    let o = mbd(
+        &["modes", &pendulum, "--json", "/dev/null/no/such/dir/m.json"],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2), "{:?}", text(&o));
+    // No equilibrium (a free body under gravity): 1, with the reason.
+    std::fs::write(
+        dir.join("falling.ron"),
+        r#"(
+    format: 1,
+    gravity: (0.0, 0.0, -9.81),
+    bodies: [(name: "stone", mass: 1.0, inertia: Diagonal(1e-3, 1e-3, 1e-3),
+              position: (0.0, 0.0, 1.0), orientation: Global)],
+    solver: (end_time: 1.0),
+)"#,
+    )
+    .unwrap();
+    let o = mbd(&["modes", "falling.ron"], &dir);
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}\n{err}");
+    assert!(err.contains("no static equilibrium found"), "{err}");
+    assert!(err.contains("--at-time"), "{err}");
+    // Linearized while falling, it has six rigid-body (zero-frequency) modes: 0.
+    let o = mbd(&["modes", "falling.ron", "--at-time", "0.1"], &dir);
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
+    assert!(out.contains("(6 degrees of freedom)"), "{out}");
+}

@@ -21,7 +21,7 @@ fn every_ron_example_in_the_format_doc_is_valid() {
             blocks.push(body.join("\n"));
         }
     }
-    assert!(blocks.len() >= 15, "only {} ron blocks", blocks.len());
+    assert!(blocks.len() >= 25, "only {} ron blocks", blocks.len());
     let registry = common::registry();
     for b in &blocks {
         if b.contains("format:") {
@@ -35,6 +35,9 @@ fn every_ron_example_in_the_format_doc_is_valid() {
             || parses_as::<JointSpec>(b)
             || parses_as::<MotionSpec>(b)
             || parses_as::<ForceSpec>(b)
+            || parses_as::<CouplerSpec>(b)
+            || parses_as::<ElementSpec>(b)
+            || parses_as::<SectionSpec>(b)
             || parses_as::<SolverSpec>(b)
             || parses_as::<OutputSpec>(b)
             || parses_as::<InertiaSpec>(b)

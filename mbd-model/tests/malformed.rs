@@ -58,7 +58,7 @@ fn malformed_models_are_refused_with_their_messages() {
         .filter(|p| p.extension().is_some_and(|e| e == "ron"))
         .collect();
     files.sort();
-    assert!(files.len() >= 20, "the corpus has {} files", files.len());
+    assert!(files.len() >= 70, "the corpus has {} files", files.len());
     let registry = common::registry();
     let mut failures = Vec::new();
     for path in &files {

@@ -59,6 +59,12 @@ const TOKENS: &[&str] = &[
     "name: \"x\",",
     "Revolute",
     "User",
+    "Gear(",
+    "Displacement(",
+    "Beam(",
+    "Circular(",
+    "table: [(0.0, 0.0)],",
+    "Rotation",
     "b\"",
 ];
 

@@ -3,16 +3,19 @@
 //! ```text
 //! mbd check MODEL.ron
 //! mbd run MODEL.ron [--t-end T] [--out results.csv] [--summary summary.json]
+//! mbd modes MODEL.ron [--at-time T] [--json modes.json]
 //! ```
 //!
-//! Exit status: 0 success; 1 the model cannot be assembled (`check`) or the simulation
-//! failed (`run`: the CSV up to the failure is kept); 2 bad input (a model file with an
-//! error, a bad argument, an output file that cannot be created).
+//! Exit status: 0 success; 1 the model cannot be assembled (`check`), the simulation
+//! failed (`run`: the CSV up to the failure is kept), or no equilibrium or modes were found
+//! (`modes`); 2 bad input (a model file with an error, a bad argument, an output file that
+//! cannot be created).
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mbd_core::results::CsvSink;
-use mbd_model::spec::JointSpec;
+use mbd_model::modes::At;
+use mbd_model::spec::{CouplerSpec, JointSpec, MotionSpec};
 use mbd_model::{LoadError, LoadedModel, Registry, load_file};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -50,6 +53,20 @@ enum Command {
         /// JSON summary file: solver statistics, wall time, final state, max residual.
         #[arg(long)]
         summary: Option<PathBuf>,
+    },
+    /// Linearize a model about its static equilibrium (or its running state at a time) and
+    /// report the natural frequencies, damping ratios and mode shapes.
+    Modes {
+        /// The model file.
+        model: PathBuf,
+        /// Run the model to this time (s) and linearize about the running state there,
+        /// instead of the static equilibrium.
+        #[arg(long, allow_hyphen_values = true)]
+        at_time: Option<f64>,
+        /// JSON file with every mode: eigenvalue, frequencies, damping ratio, per-body shape
+        /// and kinetic-energy fractions.
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
 }
 
@@ -99,6 +116,11 @@ fn main() -> ExitCode {
             out,
             summary,
         } => run(&model, &registry, t_end, out, summary),
+        Command::Modes {
+            model,
+            at_time,
+            json,
+        } => modes(&model, &registry, at_time, json),
     }
 }
 
@@ -138,6 +160,7 @@ fn check(path: &Path, registry: &Registry) -> ExitCode {
         .iter()
         .map(|b| b.name.len())
         .chain(model.constraints().iter().map(|c| c.name().len()))
+        .chain(model.forces().iter().map(|f| f.name().len()))
         .max()
         .unwrap_or(0);
     for b in model.bodies() {
@@ -152,13 +175,25 @@ fn check(path: &Path, registry: &Registry) -> ExitCode {
         model.constraints().len(),
         model.n_constraint_rows()
     );
-    let labels = loaded.spec.joints.iter().map(joint_label).chain(
-        loaded
-            .spec
-            .motions
-            .iter()
-            .map(|_| "angle motion".to_string()),
-    );
+    let spec = &loaded.spec;
+    let labels = spec
+        .joints
+        .iter()
+        .map(joint_label)
+        .chain(spec.motions.iter().map(|m| {
+            match m {
+                MotionSpec::Angle { .. } => "angle motion",
+                MotionSpec::Displacement { .. } => "displacement",
+            }
+            .to_string()
+        }))
+        .chain(spec.couplers.iter().map(|c| {
+            match c {
+                CouplerSpec::Gear { .. } => "gear coupler",
+                CouplerSpec::Linear { .. } => "coupler",
+            }
+            .to_string()
+        }));
     for (c, label) in model.constraints().iter().zip(labels) {
         let markers: Vec<&str> = c
             .markers()
@@ -175,8 +210,26 @@ fn check(path: &Path, registry: &Registry) -> ExitCode {
         );
     }
     println!("forces: {}", model.forces().len());
-    for f in model.forces() {
-        println!("  {}", f.name());
+    let kinds = spec
+        .forces
+        .iter()
+        .map(|f| match f {
+            mbd_model::spec::ForceSpec::Force(_) => "force",
+            mbd_model::spec::ForceSpec::Torque(_) => "torque",
+        })
+        .chain(spec.elements.iter().map(|e| e.kind()));
+    for (f, kind) in model.forces().iter().zip(kinds) {
+        let markers: Vec<&str> = f
+            .markers()
+            .iter()
+            .map(|m| model.markers()[m.0].name.as_str())
+            .collect();
+        println!(
+            "  {:width$}  {:14} {}",
+            f.name(),
+            kind,
+            markers.join(" -> ")
+        );
     }
     let r = mbd_core::assembly::check(model, loaded.options.t_start);
     println!(
@@ -341,4 +394,70 @@ fn run(
         }
     }
     code
+}
+
+fn modes(
+    path: &Path,
+    registry: &Registry,
+    at_time: Option<f64>,
+    json_path: Option<PathBuf>,
+) -> ExitCode {
+    let loaded = match load(path, registry) {
+        Ok(l) => l,
+        Err(code) => return code,
+    };
+    let at = match at_time {
+        Some(t) if !(t.is_finite() && t >= 0.0) => {
+            fail(
+                format!("--at-time must be a time in seconds, 0 or later, got {t}"),
+                None,
+            );
+            return ExitCode::from(BAD_INPUT);
+        }
+        Some(t) => At::Time(t),
+        None => At::Equilibrium,
+    };
+    let json_file = match &json_path {
+        Some(p) => match create(p, "JSON file") {
+            Ok(f) => Some(f),
+            Err(code) => return code,
+        },
+        None => None,
+    };
+    let report = match mbd_model::modes::analyse(&loaded, &path.display().to_string(), at) {
+        Ok(r) => r,
+        Err(e) => {
+            let help = match at {
+                At::Equilibrium => Some(
+                    "the static equilibrium needs stiffness against every load; for a running \
+                     machine linearize about its motion with --at-time T"
+                        .to_string(),
+                ),
+                At::Time(_) => None,
+            };
+            fail(format!("{}: {e}", path.display()), help);
+            return ExitCode::from(FAILED);
+        }
+    };
+    let point = match at {
+        At::Equilibrium => format!("static equilibrium at t = {} s", report.operating_point.t_s),
+        At::Time(_) => format!("running state at t = {} s", report.operating_point.t_s),
+    };
+    println!(
+        "{}: {} mode{} about the {point} ({} degree{} of freedom)",
+        path.display(),
+        report.modes.len(),
+        if report.modes.len() == 1 { "" } else { "s" },
+        report.dof,
+        if report.dof == 1 { "" } else { "s" },
+    );
+    print!("{}", report.table());
+    if let (Some(file), Some(p)) = (json_file, &json_path) {
+        let written = serde_json::to_writer_pretty(std::io::BufWriter::new(file), &report);
+        if let Err(e) = written {
+            fail(format!("cannot write {}: {e}", p.display()), None);
+            return ExitCode::from(FAILED);
+        }
+    }
+    ExitCode::SUCCESS
 }

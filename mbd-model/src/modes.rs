@@ -1,0 +1,253 @@
+//! Modal analysis of a loaded model, as `mbd modes` runs it: the operating point (static
+//! equilibrium, or the running state at a time), the damped modes about it
+//! ([`mbd_core::linear`]), and the JSON report `mbd modes --json` writes.
+
+use crate::loader::LoadedModel;
+use mbd_core::layout::Layout;
+use mbd_core::linear::{self, LinearError, ModalAnalysis, OperatingPoint};
+use mbd_core::{Simulation, SimulationError};
+use serde::Serialize;
+
+/// Where to linearize.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum At {
+    /// The static equilibrium at t = 0 (velocities zero), found by Newton from the assembled
+    /// initial configuration.
+    Equilibrium,
+    /// The state of a run of the model at time `t` (s): a frozen-time linearization of the
+    /// running state, gyroscopic terms included.
+    Time(f64),
+}
+
+/// Why no modes were computed.
+#[derive(Debug, thiserror::Error)]
+pub enum ModesError {
+    /// The run to the requested time failed.
+    #[error("the run to the operating point failed: {0}")]
+    Simulation(#[from] SimulationError),
+    /// No equilibrium, no freedom, or the eigenproblem failed.
+    #[error(transparent)]
+    Linear(#[from] LinearError),
+}
+
+/// A complex eigenvalue `s`, 1/s.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Eigenvalue {
+    /// Real part (negative: decaying).
+    pub re: f64,
+    /// Imaginary part, the damped circular frequency, rad/s.
+    pub im: f64,
+}
+
+/// One body in one mode.
+#[derive(Debug, Clone, Serialize)]
+pub struct BodyInMode {
+    /// The body.
+    pub name: String,
+    /// Mode-shape translation of the centre of mass, global, m (real part, normalized so
+    /// the largest entry of the mode is 1).
+    pub translation: [f64; 3],
+    /// Mode-shape rotation vector, global, rad.
+    pub rotation: [f64; 3],
+    /// Fraction of the mode's kinetic energy in this body.
+    pub energy_fraction: f64,
+    /// Fractions in translation along global x, y, z.
+    pub energy_translation: [f64; 3],
+    /// Fractions in rotation about the body axes.
+    pub energy_rotation: [f64; 3],
+}
+
+/// The body holding the largest share of a mode's kinetic energy.
+#[derive(Debug, Clone, Serialize)]
+pub struct Dominant {
+    /// The body.
+    pub body: String,
+    /// Its fraction of the mode's kinetic energy.
+    pub fraction: f64,
+}
+
+/// One mode.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModeReport {
+    /// 1-based, by increasing natural frequency.
+    pub number: usize,
+    /// The eigenvalue (one of each conjugate pair, `im >= 0`).
+    pub eigenvalue: Eigenvalue,
+    /// Undamped natural frequency `|s| / 2π`, Hz.
+    pub frequency_hz: f64,
+    /// Damped frequency `Im s / 2π`, Hz (0 for a non-oscillating mode).
+    pub damped_frequency_hz: f64,
+    /// Damping ratio `−Re s / |s|` (1 or more for a non-oscillating mode).
+    pub damping_ratio: f64,
+    /// The body with the largest kinetic-energy share.
+    pub largest_energy: Option<Dominant>,
+    /// Shape and energy per body, in the order of the model's bodies.
+    pub bodies: Vec<BodyInMode>,
+}
+
+/// One body at the operating point.
+#[derive(Debug, Clone, Serialize)]
+pub struct BodyAtPoint {
+    /// The body.
+    pub name: String,
+    /// Centre of mass, global, m.
+    pub position: [f64; 3],
+    /// Velocity of the centre of mass, global, m/s.
+    pub velocity: [f64; 3],
+}
+
+/// The operating point the modes are about.
+#[derive(Debug, Clone, Serialize)]
+pub struct PointReport {
+    /// `"static equilibrium"` or `"running state"`.
+    pub kind: &'static str,
+    /// Time, s.
+    pub t_s: f64,
+    /// Every body's position and velocity there.
+    pub bodies: Vec<BodyAtPoint>,
+}
+
+/// What `mbd modes --json` writes.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModesReport {
+    /// The model file.
+    pub model: String,
+    /// Where the model was linearized.
+    pub operating_point: PointReport,
+    /// Degrees of freedom (independent coordinates).
+    pub dof: usize,
+    /// Every mode, by increasing natural frequency (oscillating modes once per conjugate
+    /// pair, real modes once each).
+    pub modes: Vec<ModeReport>,
+}
+
+/// The operating point `at` of `loaded`.
+pub fn operating_point(loaded: &LoadedModel, at: At) -> Result<OperatingPoint, ModesError> {
+    match at {
+        At::Equilibrium => Ok(linear::static_equilibrium(
+            &loaded.model,
+            loaded.options.t_start,
+        )?),
+        At::Time(t) => {
+            let mut sim = Simulation::new(&loaded.model, &loaded.options)?;
+            if t > sim.t() {
+                sim.advance_to(t)?;
+            }
+            Ok(sim.operating_point())
+        }
+    }
+}
+
+/// Linearize `loaded` at `at` and report its modes; `model_name` goes into the report.
+pub fn analyse(loaded: &LoadedModel, model_name: &str, at: At) -> Result<ModesReport, ModesError> {
+    let point = operating_point(loaded, at)?;
+    let analysis = linear::modes(&loaded.model, &point)?;
+    Ok(report(loaded, model_name, at, &point, &analysis))
+}
+
+fn report(
+    loaded: &LoadedModel,
+    model_name: &str,
+    at: At,
+    point: &OperatingPoint,
+    analysis: &ModalAnalysis,
+) -> ModesReport {
+    let model = &loaded.model;
+    let layout = Layout {
+        n_bodies: model.bodies().len(),
+        n_rows: model.n_constraint_rows(),
+    };
+    let triple = |s: &[f64]| [s[0], s[1], s[2]];
+    let bodies = model
+        .bodies()
+        .iter()
+        .enumerate()
+        .map(|(b, body)| BodyAtPoint {
+            name: body.name.clone(),
+            position: triple(&point.y[layout.q(b)]),
+            velocity: triple(&point.y[layout.u(b)]),
+        })
+        .collect();
+    let modes = analysis
+        .modes
+        .iter()
+        .enumerate()
+        .map(|(k, m)| {
+            let bodies: Vec<BodyInMode> = model
+                .bodies()
+                .iter()
+                .zip(m.shape.iter().zip(&m.energy))
+                .map(|(body, (s, e))| BodyInMode {
+                    name: body.name.clone(),
+                    translation: s.translation.into(),
+                    rotation: s.rotation.into(),
+                    energy_fraction: e.fraction,
+                    energy_translation: e.translation,
+                    energy_rotation: e.rotation,
+                })
+                .collect();
+            let largest_energy = bodies
+                .iter()
+                .max_by(|a, b| a.energy_fraction.total_cmp(&b.energy_fraction))
+                .map(|b| Dominant {
+                    body: b.name.clone(),
+                    fraction: b.energy_fraction,
+                });
+            ModeReport {
+                number: k + 1,
+                eigenvalue: Eigenvalue {
+                    re: m.eigenvalue.0,
+                    im: m.eigenvalue.1,
+                },
+                frequency_hz: m.frequency_hz,
+                damped_frequency_hz: m.damped_frequency_hz,
+                // + 0.0: an undamped mode's −0 shows as 0.
+                damping_ratio: m.damping_ratio + 0.0,
+                largest_energy,
+                bodies,
+            }
+        })
+        .collect();
+    ModesReport {
+        model: model_name.to_string(),
+        operating_point: PointReport {
+            kind: match at {
+                At::Equilibrium => "static equilibrium",
+                At::Time(_) => "running state",
+            },
+            t_s: point.t,
+            bodies,
+        },
+        dof: analysis.dof,
+        modes,
+    }
+}
+
+impl ModesReport {
+    /// The table `mbd modes` prints: one line per mode.
+    pub fn table(&self) -> String {
+        let mut out = String::new();
+        let width = self
+            .modes
+            .iter()
+            .filter_map(|m| m.largest_energy.as_ref().map(|d| d.body.chars().count()))
+            .max()
+            .unwrap_or(4)
+            .max(4);
+        out.push_str(&format!(
+            "{:>4}  {:>16}  {:>16}  {:>13}  {:width$}  {:>7}\n",
+            "mode", "frequency (Hz)", "damped (Hz)", "damping ratio", "body", "KE share"
+        ));
+        for m in &self.modes {
+            let (body, share) = match &m.largest_energy {
+                Some(d) => (d.body.as_str(), format!("{:6.2} %", 100.0 * d.fraction)),
+                None => ("-", "-".to_string()),
+            };
+            out.push_str(&format!(
+                "{:>4}  {:>16.9}  {:>16.9}  {:>13.6}  {:width$}  {:>7}\n",
+                m.number, m.frequency_hz, m.damped_frequency_hz, m.damping_ratio, body, share
+            ));
+        }
+        out
+    }
+}
