@@ -5,5 +5,6 @@
 #![warn(missing_docs)]
 
 pub mod crank_train;
+pub mod drive;
 pub mod gas;
 pub mod orders;
