@@ -4,7 +4,7 @@
 //! discretizes a flexible shaft into lumped masses joined by beams.
 //!
 //! Every element implements [`mbd_core::force::ForceElement`] exactly as a user's crate would,
-//! and [`Report`] for its output channels. The shared conventions:
+//! and `ForceElement::channel_names` / `channel_values` for its output channels. The shared conventions:
 //!
 //! - **I acts, J measures.** Deformations are those of marker I relative to marker J, with
 //!   components in J's frame ([`relative::RelativeMotion`]); the element's force and torque

@@ -1,5 +1,5 @@
 //! The kinematics of a running simulation (or of hand-made body states) as an owned value,
-//! so element reports ([`crate::Report`], `load_on_i`, `contact_force`, ...) can be evaluated
+//! so element reports (`ForceElement::channel_values`, `load_on_i`, `contact_force`, ...) can be evaluated
 //! at any output time.
 //!
 //! A body state (position, orientation, velocity, angular velocity) is turned into the
