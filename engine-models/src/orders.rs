@@ -137,6 +137,22 @@ pub fn order_spectrum(
     })
 }
 
+/// The phase-vector sum `Σ_j w_j e^(i o φ_j)` of cylinders firing at crank angles `φ_j`
+/// (rad) with weights `w_j`, at order `o` (per crank revolution): the analytic order content
+/// of seed 002, eqs 1-5, for cylinders with identical pressure harmonics. Weights of 1 give the
+/// resultant gas torque (eqs 1-2); weights equal to each cylinder's lever `L_j` along the shaft
+/// (from the shaft's centre, signed) give the torsion-deflection (eqs 3-5). Returns the
+/// magnitude and the phase (rad).
+pub fn phase_vector_sum(order: f64, firing: &[f64], weights: &[f64]) -> (f64, f64) {
+    let (mut re, mut im) = (0.0, 0.0);
+    for (phi, w) in firing.iter().zip(weights) {
+        let (s, c) = (order * phi).sin_cos();
+        re += w * c;
+        im += w * s;
+    }
+    (re.hypot(im), im.atan2(re))
+}
+
 fn wrap_pi(a: f64) -> f64 {
     (a + PI).rem_euclid(2.0 * PI) - PI
 }
@@ -168,6 +184,37 @@ mod tests {
                 "order {o}: {}",
                 s.amplitude_at(o).unwrap()
             );
+        }
+    }
+
+    /// Seed 002 section 2 for a four-cylinder four-stroke engine firing 1-3-4-2 (firing TDCs
+    /// at 0, 540, 180 and 360 degrees): with identical cylinders the resultant torque has only
+    /// the orders 2, 4, 6, ... (eq 2, magnitude 4 = n cylinders), while the torsion-deflection,
+    /// weighted by the levers (1.5, 0.5, −0.5, −1.5), loses the whole orders and keeps the half
+    /// orders (eqs 4-5).
+    #[test]
+    fn analytic_order_content_of_a_four_cylinder_engine() {
+        let firing = [0f64, 540.0, 180.0, 360.0].map(f64::to_radians);
+        for k in 1..=16 {
+            let o = 0.5 * k as f64;
+            let (torque, _) = phase_vector_sum(o, &firing, &[1.0; 4]);
+            let (twist, _) = phase_vector_sum(o, &firing, &[1.5, 0.5, -0.5, -1.5]);
+            let even = k % 4 == 0;
+            assert!(
+                (torque - if even { 4.0 } else { 0.0 }).abs() < 1e-12,
+                "order {o}: torque {torque}"
+            );
+            if k % 2 == 0 {
+                assert!(
+                    twist < 1e-12,
+                    "order {o}: whole orders vanish in the twist, got {twist}"
+                );
+            } else {
+                assert!(
+                    twist > 1.0,
+                    "order {o}: half orders remain in the twist, got {twist}"
+                );
+            }
         }
     }
 
