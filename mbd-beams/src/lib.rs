@@ -35,6 +35,7 @@
 pub mod beam;
 pub mod bushing;
 pub mod error;
+pub mod function_load;
 pub mod impact;
 pub mod relative;
 pub mod shaft;
@@ -44,6 +45,7 @@ pub mod spring;
 pub use beam::{Beam, BeamSection};
 pub use bushing::{Bushing, BushingProperties};
 pub use error::ElementError;
+pub use function_load::{Argument, FunctionLoad};
 pub use impact::{Impact, ImpactProperties};
 pub use relative::{LocalWrench, RelativeMotion};
 pub use shaft::{FlexibleShaft, ShaftIds, ShaftStation};

@@ -7,14 +7,17 @@ use crate::error::{ErrorKind, Problem, closest};
 use crate::locate::SpecPath;
 use crate::registry::{Registry, UserConstraintArgs};
 use crate::spec::*;
+use mbd_beams::{Argument, FunctionLoad};
 use mbd_core::body::{Body, BodyRef, body_defect};
 use mbd_core::constraint::Constraint;
 use mbd_core::force::{Applied, Direction};
+use mbd_core::function::ScalarFunction;
 use mbd_core::math::{Euler313, Frame, Mat3, Rot3, Vec3};
 use mbd_core::{MarkerId, Model, ModelBuilder, ModelError, SimulationOptions};
 use mbd_joints::{AngleMotion, Axis, DisplacementMotion, Joint, JointKind, Primitive};
 use std::collections::HashMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Arc;
 
 mod couplers;
 mod elements;
@@ -458,12 +461,7 @@ fn table_value(points: &[(f64, f64)], t: f64) -> f64 {
     }
 }
 
-fn time_function(
-    path: &SpecPath,
-    element: &str,
-    spec: &TimeFunctionSpec,
-) -> Result<Vec<(f64, f64)>> {
-    let TimeFunctionSpec::Table(points) = spec;
+fn time_function(path: &SpecPath, element: &str, points: &[(f64, f64)]) -> Result<Vec<(f64, f64)>> {
     let table = path.index(0);
     if points.is_empty() {
         return Err(problem(
@@ -492,7 +490,110 @@ fn time_function(
             ));
         }
     }
-    Ok(points.clone())
+    Ok(points.to_vec())
+}
+
+/// An abscissa of a function shape, in SI (s, rad or rad/s).
+trait Abscissa {
+    fn si(&self) -> f64;
+    /// The value in degrees if it was typed in degrees.
+    fn degrees(&self) -> Option<f64> {
+        None
+    }
+}
+
+impl Abscissa for f64 {
+    fn si(&self) -> f64 {
+        *self
+    }
+}
+
+impl Abscissa for Angle {
+    fn si(&self) -> f64 {
+        self.radians()
+    }
+    fn degrees(&self) -> Option<f64> {
+        match self {
+            Angle::Deg(d) => Some(*d),
+            Angle::Rad(_) => None,
+        }
+    }
+}
+
+/// Builds the function of a `shape`, locating constructor errors at the shape (and at the
+/// offending point where the error names one).
+fn shape_function<X: Abscissa>(
+    path: &SpecPath,
+    element: &str,
+    shape: &ShapeSpec<X>,
+) -> Result<Arc<dyn ScalarFunction>> {
+    use mbd_core::function::{
+        CubicSpline, Extrapolation, FunctionError, Harmonic, PeriodicSpline, PiecewiseLinear, Step,
+    };
+    let split = |points: &[(X, f64)]| -> (Vec<f64>, Vec<f64>) {
+        points.iter().map(|(x, f)| (x.si(), *f)).unzip()
+    };
+    let (built, points): (
+        std::result::Result<Arc<dyn ScalarFunction>, FunctionError>,
+        _,
+    ) = match shape {
+        ShapeSpec::Table(p) => {
+            let (x, y) = split(p);
+            let f = PiecewiseLinear::new(x, y, Extrapolation::Constant);
+            (f.map(|f| Arc::new(f) as _), Some(path.index(0)))
+        }
+        ShapeSpec::Spline(p) => {
+            let (x, y) = split(p);
+            let f = CubicSpline::natural(x, y, Extrapolation::Constant);
+            (f.map(|f| Arc::new(f) as _), Some(path.index(0)))
+        }
+        ShapeSpec::PeriodicSpline { period, points } => {
+            // All in degrees: build from degrees, so that errors report them.
+            let degrees: Option<Vec<f64>> = points.iter().map(|(x, _)| x.degrees()).collect();
+            let f = match (period.degrees(), degrees) {
+                (Some(p), Some(x)) => {
+                    let y: Vec<f64> = points.iter().map(|(_, f)| *f).collect();
+                    PeriodicSpline::from_degrees(x, y, p)
+                }
+                _ => {
+                    let (x, y) = split(points);
+                    PeriodicSpline::new(x, y, period.si())
+                }
+            };
+            (f.map(|f| Arc::new(f) as _), Some(path.field("points")))
+        }
+        ShapeSpec::Step { x0, h0, x1, h1 } => {
+            let f = Step::new(x0.si(), *h0, x1.si(), *h1);
+            (f.map(|f| Arc::new(f) as _), None)
+        }
+        ShapeSpec::Harmonic {
+            amplitude,
+            omega,
+            phase,
+            offset,
+        } => {
+            let f = Harmonic::new(*amplitude, *omega, phase.radians(), *offset);
+            (f.map(|f| Arc::new(f) as _), None)
+        }
+    };
+    built.map_err(|e| {
+        let index = match &e {
+            FunctionError::NotFinite { index, .. } => *index,
+            FunctionError::NotIncreasing { index, .. }
+            | FunctionError::BeyondPeriod { index, .. } => Some(*index),
+            _ => None,
+        };
+        let at = match (points, index) {
+            (Some(p), Some(k)) => p.index(k),
+            _ => path.clone(),
+        };
+        problem(
+            ErrorKind::InvalidValue,
+            at,
+            format!("{element}: {e}"),
+            "invalid function",
+        )
+    })
 }
 
 /// Channel names the model will have.
@@ -1008,13 +1109,50 @@ pub(crate) fn compile(spec: &ModelSpec, registry: &Registry) -> Result<Compiled>
         };
         let m = marker(&mb, marker_names, p.field("marker"), &element, &l.marker)?;
         let value = finite3(&p.field("value"), &element, unit, &l.value)?;
-        let table = match &l.scale {
-            Some(tf) => time_function(&p.field("scale"), &element, tf)?,
-            None => Vec::new(),
-        };
         let direction = match l.direction {
             DirectionSpec::Global => Direction::Global,
             DirectionSpec::Marker => Direction::Marker,
+        };
+        let sp = p.field("scale");
+        let table = match &l.scale {
+            None => Vec::new(),
+            Some(ScaleSpec::Table(points)) => time_function(&sp, &element, points)?,
+            Some(general) => {
+                let (function, argument) = match general {
+                    ScaleSpec::Table(_) => unreachable!("handled above"),
+                    ScaleSpec::Time(shape) => (
+                        shape_function(&sp.index(0), &element, shape)?,
+                        Argument::Time,
+                    ),
+                    ScaleSpec::Angle { i, j, shape } => {
+                        let mi = marker(&mb, marker_names, sp.field("i"), &element, i)?;
+                        let mj = marker(&mb, marker_names, sp.field("j"), &element, j)?;
+                        (
+                            shape_function(&sp.field("shape"), &element, shape)?,
+                            Argument::Angle(mbd_joints::RotationAngle::new(mi, mj)),
+                        )
+                    }
+                    ScaleSpec::Speed { i, j, shape } => {
+                        let mi = marker(&mb, marker_names, sp.field("i"), &element, i)?;
+                        let mj = marker(&mb, marker_names, sp.field("j"), &element, j)?;
+                        (
+                            shape_function(&sp.field("shape"), &element, shape)?,
+                            Argument::Speed { i: mi, j: mj },
+                        )
+                    }
+                };
+                let name = l.name.clone();
+                let load = match fs {
+                    ForceSpec::Force(_) => {
+                        FunctionLoad::force(name, m, direction, value, function, argument)
+                    }
+                    ForceSpec::Torque(_) => {
+                        FunctionLoad::torque(name, m, direction, value, function, argument)
+                    }
+                };
+                mb.add_boxed_force(Box::new(load));
+                continue;
+            }
         };
         let f = move |t: f64, _: &mbd_core::kinematics::MarkerKin| value * table_value(&table, t);
         match fs {

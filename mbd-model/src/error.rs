@@ -490,7 +490,8 @@ fn variant_word(outer: &str) -> Option<&'static str> {
         "DirectionSpec" => "direction",
         "PrimitiveSpec" => "primitive",
         "AxisSpec" => "axis",
-        "TimeFunctionSpec" => "time function",
+        "TimeFunctionSpec" | "ScaleSpec" => "scale function",
+        "ShapeSpec" => "function shape",
         "CouplerSpec" => "coupler type",
         "CoordinateSpec" => "joint coordinate",
         "ElementSpec" => "element type",
@@ -616,7 +617,9 @@ fn enclosing_name(src: &str, i: usize) -> Option<String> {
 fn expected_form(field: &str, variant: Option<&str>) -> Option<&'static str> {
     let translational = matches!(variant, Some("Displacement" | "DisplacementHarmonicSpec"));
     let vector = matches!(variant, Some("Bushing"));
+    let shape = matches!(variant, Some("Harmonic" | "Step"));
     Some(match field {
+        "amplitude" | "offset" | "omega" | "h0" | "h1" if shape => "a number",
         "start" | "amplitude" if translational => "a number, m",
         "speed" if translational => "a number, m/s",
         "psi" | "theta" | "phi" | "start" | "amplitude" | "phase" | "offset" | "free_angle" => {
@@ -632,7 +635,15 @@ fn expected_form(field: &str, variant: Option<&str>) -> Option<&'static str> {
             "`Global`, `Euler313(psi: Deg(..), theta: Deg(..), phi: Deg(..))` or `Axes(x: (..), z: (..))`"
         }
         "direction" => "`Global` or `Marker`",
-        "scale" => "`Table([(time, factor), ...])`",
+        "scale" => {
+            "`Table([(time, factor), ...])`, `Time(shape)`, `Angle(i: \"..\", j: \"..\", shape: ..)` or `Speed(i: \"..\", j: \"..\", shape: ..)`"
+        }
+        "shape" => {
+            "`Table([..])`, `Spline([..])`, `PeriodicSpline(period: .., points: [..])`, `Step(x0: .., h0: .., x1: .., h1: ..)` or `Harmonic(amplitude: .., omega: .., phase: Deg(..), offset: ..)`"
+        }
+        "period" | "x0" | "x1" | "points" => {
+            "the abscissa: a number (s, or rad/s for `Speed`), an angle with its unit (`Deg(..)`, `Rad(..)`) for `Angle`"
+        }
         "coordinate" => "`Rotation` or `Translation`",
         "section" => {
             "`General(e: .., g: .., area: .., ixx: .., iyy: .., izz: ..)`, `Circular(e: .., g: .., diameter: ..)` or `Tube(e: .., g: .., outer_diameter: .., inner_diameter: ..)`"

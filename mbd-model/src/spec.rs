@@ -640,12 +640,83 @@ pub enum DirectionSpec {
     Marker,
 }
 
-/// A dimensionless factor of time, multiplying a load.
+/// A dimensionless factor multiplying a load: a function of time, of a joint angle or of a
+/// relative angular speed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum TimeFunctionSpec {
+#[serde(deny_unknown_fields)]
+pub enum ScaleSpec {
     /// Piecewise linear through `(time s, factor)` points with strictly increasing times,
     /// held at the end values outside them.
     Table(Vec<(f64, f64)>),
+    /// A function of time; the shape's abscissa is in s.
+    Time(ShapeSpec<f64>),
+    /// A function of the rotation angle of marker `j` about the z axis of marker `i`
+    /// (unwrapped over many turns); the shape's abscissae are typed angles.
+    Angle {
+        /// Marker I: its z axis is the axis, its x axis the zero.
+        i: String,
+        /// Marker J: its x axis is the pointer.
+        j: String,
+        /// The function.
+        shape: ShapeSpec<Angle>,
+    },
+    /// A function of the angular speed of marker `j` relative to marker `i` about the z axis
+    /// of `i`; the shape's abscissa is in rad/s.
+    Speed {
+        /// Marker I: its z axis is the axis.
+        i: String,
+        /// Marker J.
+        j: String,
+        /// The function.
+        shape: ShapeSpec<f64>,
+    },
+}
+
+/// The older name of [`ScaleSpec`].
+pub type TimeFunctionSpec = ScaleSpec;
+
+/// The form of a dimensionless function `f(x)`; `X` is the abscissa: a number (s or rad/s)
+/// or a typed [`Angle`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ShapeSpec<X> {
+    /// Piecewise linear through `(x, f)` points, strictly increasing x, at least 2 points,
+    /// held at the end values outside them.
+    Table(Vec<(X, f64)>),
+    /// Natural cubic spline through `(x, f)` points, strictly increasing x, at least 2
+    /// points, held at the end values outside them.
+    Spline(Vec<(X, f64)>),
+    /// Periodic cubic spline through one period of `(x, f)` points (all before
+    /// `x[0] + period`; the closing point is added).
+    PeriodicSpline {
+        /// The period, in the unit of x.
+        period: X,
+        /// One period of points, strictly increasing x.
+        points: Vec<(X, f64)>,
+    },
+    /// ADAMS `STEP`: `h0` up to `x0`, a cubic to `h1` at `x1 > x0`, `h1` after.
+    Step {
+        /// Start of the transition.
+        x0: X,
+        /// Value before it.
+        h0: f64,
+        /// End of the transition.
+        x1: X,
+        /// Value after it.
+        h1: f64,
+    },
+    /// `amplitude · sin(omega · x + phase) + offset`.
+    Harmonic {
+        /// Amplitude.
+        amplitude: f64,
+        /// Angular frequency, rad per unit of x: rad/s for a function of time, the order
+        /// (per rad, 0.5 for a 720° cycle) for an angle, per rad/s for a speed.
+        omega: f64,
+        /// Phase.
+        phase: Angle,
+        /// Mean value.
+        offset: f64,
+    },
 }
 
 /// The parts of a force or torque.
@@ -660,9 +731,9 @@ pub struct LoadSpec {
     pub direction: DirectionSpec,
     /// The load vector: N for a force, N m for a torque.
     pub value: Triple,
-    /// A factor of time multiplying `value`; 1 if omitted.
+    /// A factor multiplying `value` (of time, of a joint angle or of a speed); 1 if omitted.
     #[serde(default)]
-    pub scale: Option<TimeFunctionSpec>,
+    pub scale: Option<ScaleSpec>,
 }
 
 /// An applied load.
