@@ -10,7 +10,11 @@
 //!
 //! It also checks `Φ_q` for rank deficiency and names the redundant constraints.
 //!
-//! Dense linear algebra is adequate here: this runs once per start or event, not per step.
+//! Linear algebra: the index-1 system (stage 3, also used for every output and restart) is
+//! sparse, with a cached pattern and symbolic LU. Stages 1 and 2 and the rank check use dense
+//! SVD and Gram-Schmidt for small models, which names redundant equations exactly, and the
+//! sparse normal equations `J W⁻² Jᵀ` for large ones (over 600 rows; the rank check names no
+//! equations there).
 
 use crate::dae::Dae;
 use crate::layout::Layout;
