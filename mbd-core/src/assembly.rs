@@ -13,8 +13,8 @@
 //! Linear algebra: the index-1 system (stage 3, also used for every output and restart) is
 //! sparse, with a cached pattern and symbolic LU. Stages 1 and 2 and the rank check use dense
 //! SVD and Gram-Schmidt for small models, which names redundant equations exactly, and the
-//! sparse normal equations `J W⁻² Jᵀ` for large ones (over 600 rows; the rank check names no
-//! equations there).
+//! sparse normal equations `J W⁻² Jᵀ` for large ones (stages 1 and 2 above 600 rows, the rank
+//! check when `m² n > 2e10`, where it can no longer name the equations).
 
 use crate::dae::Dae;
 use crate::layout::Layout;
