@@ -66,6 +66,8 @@ pub struct Dae<'m> {
     pub(crate) kkt: Option<crate::assembly::KktSystem>,
     /// Buffers of the sparse Jacobian assembly, built on first use.
     pub(crate) jac_scratch: Option<crate::jacobian::JacobianScratch>,
+    /// Scatter plan of the Jacobian assembly: `(row, col, value index)` in visiting order.
+    pub(crate) jac_plan: Vec<(usize, usize, usize)>,
 }
 
 /// The faer sparse LU of the iteration matrix and its value buffer.
@@ -105,6 +107,7 @@ impl<'m> Dae<'m> {
             linear: None,
             kkt: None,
             jac_scratch: None,
+            jac_plan: Vec::new(),
             ws: Workspace {
                 bodies: vec![BodyKin::ground(); nb],
                 ground: BodyKin::ground(),

@@ -81,23 +81,42 @@ trait Sink {
     fn add(&mut self, row: usize, col: usize, v: f64);
 }
 
-struct Collect(BTreeSet<(usize, usize)>);
+/// Records the entries the assembly visits: the set (for the pattern) and the sequence (for
+/// the scatter plan).
+struct Collect {
+    set: BTreeSet<(usize, usize)>,
+    sequence: Vec<(usize, usize)>,
+}
 
 impl Sink for Collect {
     fn add(&mut self, row: usize, col: usize, _v: f64) {
-        self.0.insert((col, row));
+        self.set.insert((col, row));
+        self.sequence.push((row, col));
     }
 }
 
+/// Adds values into the pattern's value array. The assembly visits the same entries in the
+/// same order every time, so the value positions are taken from a plan recorded once; an
+/// entry that does not match the plan is looked up in the pattern instead.
 struct Fill<'a> {
     pattern: &'a JacobianPattern,
+    plan: &'a [(usize, usize, usize)],
+    cursor: usize,
     vals: &'a mut [f64],
     missing: usize,
 }
 
 impl Sink for Fill<'_> {
     fn add(&mut self, row: usize, col: usize, v: f64) {
-        match self.pattern.index(row, col) {
+        let planned = self
+            .plan
+            .get(self.cursor)
+            .filter(|p| p.0 == row && p.1 == col);
+        self.cursor += 1;
+        match planned
+            .map(|p| p.2)
+            .or_else(|| self.pattern.index(row, col))
+        {
             Some(k) => self.vals[k] += v,
             None => self.missing += 1,
         }
@@ -126,9 +145,18 @@ impl Dae<'_> {
             // Assemble once at a representative state (every structural entry is visited
             // regardless of its value) and record the positions.
             let y = self.initial_guess();
-            let mut sink = Collect(BTreeSet::new());
-            self.assemble(0.0, &y, 1.0, &mut sink, true);
-            self.pattern = Some(JacobianPattern::from_entries(self.layout.len(), &sink.0));
+            let mut sink = Collect {
+                set: BTreeSet::new(),
+                sequence: Vec::new(),
+            };
+            self.assemble(0.0, &y, 1.0, &mut sink);
+            let pattern = JacobianPattern::from_entries(self.layout.len(), &sink.set);
+            self.jac_plan = sink
+                .sequence
+                .iter()
+                .map(|&(r, c)| (r, c, pattern.index(r, c).expect("collected")))
+                .collect();
+            self.pattern = Some(pattern);
         }
         self.pattern.as_ref().expect("just built")
     }
@@ -139,19 +167,23 @@ impl Dae<'_> {
     pub fn jacobian_values(&mut self, t: f64, y: &[f64], c_j: f64, vals: &mut [f64]) -> usize {
         self.jacobian_pattern();
         let pattern = self.pattern.take().expect("built above");
+        let plan = std::mem::take(&mut self.jac_plan);
         vals.fill(0.0);
         let mut sink = Fill {
             pattern: &pattern,
+            plan: &plan,
+            cursor: 0,
             vals,
             missing: 0,
         };
-        self.assemble(t, y, c_j, &mut sink, false);
+        self.assemble(t, y, c_j, &mut sink);
         let missing = sink.missing;
         self.pattern = Some(pattern);
+        self.jac_plan = plan;
         missing
     }
 
-    fn assemble(&mut self, t: f64, y: &[f64], c_j: f64, sink: &mut dyn Sink, structural: bool) {
+    fn assemble(&mut self, t: f64, y: &[f64], c_j: f64, sink: &mut dyn Sink) {
         let l = self.layout;
         self.update_kinematics(y);
         self.update_constraints(t, false);
@@ -215,9 +247,7 @@ impl Dae<'_> {
                 };
                 let d = (dtde(&kin_at(h)) - dtde(&kin_at(-h))) / (2.0 * h);
                 for i in 0..3 {
-                    if structural || d[i] != 0.0 {
-                        sink.add(g.start + i, col, -d[i]);
-                    }
+                    sink.add(g.start + i, col, -d[i]);
                 }
             }
         }
