@@ -190,21 +190,30 @@ impl<'m> Dae<'m> {
 
     /// Visit every nonzero block entry: `(row, body, col, value)`.
     pub(crate) fn for_each_jacobian_entry(&self, mut f: impl FnMut(usize, usize, usize, f64)) {
+        for ci in 0..self.model.constraints().len() {
+            self.for_each_constraint_entry(ci, &mut f);
+        }
+    }
+
+    /// Visit the nonzero block entries of constraint `ci` only: `(row, body, col, value)`.
+    pub(crate) fn for_each_constraint_entry(
+        &self,
+        ci: usize,
+        mut f: impl FnMut(usize, usize, usize, f64),
+    ) {
         let ws = &self.ws;
-        for (ci, c) in self.model.constraints().iter().enumerate() {
-            let rows = self.model.constraint_rows(ci);
-            let n = rows.len();
-            for k in 0..c.markers().len() {
-                let Some(b) = ws.block_body[ws.block_body_start[ci] + k] else {
-                    continue;
-                };
-                let base = ws.block_start[ci] + k * n * 6;
-                for i in 0..n {
-                    for j in 0..6 {
-                        let v = ws.blocks[base + i * 6 + j];
-                        if v != 0.0 {
-                            f(rows.start + i, b, j, v);
-                        }
+        let rows = self.model.constraint_rows(ci);
+        let n = rows.len();
+        for k in 0..self.model.constraints()[ci].markers().len() {
+            let Some(b) = ws.block_body[ws.block_body_start[ci] + k] else {
+                continue;
+            };
+            let base = ws.block_start[ci] + k * n * 6;
+            for i in 0..n {
+                for j in 0..6 {
+                    let v = ws.blocks[base + i * 6 + j];
+                    if v != 0.0 {
+                        f(rows.start + i, b, j, v);
                     }
                 }
             }

@@ -485,6 +485,11 @@ impl<'m> Simulation<'m> {
     /// Reaction wrench of constraint `c` on the body of its first marker (see [`Wrench`]).
     pub fn reaction(&mut self, c: usize) -> Wrench {
         self.constraint_violation();
+        self.reaction_current(c)
+    }
+
+    /// [`Simulation::reaction`] with the workspace already at the output state.
+    fn reaction_current(&self, c: usize) -> Wrench {
         let y = &self.output;
         let dae = self.ida.problem();
         let model = dae.model();
@@ -503,8 +508,8 @@ impl<'m> Simulation<'m> {
             },
         };
         let mut g = [0.0; 6];
-        dae.for_each_jacobian_entry(|row, b, col, v| {
-            if b == target && rows.contains(&row) {
+        dae.for_each_constraint_entry(c, |row, b, col, v| {
+            if b == target {
                 g[col] -= v * lambda[row - rows.start];
             }
         });
@@ -531,7 +536,12 @@ impl<'m> Simulation<'m> {
     /// The reaction of constraint `c` as [`Simulation::reaction`], with components in the
     /// frame of its marker I (a bearing load in the bearing's own axes).
     pub fn reaction_in_marker_frame(&mut self, c: usize) -> Wrench {
-        let w = self.reaction(c);
+        self.constraint_violation();
+        self.reaction_in_marker_frame_current(c)
+    }
+
+    fn reaction_in_marker_frame_current(&self, c: usize) -> Wrench {
+        let w = self.reaction_current(c);
         let dae = self.ida.problem();
         let model = dae.model();
         let kin = Kinematics::new(self.ida.t(), model, &dae.ws.bodies, &dae.ws.ground);
@@ -564,13 +574,13 @@ impl<'m> Simulation<'m> {
             row.extend(s.velocity.iter());
             row.extend(s.angular_velocity.iter());
         }
+        // Bring the workspace to the output state once for all reactions and element channels.
+        self.constraint_violation();
         for c in 0..self.model().constraints().len() {
-            let w = self.reaction_in_marker_frame(c);
+            let w = self.reaction_in_marker_frame_current(c);
             row.extend(w.force.iter());
             row.extend(w.torque.iter());
         }
-        // Kinematics at the output state (refreshed by `constraint_violation`).
-        self.constraint_violation();
         let t = self.ida.t();
         let dae = self.ida.problem();
         let kin = Kinematics::new(t, dae.model(), &dae.ws.bodies, &dae.ws.ground);
