@@ -89,7 +89,8 @@ impl SystemLu {
         }
         let n = b.len();
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
-        // SAFETY-free: `numeric` is the output of `factorize_numeric_lu` on `symbolic`.
+        // `new_unchecked` needs `numeric` to come from `factorize_numeric_lu` on `symbolic`:
+        // it does (`factored` is set only after a successful factorization).
         let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
         lu.solve_in_place_with_conj(
             Conj::No,
