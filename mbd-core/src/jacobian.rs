@@ -13,9 +13,15 @@
 //! | `Φ_q u + Φ_t` | `u`, `q` | `Φ_q`, `∂(Φ_q u + Φ_t)/∂q` |
 //!
 //! Analytic: every first-derivative block (`Φ_q` from the constraints, the mass and
-//! momentum-definition terms). By finite differences local to one element (a constraint's
-//! `Φ_q` re-evaluated with one body's coordinate perturbed, a force element re-evaluated with
-//! one body's coordinate or velocity perturbed, `∂T/∂e` of one body): the curvature terms.
+//! momentum-definition terms) and the body's own rotation terms `∂(∂T/∂e)/∂(e, ė)`. By
+//! forward differences local to one element, from its evaluation at the state itself: the
+//! constraint curvature terms (a constraint's `Φ_q` re-evaluated with one body's coordinate
+//! changed) and the force elements (re-evaluated with one body's coordinate or velocity
+//! changed). Only the changed body's kinematics are recomputed ([`BodyKin::perturbed`]). The
+//! step is `3e-8 (1 + |x|)`, with `|x|` at most π for an angle: forward differences' truncation
+//! error `h f''/2` against round-off `ε f/h`, measured to stay within 4e-6 of each row's scale
+//! on stiff beams (`tests/tests/jacobian.rs`). A numeric `Φ_q` (a user constraint without
+//! analytic derivatives) is differenced centrally with a step of 1e-4.
 //! The term `∂(Φ_qᵀμ)/∂q` is left out: `μ` vanishes on the exact solution and stays at the
 //! Newton tolerance, so Newton converges as with the full matrix (a modified Newton).
 
@@ -23,7 +29,7 @@ use crate::constraint::JacobianBlocks;
 use crate::dae::Dae;
 use crate::force::ForceSink;
 use crate::kinematics::{BodyKin, Kinematics};
-use crate::math::Vec3;
+use crate::math::{Mat3, Vec3};
 use std::collections::BTreeSet;
 
 /// A fixed sparsity pattern in compressed-column form (rows sorted within each column).
@@ -133,9 +139,77 @@ fn body_row(l: &crate::layout::Layout, b: usize, k: usize) -> usize {
     }
 }
 
-/// Finite-difference step for a coordinate or velocity of magnitude `x`.
-fn step(x: f64) -> f64 {
-    1e-7 * (1.0 + x.abs())
+/// The magnitude a finite-difference step of state component `k` (0..12, see
+/// [`BodyKin::perturbed`]) is scaled with: `|x|`, but at most π for an angle, whose size
+/// beyond a turn says nothing about the scale of the functions of it.
+fn fd_magnitude(k: usize, x: f64) -> f64 {
+    if (3..6).contains(&k) {
+        x.abs().min(std::f64::consts::PI)
+    } else {
+        x.abs()
+    }
+}
+
+/// Adds `sign` times the curvature sums of one constraint evaluation to `out`: per distinct
+/// body (slot), `Σ blockᵀλ` (6 entries); then per row, `block·u + Φ_t`.
+#[allow(clippy::too_many_arguments)]
+fn accumulate_curvature(
+    blocks: &[f64],
+    phi_t: &[f64],
+    sign: f64,
+    bodies: &[Option<usize>],
+    unique: &[usize],
+    lambda: &[f64],
+    y: &[f64],
+    l: &crate::layout::Layout,
+    row0: usize,
+    out: &mut [f64],
+) {
+    let n = phi_t.len();
+    for (k, b) in bodies.iter().enumerate() {
+        let Some(b) = *b else { continue };
+        let slot = unique.iter().position(|x| *x == b).expect("listed");
+        let u = &y[l.u(b)];
+        for r in 0..n {
+            for cc in 0..6 {
+                let v = blocks[(k * n + r) * 6 + cc];
+                out[6 * slot + cc] += sign * v * lambda[row0 + r];
+                out[6 * unique.len() + r] += sign * v * u[cc];
+            }
+        }
+    }
+    for r in 0..n {
+        out[6 * unique.len() + r] += sign * phi_t[r];
+    }
+}
+
+/// The load of one force element as generalized forces `(F, Q_e)` per distinct body, into
+/// `out[2 slot]` and `out[2 slot + 1]`; `replaced` is the body whose kinematics in `kin`
+/// differ from `bodies`.
+#[allow(clippy::too_many_arguments)]
+fn generalized_load(
+    element: &dyn crate::force::ForceElement,
+    kin: &Kinematics,
+    unique: &[usize],
+    replaced: Option<(usize, &BodyKin)>,
+    bodies: &[BodyKin],
+    force: &mut [Vec3],
+    torque: &mut [Vec3],
+    out: &mut [Vec3],
+) {
+    for &b in unique {
+        force[b] = Vec3::zeros();
+        torque[b] = Vec3::zeros();
+    }
+    element.load(kin, &mut ForceSink::new(force, torque));
+    for (slot, &b) in unique.iter().enumerate() {
+        let kb = match replaced {
+            Some((r, k)) if r == b => k,
+            _ => &bodies[b],
+        };
+        out[2 * slot] = force[b];
+        out[2 * slot + 1] = kb.b.transpose() * (kb.a.transpose() * torque[b]);
+    }
 }
 
 impl Dae<'_> {
@@ -217,37 +291,38 @@ impl Dae<'_> {
                 sink.add(row, q.start + 4, -d_theta[i]);
                 sink.add(row, q.start + 5, -d_phi[i]);
             }
-            // Rotation rows: −∂(∂T/∂e)/∂(θ, φ, ė), by local differences.
-            let dtde = |kin: &BodyKin| -> Vec3 {
-                let h = j * kin.omega_body;
-                Vec3::new(
-                    0.0,
-                    h.dot(&(kin.b_theta * kin.e_dot)),
-                    h.dot(&(kin.b_phi * kin.e_dot)),
-                )
-            };
-            let (qv, uv) = (k.coordinates(), k.velocities());
-            for (col, is_q, idx) in [
-                (q.start + 4, true, 4),
-                (q.start + 5, true, 5),
-                (u.start + 3, false, 3),
-                (u.start + 4, false, 4),
-                (u.start + 5, false, 5),
+            // Rotation rows: −∂(∂T/∂e)/∂(θ, φ, ė). With ω' = Bė, w_i = B_i ė (i = θ, φ) and
+            // (∂T/∂e)_i = (Jω')·w_i:  ∂/∂ė = w_iᵀJB + ω'ᵀJB_i,  ∂/∂e_k = (B_k ė)ᵀJ w_i +
+            // ω'ᵀJ(B_ik ė), with the second derivatives B_ik of B (see `euler313`).
+            let [_, (sth, cth), (sph, cph)] = k.sin_cos;
+            let b_tt = Mat3::new(-sth * sph, 0.0, 0.0, -sth * cph, 0.0, 0.0, -cth, 0.0, 0.0);
+            let b_tp = Mat3::new(cth * cph, 0.0, 0.0, -cth * sph, 0.0, 0.0, 0.0, 0.0, 0.0);
+            let b_pp = Mat3::new(-sth * sph, -cph, 0.0, -sth * cph, sph, 0.0, 0.0, 0.0, 0.0);
+            let h = j * k.omega_body;
+            let w = [k.b_theta * k.e_dot, k.b_phi * k.e_dot];
+            let jw = [j * w[0], j * w[1]];
+            let b_i = [k.b_theta, k.b_phi];
+            let b_ik = [[b_tt, b_tp], [b_tp, b_pp]];
+            let mut d_q = [[0.0; 2]; 3];
+            let mut d_u = [[0.0; 3]; 3];
+            for i in 0..2 {
+                for kk in 0..2 {
+                    d_q[i + 1][kk] = w[kk].dot(&jw[i]) + h.dot(&(b_ik[i][kk] * k.e_dot));
+                }
+                let row = k.b.transpose() * jw[i] + b_i[i].transpose() * h;
+                for c in 0..3 {
+                    d_u[i + 1][c] = row[c];
+                }
+            }
+            for (col, d) in [
+                (q.start + 4, [d_q[0][0], d_q[1][0], d_q[2][0]]),
+                (q.start + 5, [d_q[0][1], d_q[1][1], d_q[2][1]]),
+                (u.start + 3, [d_u[0][0], d_u[1][0], d_u[2][0]]),
+                (u.start + 4, [d_u[0][1], d_u[1][1], d_u[2][1]]),
+                (u.start + 5, [d_u[0][2], d_u[1][2], d_u[2][2]]),
             ] {
-                let x = if is_q { qv[idx] } else { uv[idx] };
-                let h = step(x);
-                let kin_at = |s: f64| {
-                    let (mut qq, mut uu) = (qv, uv);
-                    if is_q {
-                        qq[idx] += s
-                    } else {
-                        uu[idx] += s
-                    }
-                    BodyKin::new(&k.r_ref, &qq, &uu[..3], &uu[3..])
-                };
-                let d = (dtde(&kin_at(h)) - dtde(&kin_at(-h))) / (2.0 * h);
-                for i in 0..3 {
-                    sink.add(g.start + i, col, -d[i]);
+                for (i, di) in d.iter().enumerate() {
+                    sink.add(g.start + i, col, -di);
                 }
             }
         }
@@ -307,6 +382,8 @@ impl Dae<'_> {
             force: vec![Vec3::zeros(); nb],
             torque: vec![Vec3::zeros(); nb],
             dq: vec![Vec3::zeros(); 2 * max_bodies],
+            base: vec![Vec3::zeros(); 2 * max_bodies],
+            plus_base: vec![0.0; 6 * max_bodies + max_rows],
         }
     }
 
@@ -339,55 +416,75 @@ impl Dae<'_> {
                 }
             }
             // Curvature: ∂(Φ_qᵀλ)/∂q into the body rows, ∂(Φ_q u + Φ_t)/∂q into the μ rows.
-            let outer = if c.analytic_jacobian() { 1e-7 } else { 1e-4 };
+            // An analytic Φ_q is differenced forward from the blocks already evaluated at the
+            // state; a numeric one (itself a difference of Φ) centrally, with a larger step.
             let nblk = bodies.len() * n * 6;
             let nplus = 6 * unique.len() + n;
+            let central = !c.analytic_jacobian();
+            let outer = if central { 1e-4 } else { 3e-8 };
+            if !central {
+                s.plus_base[..nplus].fill(0.0);
+                accumulate_curvature(
+                    &self.ws.blocks[start..start + nblk],
+                    &self.ws.phi_t[rows.clone()],
+                    1.0,
+                    bodies,
+                    unique,
+                    lambda,
+                    y,
+                    &l,
+                    rows.start,
+                    &mut s.plus_base[..nplus],
+                );
+            }
             for &b_in in unique {
                 let k0 = self.ws.bodies[b_in];
                 let q0 = k0.coordinates();
-                for col in 0..6 {
-                    let h = outer * (1.0 + q0[col].abs());
+                for (col, &x) in q0.iter().enumerate() {
+                    let h = outer * (1.0 + fd_magnitude(col, x));
                     s.plus[..nplus].fill(0.0);
-                    for (sign, step) in [(1.0, h), (-1.0, -h)] {
-                        let mut qq = q0;
-                        qq[col] += step;
-                        let kp = k0.with_coordinates(&qq);
+                    let steps: &[(f64, f64)] = if central {
+                        &[(1.0, 1.0), (-1.0, -1.0)]
+                    } else {
+                        &[(1.0, 1.0)]
+                    };
+                    for &(sign, dir) in steps {
+                        let kp = k0.perturbed(col, dir * h);
                         let kin = Kinematics::new(t, model, &self.ws.bodies, &self.ws.ground)
                             .replacing(b_in, &kp);
                         s.blocks[..nblk].fill(0.0);
                         c.jacobian(&kin, &mut JacobianBlocks::new(n, &mut s.blocks[..nblk]));
                         c.phi_t(&kin, &mut s.phi_t[..n]);
-                        // Σ over markers of blockᵀλ (per body) and block·u + Φ_t (per row).
-                        for (k, b) in bodies.iter().enumerate() {
-                            let Some(b) = *b else { continue };
-                            let slot = unique.iter().position(|x| *x == b).expect("listed");
-                            for r in 0..n {
-                                for cc in 0..6 {
-                                    let v = s.blocks[(k * n + r) * 6 + cc];
-                                    s.plus[6 * slot + cc] += sign * v * lambda[rows.start + r];
-                                    s.plus[6 * unique.len() + r] += sign * v * y[l.u(b).start + cc];
-                                }
-                            }
-                        }
-                        for r in 0..n {
-                            s.plus[6 * unique.len() + r] += sign * s.phi_t[r];
+                        accumulate_curvature(
+                            &s.blocks[..nblk],
+                            &s.phi_t[..n],
+                            sign,
+                            bodies,
+                            unique,
+                            lambda,
+                            y,
+                            &l,
+                            rows.start,
+                            &mut s.plus[..nplus],
+                        );
+                    }
+                    let width = if central { 2.0 * h } else { h };
+                    if !central {
+                        for (p, b) in s.plus[..nplus].iter_mut().zip(&s.plus_base[..nplus]) {
+                            *p -= b;
                         }
                     }
                     let qcol = l.q(b_in).start + col;
                     for (slot, &b_out) in unique.iter().enumerate() {
                         for cc in 0..6 {
-                            sink.add(
-                                body_row(&l, b_out, cc),
-                                qcol,
-                                s.plus[6 * slot + cc] / (2.0 * h),
-                            );
+                            sink.add(body_row(&l, b_out, cc), qcol, s.plus[6 * slot + cc] / width);
                         }
                     }
                     for r in 0..n {
                         sink.add(
                             l.mu().start + rows.start + r,
                             qcol,
-                            s.plus[6 * unique.len() + r] / (2.0 * h),
+                            s.plus[6 * unique.len() + r] / width,
                         );
                     }
                 }
@@ -402,45 +499,51 @@ impl Dae<'_> {
         let mut s = self.jac_scratch.take().unwrap_or_else(|| self.scratch());
         for (fi, element) in model.forces().iter().enumerate() {
             let unique = &s.force_bodies[fi];
+            if unique.is_empty() {
+                continue;
+            }
+            // Forward differences from the element's load at the state itself.
+            let kin = Kinematics::new(t, model, &self.ws.bodies, &self.ws.ground);
+            generalized_load(
+                element.as_ref(),
+                &kin,
+                unique,
+                None,
+                &self.ws.bodies,
+                &mut s.force,
+                &mut s.torque,
+                &mut s.base,
+            );
             for &b_in in unique {
                 let k0 = self.ws.bodies[b_in];
                 let (q0, u0) = (k0.coordinates(), k0.velocities());
                 for col in 0..12 {
                     let x = if col < 6 { q0[col] } else { u0[col - 6] };
-                    let h = step(x);
-                    s.dq[..2 * unique.len()].fill(Vec3::zeros());
-                    for (sign, st) in [(1.0, h), (-1.0, -h)] {
-                        let (mut qq, mut uu) = (q0, u0);
-                        if col < 6 {
-                            qq[col] += st
-                        } else {
-                            uu[col - 6] += st
-                        }
-                        let kp = BodyKin::new(&k0.r_ref, &qq, &uu[..3], &uu[3..]);
-                        let kin = Kinematics::new(t, model, &self.ws.bodies, &self.ws.ground)
-                            .replacing(b_in, &kp);
-                        for &b in unique {
-                            s.force[b] = Vec3::zeros();
-                            s.torque[b] = Vec3::zeros();
-                        }
-                        element.load(&kin, &mut ForceSink::new(&mut s.force, &mut s.torque));
-                        for (slot, &b) in unique.iter().enumerate() {
-                            let kb = if b == b_in { kp } else { self.ws.bodies[b] };
-                            let qe = kb.b.transpose() * (kb.a.transpose() * s.torque[b]);
-                            s.dq[2 * slot] += sign * s.force[b];
-                            s.dq[2 * slot + 1] += sign * qe;
-                        }
-                    }
+                    let h = 3e-8 * (1.0 + fd_magnitude(col, x));
+                    let kp = k0.perturbed(col, h);
+                    let kin = Kinematics::new(t, model, &self.ws.bodies, &self.ws.ground)
+                        .replacing(b_in, &kp);
+                    generalized_load(
+                        element.as_ref(),
+                        &kin,
+                        unique,
+                        Some((b_in, &kp)),
+                        &self.ws.bodies,
+                        &mut s.force,
+                        &mut s.torque,
+                        &mut s.dq,
+                    );
                     let ycol = if col < 6 {
                         l.q(b_in).start + col
                     } else {
                         l.u(b_in).start + col - 6
                     };
                     for (slot, &b_out) in unique.iter().enumerate() {
-                        let (df, dqe) = (s.dq[2 * slot], s.dq[2 * slot + 1]);
+                        let df = (s.dq[2 * slot] - s.base[2 * slot]) / h;
+                        let dqe = (s.dq[2 * slot + 1] - s.base[2 * slot + 1]) / h;
                         for i in 0..3 {
-                            sink.add(l.u(b_out).start + i, ycol, -df[i] / (2.0 * h));
-                            sink.add(l.gamma(b_out).start + i, ycol, -dqe[i] / (2.0 * h));
+                            sink.add(l.u(b_out).start + i, ycol, -df[i]);
+                            sink.add(l.gamma(b_out).start + i, ycol, -dqe[i]);
                         }
                     }
                 }
@@ -462,4 +565,8 @@ pub(crate) struct JacobianScratch {
     force: Vec<Vec3>,
     torque: Vec<Vec3>,
     dq: Vec<Vec3>,
+    /// The generalized loads of a force element at the state itself.
+    base: Vec<Vec3>,
+    /// The curvature sums of a constraint at the state itself.
+    plus_base: Vec<f64>,
 }

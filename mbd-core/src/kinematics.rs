@@ -42,6 +42,8 @@ pub struct BodyKin {
     pub omega_body: Vec3,
     /// `Ḃ e'`, the part of the body angular acceleration not proportional to `e''`, rad/s².
     pub b_dot_e_dot: Vec3,
+    /// Sines and cosines of the three angles (see [`Euler313::sin_cos`]).
+    pub sin_cos: [(f64, f64); 3],
 }
 
 impl BodyKin {
@@ -59,6 +61,7 @@ impl BodyKin {
             b_phi: Mat3::zeros(),
             omega_body: Vec3::zeros(),
             b_dot_e_dot: Vec3::zeros(),
+            sin_cos: [(0.0, 1.0); 3],
         }
     }
 
@@ -67,21 +70,67 @@ impl BodyKin {
     pub fn new(r_ref: &Mat3, q: &[f64], v: &[f64], e_dot: &[f64]) -> Self {
         let e = Euler313::new(q[3], q[4], q[5]);
         let e_dot = Vec3::new(e_dot[0], e_dot[1], e_dot[2]);
-        let (a313, b, b_theta, b_phi) = e.maps();
-        let b_dot = b_theta * e_dot.y + b_phi * e_dot.z;
-        BodyKin {
+        let mut kin = BodyKin {
             r: Vec3::new(q[0], q[1], q[2]),
             v: Vec3::new(v[0], v[1], v[2]),
-            a: r_ref * a313,
+            a: Mat3::identity(),
             r_ref: *r_ref,
             e,
             e_dot,
-            b,
-            b_theta,
-            b_phi,
-            omega_body: b * e_dot,
-            b_dot_e_dot: b_dot * e_dot,
+            b: Mat3::zeros(),
+            b_theta: Mat3::zeros(),
+            b_phi: Mat3::zeros(),
+            omega_body: Vec3::zeros(),
+            b_dot_e_dot: Vec3::zeros(),
+            sin_cos: e.sin_cos(),
+        };
+        kin.update_rotation();
+        kin
+    }
+
+    /// Recompute `A`, `B`, its derivatives and the rates from `sin_cos`, `r_ref` and `e_dot`.
+    fn update_rotation(&mut self) {
+        let (a313, b, b_theta, b_phi) = Euler313::maps_from(self.sin_cos);
+        self.a = self.r_ref * a313;
+        self.b = b;
+        self.b_theta = b_theta;
+        self.b_phi = b_phi;
+        self.update_rates();
+    }
+
+    /// Recompute `omega'` and `Ḃ e'` from `B`, its derivatives and `e_dot`.
+    fn update_rates(&mut self) {
+        let e_dot = self.e_dot;
+        let b_dot = self.b_theta * e_dot.y + self.b_phi * e_dot.z;
+        self.omega_body = self.b * e_dot;
+        self.b_dot_e_dot = b_dot * e_dot;
+    }
+
+    /// The same body with state component `k` changed by `h`: the coordinates
+    /// `q = (r, e)` for `k < 6`, the velocities `u = (v, e')` for `6 <= k < 12`. The same as
+    /// [`BodyKin::new`] at the changed state (to round-off), but only what `k` changes is
+    /// recomputed (one sine and cosine for a changed angle, none otherwise): the cheap
+    /// kinematics of the finite-difference columns of the iteration matrix.
+    pub fn perturbed(&self, k: usize, h: f64) -> BodyKin {
+        let mut kin = *self;
+        match k {
+            0..3 => kin.r[k] += h,
+            3..6 => {
+                let i = k - 3;
+                let mut angles = kin.e.to_array();
+                angles[i] += h;
+                kin.e = Euler313::new(angles[0], angles[1], angles[2]);
+                kin.sin_cos[i] = angles[i].sin_cos();
+                kin.update_rotation();
+            }
+            6..9 => kin.v[k - 6] += h,
+            9..12 => {
+                kin.e_dot[k - 9] += h;
+                kin.update_rates();
+            }
+            _ => panic!("BodyKin::perturbed: state component {k} out of 0..12"),
         }
+        kin
     }
 
     /// Coordinates `q = (x, y, z, psi, theta, phi)`.
@@ -267,6 +316,47 @@ impl<'a> Kinematics<'a> {
         match b {
             BodyRef::Ground => self.ground,
             BodyRef::Body(id) => self.body_index(id.0),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `perturbed` recomputes only what a component changes; every field must still equal
+    /// a fresh evaluation at the changed state (to round-off).
+    #[test]
+    fn perturbed_equals_a_fresh_evaluation() {
+        let r_ref = Euler313::new(0.3, 1.1, -0.4).matrix();
+        let q = [0.1, -0.2, 0.3, 12.7, 1.2, -3.4];
+        let u = [1.0, 2.0, -3.0, 40.0, -5.0, 7.0];
+        let base = BodyKin::new(&r_ref, &q, &u[..3], &u[3..]);
+        for k in 0..12 {
+            let h = 1e-3 * (k as f64 + 1.0);
+            let (mut q2, mut u2) = (q, u);
+            if k < 6 {
+                q2[k] += h
+            } else {
+                u2[k - 6] += h
+            }
+            let fresh = BodyKin::new(&r_ref, &q2, &u2[..3], &u2[3..]);
+            let p = base.perturbed(k, h);
+            let worst = [
+                (p.r - fresh.r).norm(),
+                (p.v - fresh.v).norm(),
+                (p.a - fresh.a).norm(),
+                (p.b - fresh.b).norm(),
+                (p.b_theta - fresh.b_theta).norm(),
+                (p.b_phi - fresh.b_phi).norm(),
+                (p.omega_body - fresh.omega_body).norm(),
+                (p.b_dot_e_dot - fresh.b_dot_e_dot).norm(),
+                (p.e_dot - fresh.e_dot).norm(),
+                (Vec3::from(p.e.to_array()) - Vec3::from(fresh.e.to_array())).norm(),
+            ]
+            .into_iter()
+            .fold(0.0, f64::max);
+            assert!(worst < 1e-12, "component {k}: {worst}");
         }
     }
 }

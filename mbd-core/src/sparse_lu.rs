@@ -235,8 +235,9 @@ impl SystemLu {
                 x[k] = 0.0;
                 self.u_val[p] = xk;
                 if xk != 0.0 {
-                    for q in self.l_ptr[k]..self.l_ptr[k + 1] {
-                        x[self.l_idx[q] as usize] -= self.l_val[q] * xk;
+                    let span = self.l_ptr[k]..self.l_ptr[k + 1];
+                    for (&i, &v) in self.l_idx[span.clone()].iter().zip(&self.l_val[span]) {
+                        x[i as usize] -= v * xk;
                     }
                 }
             }
@@ -283,8 +284,9 @@ impl SystemLu {
         for j in 0..self.n {
             let wj = w[j];
             if wj != 0.0 {
-                for q in self.l_ptr[j]..self.l_ptr[j + 1] {
-                    w[self.l_idx[q] as usize] -= self.l_val[q] * wj;
+                let span = self.l_ptr[j]..self.l_ptr[j + 1];
+                for (&i, &v) in self.l_idx[span.clone()].iter().zip(&self.l_val[span]) {
+                    w[i as usize] -= v * wj;
                 }
             }
         }
@@ -293,8 +295,9 @@ impl SystemLu {
             w[j] = 0.0;
             b[self.col_perm[j]] = wj;
             if wj != 0.0 {
-                for p in self.u_ptr[j]..self.u_ptr[j + 1] {
-                    w[self.u_idx[p] as usize] -= self.u_val[p] * wj;
+                let span = self.u_ptr[j]..self.u_ptr[j + 1];
+                for (&i, &v) in self.u_idx[span.clone()].iter().zip(&self.u_val[span]) {
+                    w[i as usize] -= v * wj;
                 }
             }
         }

@@ -10,8 +10,14 @@ use mbd_core::ida::DaeProblem;
 use mbd_core::{Model, ModelBuilder, Simulation, SimulationOptions};
 use std::sync::Arc;
 
-/// Largest entry-wise difference between the assembled matrix and central differences of the
-/// residual, relative to `1 + |entry|`, at the state the model reaches after `t` seconds.
+/// Largest difference between the assembled matrix and central differences of the residual,
+/// at the state the model reaches after `t` seconds, relative to the largest entry of its
+/// row, or to 1 if that is smaller (each residual row has its own unit). The curvature and
+/// force-element blocks are forward differences with steps `h = 3e-8 (1 + |x|)`, whose
+/// truncation error `h f''/2` is up to 4e-6 of the row's scale (measured: 3.7e-6 on the
+/// spinning beam, whose axial stiffness is 1.3e9 N/m; 3.5e-6 of the GGL rows of the driven
+/// slider-crank; 2e-7 on the crank train), so the bound is 1e-5: an entry missing, or wrong
+/// by a unit term, in a row of scale 1e5 still fails it.
 fn compare(model: &Model, t: f64, c_j: f64) -> (f64, usize, usize) {
     let mut sim = Simulation::new(
         model,
@@ -34,7 +40,8 @@ fn compare(model: &Model, t: f64, c_j: f64) -> (f64, usize, usize) {
     // yp consistent with y is irrelevant for J (F is affine in y'); use zeros.
     let yp = vec![0.0; n];
     let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
-    let mut worst: f64 = 0.0;
+    let mut diff = vec![0.0f64; n];
+    let mut scale = vec![0.0f64; n];
     for k in 0..n {
         let h = 1e-7 * (1.0 + y[k].abs());
         let (mut y2, mut yp2) = (y.clone(), yp.clone());
@@ -47,9 +54,15 @@ fn compare(model: &Model, t: f64, c_j: f64) -> (f64, usize, usize) {
         for i in 0..n {
             let fd = (rp[i] - rm[i]) / (2.0 * h);
             let an = pattern.index(i, k).map_or(0.0, |p| vals[p]);
-            worst = worst.max((fd - an).abs() / (1.0 + fd.abs()));
+            diff[i] = diff[i].max((fd - an).abs());
+            scale[i] = scale[i].max(fd.abs());
         }
     }
+    let worst = diff
+        .iter()
+        .zip(&scale)
+        .map(|(d, s)| d / s.max(1.0))
+        .fold(0.0, f64::max);
     (worst, missing, nnz)
 }
 

@@ -82,9 +82,19 @@ impl Euler313 {
     /// [`Euler313::omega_map_body`], [`Euler313::omega_map_body_dtheta`] and
     /// [`Euler313::omega_map_body_dphi`]).
     pub fn maps(&self) -> (Mat3, Mat3, Mat3, Mat3) {
-        let (sth, cth) = self.theta.sin_cos();
-        let (sph, cph) = self.phi.sin_cos();
-        let a = rotation_matrix(self.psi.sin_cos(), (sth, cth), (sph, cph));
+        Self::maps_from(self.sin_cos())
+    }
+
+    /// `[(sin psi, cos psi), (sin theta, cos theta), (sin phi, cos phi)]`.
+    pub fn sin_cos(&self) -> [(f64, f64); 3] {
+        [self.psi.sin_cos(), self.theta.sin_cos(), self.phi.sin_cos()]
+    }
+
+    /// [`Euler313::maps`] from the sines and cosines of [`Euler313::sin_cos`].
+    pub fn maps_from(
+        [sc_psi, (sth, cth), (sph, cph)]: [(f64, f64); 3],
+    ) -> (Mat3, Mat3, Mat3, Mat3) {
+        let a = rotation_matrix(sc_psi, (sth, cth), (sph, cph));
         let b = Mat3::new(sth * sph, cph, 0.0, sth * cph, -sph, 0.0, cth, 0.0, 1.0);
         let b_theta = Mat3::new(cth * sph, 0.0, 0.0, cth * cph, 0.0, 0.0, -sth, 0.0, 0.0);
         let b_phi = Mat3::new(sth * cph, -sph, 0.0, -sth * sph, -cph, 0.0, 0.0, 0.0, 0.0);
