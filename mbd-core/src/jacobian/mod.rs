@@ -17,18 +17,20 @@
 //! forward differences local to one element, from its evaluation at the state itself: the
 //! constraint curvature terms (a constraint's `Φ_q` re-evaluated with one body's coordinate
 //! changed) and the force elements (re-evaluated with one body's coordinate or velocity
-//! changed). Only the changed body's kinematics are recomputed ([`BodyKin::perturbed`]). The
-//! step is `3e-8 (1 + |x|)`, with `|x|` at most π for an angle: forward differences' truncation
-//! error `h f''/2` against round-off `ε f/h`, measured to stay within 4e-6 of each row's scale
-//! on stiff beams (`tests/tests/jacobian.rs`). A numeric `Φ_q` (a user constraint without
-//! analytic derivatives) is differenced centrally with a step of 1e-4.
+//! changed), in the modules `constraints` and `forces`. Only the changed body's kinematics are
+//! recomputed ([`crate::kinematics::BodyKin::perturbed`]). The step is `3e-8 (1 + |x|)`, with
+//! `|x|` at most π for an angle: forward differences' truncation error `h f''/2` against
+//! round-off `ε f/h`, measured to stay within 4e-6 of each row's scale on stiff beams
+//! (`tests/tests/jacobian.rs`). A numeric `Φ_q` (a user constraint without analytic
+//! derivatives) is differenced centrally with a step of 1e-4.
+//!
 //! The term `∂(Φ_qᵀμ)/∂q` is left out: `μ` vanishes on the exact solution and stays at the
 //! Newton tolerance, so Newton converges as with the full matrix (a modified Newton).
 
-use crate::constraint::JacobianBlocks;
+mod constraints;
+mod forces;
+
 use crate::dae::Dae;
-use crate::force::ForceSink;
-use crate::kinematics::{BodyKin, Kinematics};
 use crate::math::{Mat3, Vec3};
 use std::collections::BTreeSet;
 
@@ -140,75 +142,13 @@ fn body_row(l: &crate::layout::Layout, b: usize, k: usize) -> usize {
 }
 
 /// The magnitude a finite-difference step of state component `k` (0..12, see
-/// [`BodyKin::perturbed`]) is scaled with: `|x|`, but at most π for an angle, whose size
+/// [`crate::kinematics::BodyKin::perturbed`]) is scaled with: `|x|`, but at most π for an angle, whose size
 /// beyond a turn says nothing about the scale of the functions of it.
 fn fd_magnitude(k: usize, x: f64) -> f64 {
     if (3..6).contains(&k) {
         x.abs().min(std::f64::consts::PI)
     } else {
         x.abs()
-    }
-}
-
-/// Adds `sign` times the curvature sums of one constraint evaluation to `out`: per distinct
-/// body (slot), `Σ blockᵀλ` (6 entries); then per row, `block·u + Φ_t`.
-#[allow(clippy::too_many_arguments)]
-fn accumulate_curvature(
-    blocks: &[f64],
-    phi_t: &[f64],
-    sign: f64,
-    bodies: &[Option<usize>],
-    unique: &[usize],
-    lambda: &[f64],
-    y: &[f64],
-    l: &crate::layout::Layout,
-    row0: usize,
-    out: &mut [f64],
-) {
-    let n = phi_t.len();
-    for (k, b) in bodies.iter().enumerate() {
-        let Some(b) = *b else { continue };
-        let slot = unique.iter().position(|x| *x == b).expect("listed");
-        let u = &y[l.u(b)];
-        for r in 0..n {
-            for cc in 0..6 {
-                let v = blocks[(k * n + r) * 6 + cc];
-                out[6 * slot + cc] += sign * v * lambda[row0 + r];
-                out[6 * unique.len() + r] += sign * v * u[cc];
-            }
-        }
-    }
-    for r in 0..n {
-        out[6 * unique.len() + r] += sign * phi_t[r];
-    }
-}
-
-/// The load of one force element as generalized forces `(F, Q_e)` per distinct body, into
-/// `out[2 slot]` and `out[2 slot + 1]`; `replaced` is the body whose kinematics in `kin`
-/// differ from `bodies`.
-#[allow(clippy::too_many_arguments)]
-fn generalized_load(
-    element: &dyn crate::force::ForceElement,
-    kin: &Kinematics,
-    unique: &[usize],
-    replaced: Option<(usize, &BodyKin)>,
-    bodies: &[BodyKin],
-    force: &mut [Vec3],
-    torque: &mut [Vec3],
-    out: &mut [Vec3],
-) {
-    for &b in unique {
-        force[b] = Vec3::zeros();
-        torque[b] = Vec3::zeros();
-    }
-    element.load(kin, &mut ForceSink::new(force, torque));
-    for (slot, &b) in unique.iter().enumerate() {
-        let kb = match replaced {
-            Some((r, k)) if r == b => k,
-            _ => &bodies[b],
-        };
-        out[2 * slot] = force[b];
-        out[2 * slot + 1] = kb.b.transpose() * (kb.a.transpose() * torque[b]);
     }
 }
 
@@ -385,171 +325,6 @@ impl Dae<'_> {
             base: vec![Vec3::zeros(); 2 * max_bodies],
             plus_base: vec![0.0; 6 * max_bodies + max_rows],
         }
-    }
-
-    fn assemble_constraints(&mut self, t: f64, y: &[f64], sink: &mut dyn Sink) {
-        let l = self.layout;
-        let model = self.model;
-        let lambda = &y[l.lambda()];
-        let mut s = self.jac_scratch.take().unwrap_or_else(|| self.scratch());
-        for (ci, c) in model.constraints().iter().enumerate() {
-            let rows = model.constraint_rows(ci);
-            let n = rows.len();
-            let (bodies, unique) = &s.constraint_bodies[ci];
-            let start = self.ws.block_start[ci];
-            // First derivatives: Φ_q into the λ and μ rows, Φ_qᵀ into the body rows.
-            for (k, b) in bodies.iter().enumerate() {
-                let Some(b) = *b else { continue };
-                for r in 0..n {
-                    for col in 0..6 {
-                        let v = self.ws.blocks[start + (k * n + r) * 6 + col];
-                        let (qc, uc) = (l.q(b).start + col, l.u(b).start + col);
-                        let (lc, mc) = (
-                            l.lambda().start + rows.start + r,
-                            l.mu().start + rows.start + r,
-                        );
-                        sink.add(lc, qc, v);
-                        sink.add(mc, uc, v);
-                        sink.add(body_row(&l, b, col), lc, v);
-                        sink.add(qc, mc, v);
-                    }
-                }
-            }
-            // Curvature: ∂(Φ_qᵀλ)/∂q into the body rows, ∂(Φ_q u + Φ_t)/∂q into the μ rows.
-            // An analytic Φ_q is differenced forward from the blocks already evaluated at the
-            // state; a numeric one (itself a difference of Φ) centrally, with a larger step.
-            let nblk = bodies.len() * n * 6;
-            let nplus = 6 * unique.len() + n;
-            let central = !c.analytic_jacobian();
-            let outer = if central { 1e-4 } else { 3e-8 };
-            if !central {
-                s.plus_base[..nplus].fill(0.0);
-                accumulate_curvature(
-                    &self.ws.blocks[start..start + nblk],
-                    &self.ws.phi_t[rows.clone()],
-                    1.0,
-                    bodies,
-                    unique,
-                    lambda,
-                    y,
-                    &l,
-                    rows.start,
-                    &mut s.plus_base[..nplus],
-                );
-            }
-            for &b_in in unique {
-                let k0 = self.ws.bodies[b_in];
-                let q0 = k0.coordinates();
-                for (col, &x) in q0.iter().enumerate() {
-                    let h = outer * (1.0 + fd_magnitude(col, x));
-                    s.plus[..nplus].fill(0.0);
-                    let steps: &[(f64, f64)] = if central {
-                        &[(1.0, 1.0), (-1.0, -1.0)]
-                    } else {
-                        &[(1.0, 1.0)]
-                    };
-                    for &(sign, dir) in steps {
-                        let kp = k0.perturbed(col, dir * h);
-                        let kin = Kinematics::new(t, model, &self.ws.bodies, &self.ws.ground)
-                            .replacing(b_in, &kp);
-                        s.blocks[..nblk].fill(0.0);
-                        c.jacobian(&kin, &mut JacobianBlocks::new(n, &mut s.blocks[..nblk]));
-                        c.phi_t(&kin, &mut s.phi_t[..n]);
-                        accumulate_curvature(
-                            &s.blocks[..nblk],
-                            &s.phi_t[..n],
-                            sign,
-                            bodies,
-                            unique,
-                            lambda,
-                            y,
-                            &l,
-                            rows.start,
-                            &mut s.plus[..nplus],
-                        );
-                    }
-                    let width = if central { 2.0 * h } else { h };
-                    if !central {
-                        for (p, b) in s.plus[..nplus].iter_mut().zip(&s.plus_base[..nplus]) {
-                            *p -= b;
-                        }
-                    }
-                    let qcol = l.q(b_in).start + col;
-                    for (slot, &b_out) in unique.iter().enumerate() {
-                        for cc in 0..6 {
-                            sink.add(body_row(&l, b_out, cc), qcol, s.plus[6 * slot + cc] / width);
-                        }
-                    }
-                    for r in 0..n {
-                        sink.add(
-                            l.mu().start + rows.start + r,
-                            qcol,
-                            s.plus[6 * unique.len() + r] / width,
-                        );
-                    }
-                }
-            }
-        }
-        self.jac_scratch = Some(s);
-    }
-
-    fn assemble_forces(&mut self, t: f64, sink: &mut dyn Sink) {
-        let l = self.layout;
-        let model = self.model;
-        let mut s = self.jac_scratch.take().unwrap_or_else(|| self.scratch());
-        for (fi, element) in model.forces().iter().enumerate() {
-            let unique = &s.force_bodies[fi];
-            if unique.is_empty() {
-                continue;
-            }
-            // Forward differences from the element's load at the state itself.
-            let kin = Kinematics::new(t, model, &self.ws.bodies, &self.ws.ground);
-            generalized_load(
-                element.as_ref(),
-                &kin,
-                unique,
-                None,
-                &self.ws.bodies,
-                &mut s.force,
-                &mut s.torque,
-                &mut s.base,
-            );
-            for &b_in in unique {
-                let k0 = self.ws.bodies[b_in];
-                let (q0, u0) = (k0.coordinates(), k0.velocities());
-                for col in 0..12 {
-                    let x = if col < 6 { q0[col] } else { u0[col - 6] };
-                    let h = 3e-8 * (1.0 + fd_magnitude(col, x));
-                    let kp = k0.perturbed(col, h);
-                    let kin = Kinematics::new(t, model, &self.ws.bodies, &self.ws.ground)
-                        .replacing(b_in, &kp);
-                    generalized_load(
-                        element.as_ref(),
-                        &kin,
-                        unique,
-                        Some((b_in, &kp)),
-                        &self.ws.bodies,
-                        &mut s.force,
-                        &mut s.torque,
-                        &mut s.dq,
-                    );
-                    let ycol = if col < 6 {
-                        l.q(b_in).start + col
-                    } else {
-                        l.u(b_in).start + col - 6
-                    };
-                    for (slot, &b_out) in unique.iter().enumerate() {
-                        let df = (s.dq[2 * slot] - s.base[2 * slot]) / h;
-                        let dqe = (s.dq[2 * slot + 1] - s.base[2 * slot + 1]) / h;
-                        for i in 0..3 {
-                            sink.add(l.u(b_out).start + i, ycol, -df[i]);
-                            sink.add(l.gamma(b_out).start + i, ycol, -dqe[i]);
-                        }
-                    }
-                }
-            }
-        }
-        self.jac_scratch = Some(s);
     }
 }
 
