@@ -15,9 +15,12 @@
 //! running eccentricity); `k_a`, `c_a` are zero except at the thrust bearing.
 
 use mbd_core::MarkerId;
-use mbd_core::force::{ForceElement, ForceSink};
+use mbd_core::force::{
+    ForceElement, ForceJacobian, ForceSink, TwistJacobian, arm_twist, axis_twist, point_twist,
+    point_velocity_twist,
+};
 use mbd_core::kinematics::Kinematics;
-use mbd_core::math::Vec3;
+use mbd_core::math::{Mat3, Vec3};
 
 /// Stiffness and damping of a main bearing, SI.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -114,6 +117,64 @@ impl ForceElement for MainBearing {
         sink.add_force_at_marker(&i, &f);
         sink.add_force_at(j.body_ref, &j.body.r, &i.origin(), &(-f));
     }
+    /// Analytic. With `f = −k_r d − c_r v + (k_r − k_a) z (z·d) + (c_r − c_a) z (z·v)`:
+    ///
+    /// ```text
+    /// ∂f = −k_r ∂d − c_r ∂v + (k_r − k_a) (z zᵀ ∂d + (z·d) ∂z + z dᵀ ∂z)
+    ///                       + (c_r − c_a) (z zᵀ ∂v + (z·v) ∂z + z vᵀ ∂z)
+    /// ```
+    ///
+    /// (`∂z = −[z]ₓ δπ` of the bearing's body; `∂d`, `∂v` of the two marker points), applied
+    /// at the journal point on both bodies (the block's arm `p_I − r_J`).
+    fn jacobian(&self, kin: &Kinematics, jac: &mut ForceJacobian) -> bool {
+        let (f, _) = self.force(kin);
+        let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
+        let z = j.axis(2);
+        let d = i.origin() - j.origin();
+        let v = i.velocity() - j.velocity();
+        let s = &self.support;
+        let (dk, dc) = (
+            s.radial_stiffness - s.axial_stiffness,
+            s.radial_damping - s.axial_damping,
+        );
+        let (rho_i, rho_j) = (i.body.a * i.s_body, j.body.a * j.s_body);
+        let arm_j = i.origin() - j.body.r;
+        let zz = z * z.transpose();
+        let d_z = axis_twist(&z);
+        let mut minus_r = TwistJacobian::zeros();
+        minus_r
+            .fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&-Mat3::identity());
+        let sides = [
+            (
+                point_twist(&rho_i),
+                point_velocity_twist(&i.body.omega(), &rho_i),
+                TwistJacobian::zeros(),
+                i.body_ref,
+                i.body,
+            ),
+            (
+                -point_twist(&rho_j),
+                -point_velocity_twist(&j.body.omega(), &rho_j),
+                d_z,
+                j.body_ref,
+                j.body,
+            ),
+        ];
+        for (k, (dd, dv, dz, body, bk)) in sides.iter().enumerate() {
+            let d_f = dd * -s.radial_stiffness - dv * s.radial_damping
+                + (zz * dd + dz * z.dot(&d) + z * (d.transpose() * dz)) * dk
+                + (zz * dv + dz * z.dot(&v) + z * (v.transpose() * dz)) * dc;
+            let (arm_i, arm_jd) = if k == 0 {
+                (arm_twist(&rho_i), point_twist(&rho_i))
+            } else {
+                (TwistJacobian::zeros(), minus_r)
+            };
+            jac.add_force_at(i.body_ref, *body, bk, &rho_i, &f, &d_f, &arm_i);
+            jac.add_force_at(j.body_ref, *body, bk, &arm_j, &-f, &-d_f, &arm_jd);
+        }
+        true
+    }
     fn channel_names(&self) -> Vec<String> {
         ["force", "eccentricity"]
             .iter()
@@ -125,5 +186,32 @@ impl ForceElement for MainBearing {
         let z = kin.marker(self.markers[1]).axis(2);
         row.push((f - z * f.dot(&z)).norm());
         row.push(dr.norm());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gas::jacobian_tests::engine;
+    use mbd_core::force::check_jacobian;
+
+    /// A thrust bearing (radial and axial stiffness and damping) between a spinning crank
+    /// and a moving block, journal off the bearing centre: the analytic Jacobian against
+    /// central differences of the load. Bound 1e-7 of each row's scale: the load is linear in
+    /// the displacement and velocity, which vary on the scale of 0.1 m and 1 rad (truncation
+    /// ~1e-12, round-off ~1e-9).
+    #[test]
+    fn jacobian_matches_differences_of_the_load() {
+        let (model, m, bodies) = engine();
+        let support = BearingSupport {
+            radial_stiffness: 2e8,
+            radial_damping: 2e3,
+            axial_stiffness: 5e7,
+            axial_damping: 500.0,
+        };
+        let b = MainBearing::new("main", m[1], m[0], support).unwrap();
+        let check = check_jacobian(&b, &model, &bodies).expect("analytic");
+        println!("main bearing: {check}");
+        assert!(check.worst < 1e-7, "{check}");
     }
 }

@@ -2,8 +2,9 @@
 //! friction (eq 19). Both act about the z axis of a marker on the block (the crank axis) on the
 //! body of a marker on the shaft, with the reaction on the block.
 
+use mbd_beams::Argument;
 use mbd_core::MarkerId;
-use mbd_core::force::{ForceElement, ForceSink};
+use mbd_core::force::{CoordinateJacobian, ForceElement, ForceJacobian, ForceSink, axis_twist};
 use mbd_core::kinematics::Kinematics;
 
 /// Relative spin of the shaft marker about the block marker's z axis, rad/s, and that axis.
@@ -11,6 +12,32 @@ fn spin(kin: &Kinematics, shaft: MarkerId, block: MarkerId) -> (f64, mbd_core::m
     let (s, b) = (kin.marker(shaft), kin.marker(block));
     let z = b.axis(2);
     ((s.body.omega() - b.body.omega()).dot(&z), z)
+}
+
+/// The derivatives of a torque `n = z T(ω)` on the shaft marker's body (and `−n` on the block
+/// marker's body) about the block marker's z axis, with `T_ω = dT/dω` and `ω` the relative
+/// spin: `∂n = z T_ω ∂ω − [n]ₓ δπ_block` (`∂ω` as [`Argument::Speed`]).
+fn axial_torque_jacobian(
+    kin: &Kinematics,
+    jac: &mut ForceJacobian,
+    [shaft, block]: [MarkerId; 2],
+    torque: f64,
+    slope: f64,
+) {
+    let (s, b) = (kin.marker(shaft), kin.marker(block));
+    let z = b.axis(2);
+    let n = z * torque;
+    if slope != 0.0 {
+        let g = Argument::Speed { i: block, j: shaft }.gradient(kin);
+        for (k, body) in [b.body_ref, s.body_ref].iter().enumerate() {
+            let d_n = CoordinateJacobian::from_fn(|r, c| z[r] * slope * g[k][c]);
+            jac.add_coordinates(s.body_ref, *body, &CoordinateJacobian::zeros(), &d_n);
+            jac.add_coordinates(b.body_ref, *body, &CoordinateJacobian::zeros(), &-d_n);
+        }
+    }
+    let d_n = axis_twist(&n);
+    jac.add_torque(s.body_ref, b.body_ref, b.body, &d_n);
+    jac.add_torque(b.body_ref, b.body_ref, b.body, &-d_n);
 }
 
 /// A starter motor with a linear torque-speed characteristic, engaged from `t_on` to `t_off`:
@@ -69,6 +96,18 @@ impl StarterMotor {
         let (w, _) = spin(kin, self.markers[0], self.markers[1]);
         self.stall_torque * (1.0 - w.max(0.0) / self.free_speed).max(0.0)
     }
+
+    /// `dT/dω` at `kin`, N m s/rad: `−T_stall/ω_free` while engaged with `0 < ω < ω_free`, 0
+    /// otherwise.
+    fn torque_slope(&self, kin: &Kinematics) -> f64 {
+        let (w, _) = spin(kin, self.markers[0], self.markers[1]);
+        let engaged = kin.t >= self.window.0 && kin.t <= self.window.1;
+        if engaged && w > 0.0 && w < self.free_speed {
+            -self.stall_torque / self.free_speed
+        } else {
+            0.0
+        }
+    }
 }
 
 impl ForceElement for StarterMotor {
@@ -83,6 +122,13 @@ impl ForceElement for StarterMotor {
         let n = z * self.torque(kin);
         sink.add_torque(kin.marker(self.markers[0]).body_ref, &n);
         sink.add_torque(kin.marker(self.markers[1]).body_ref, &(-n));
+    }
+    /// Analytic: `∂n = z T_ω ∂ω − [n]ₓ δπ_block` with `T_ω = −T_stall/ω_free` on the
+    /// characteristic's sloped part.
+    fn jacobian(&self, kin: &Kinematics, jac: &mut ForceJacobian) -> bool {
+        let (t, slope) = (self.torque(kin), self.torque_slope(kin));
+        axial_torque_jacobian(kin, jac, self.markers, t, slope);
+        true
     }
     fn channel_names(&self) -> Vec<String> {
         vec![format!("{}.torque", self.name)]
@@ -179,10 +225,52 @@ impl ForceElement for PetroffBearing {
         sink.add_torque(kin.marker(self.markers[0]).body_ref, &n);
         sink.add_torque(kin.marker(self.markers[1]).body_ref, &(-n));
     }
+    /// Analytic: `∂n = −c_t z ∂ω − [n]ₓ δπ_block`.
+    fn jacobian(&self, kin: &Kinematics, jac: &mut ForceJacobian) -> bool {
+        let t = self.torque(kin);
+        axial_torque_jacobian(kin, jac, self.markers, t, -self.coefficient);
+        true
+    }
     fn channel_names(&self) -> Vec<String> {
         vec![format!("{}.torque", self.name)]
     }
     fn channel_values(&self, kin: &Kinematics, row: &mut Vec<f64>) {
         row.push(self.torque(kin));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gas::jacobian_tests::engine;
+    use mbd_core::force::check_jacobian;
+    use mbd_core::kinematics::BodyKin;
+
+    /// The starter on the sloped part of its characteristic and the Petroff bearing, between
+    /// a spinning crank and a moving block: the analytic Jacobians against central differences
+    /// of the loads. Bound 1e-7 of each row's scale (the torques are linear in the spin, which
+    /// varies on the scale of 1 rad through the axis).
+    #[test]
+    fn jacobians_match_differences_of_the_loads() {
+        let (model, m, bodies) = engine();
+        let ground = BodyKin::ground();
+        let kin = Kinematics::new(0.0, &model, &bodies, &ground);
+        let (w, _) = spin(&kin, m[1], m[0]);
+        assert!(w > 10.0, "the fixture's crank spins forwards: {w}");
+        let starter =
+            StarterMotor::new("starter", m[1], m[0], 300.0, 2.0 * w, (-1.0, 1.0)).unwrap();
+        let bearing = JournalBearing {
+            viscosity: 0.01,
+            radius: 0.03,
+            width: 0.02,
+            clearance: 3e-5,
+            film: Film::Full,
+        };
+        let petroff = PetroffBearing::new("petroff", m[1], m[0], &bearing).unwrap();
+        for e in [&starter as &dyn ForceElement, &petroff] {
+            let check = check_jacobian(e, &model, &bodies).expect("analytic");
+            println!("{}: {check}", e.name());
+            assert!(check.worst < 1e-7, "{}: {check}", e.name());
+        }
     }
 }

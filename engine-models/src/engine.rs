@@ -884,6 +884,9 @@ impl PressureTrace for Scaled {
     fn pressure(&self, cycle_angle: f64) -> f64 {
         self.1 * self.0.pressure(cycle_angle)
     }
+    fn derivative(&self, cycle_angle: f64) -> f64 {
+        self.1 * self.0.derivative(cycle_angle)
+    }
 }
 
 /// Shaft body frame: z along global x (the crank axis), x up (towards cylinder 1's pin at

@@ -20,11 +20,15 @@
 //! effective pressure of the piston assembly, and the default
 //! ([`piston_assembly_fmep`]) is taken from a published fmep correlation.
 
+use mbd_beams::Argument;
 use mbd_core::MarkerId;
-use mbd_core::force::{ForceElement, ForceSink};
+use mbd_core::force::{
+    CoordinateJacobian, ForceElement, ForceJacobian, ForceSink, TwistJacobian, arm_twist,
+    axis_twist, point_twist, point_velocity_twist, twist_from,
+};
 use mbd_core::function::{Polynomial, ScalarFunction};
 use mbd_core::kinematics::Kinematics;
-use mbd_core::math::Vec3;
+use mbd_core::math::{Mat3, Vec3, skew};
 use std::f64::consts::PI;
 use std::sync::Arc;
 
@@ -206,6 +210,79 @@ impl ForceElement for RingFriction {
         // The liner reacts at the piston's position.
         sink.add_force_at(block.body_ref, &block.body.r, &piston.origin(), &(-force));
     }
+    /// Analytic. With `F = −0.25 A f(|ω_cr|) (2/π) atan(k v_p)`, `u = v_piston − v_block(p)`
+    /// (so `v_p = z·u`) and the force `z F` at the piston point `p`:
+    ///
+    /// ```text
+    /// ∂F = −0.25 A (2/π) (f' sign(ω_cr) atan(k v_p) ∂ω_cr + f k/(1 + k² v_p²) ∂v_p)
+    /// ∂v_p = zᵀ ∂u + uᵀ ∂z      ∂u: piston  π → −[ω_p]ₓ[ρ]ₓ + [ω_b]ₓ[ρ]ₓ, r → −[ω_b]ₓ, v → I, ω → −[ρ]ₓ
+    ///                             block   r → [ω_b]ₓ, v → −I, ω → [p − r_b]ₓ
+    /// ∂(z F) = z ∂F + F ∂z       (∂z = −[z]ₓ δπ_block; ∂ω_cr as Argument::Speed)
+    /// ```
+    ///
+    /// applied at `p` on both bodies, as the gas force.
+    fn jacobian(&self, kin: &Kinematics, jac: &mut ForceJacobian) -> bool {
+        let (piston, block) = (kin.marker(self.markers[2]), kin.marker(self.markers[3]));
+        let z = block.axis(2);
+        let p = piston.origin();
+        let arm = p - block.body.r;
+        let rho = piston.body.a * piston.s_body;
+        let (w_p, w_b) = (piston.body.omega(), block.body.omega());
+        let u = piston.velocity() - (block.body.v + w_b.cross(&arm));
+        let v_p = u.dot(&z);
+        let w = self.crank_speed(kin);
+        let (fp, fp_slope) = (
+            self.friction_pressure.value(w.abs()),
+            self.friction_pressure.derivative(w.abs()),
+        );
+        let scale = -0.25 * self.area * (2.0 / PI);
+        let kv = self.smoothing * v_p;
+        let f_omega = scale * fp_slope * w.signum() * kv.atan();
+        let f_v = scale * fp * self.smoothing / (1.0 + kv * kv);
+        let f = scale * fp * kv.atan();
+        let force = z * f;
+        // Through the crank speed (bodies of markers 0 and 1): coordinate form.
+        let g = Argument::Speed {
+            i: self.markers[0],
+            j: self.markers[1],
+        }
+        .gradient(kin);
+        for (k, grad) in g.iter().enumerate() {
+            let body = kin.marker(self.markers[k]).body_ref;
+            let d_f = CoordinateJacobian::from_fn(|r, c| z[r] * f_omega * grad[c]);
+            jac.add_coordinates(piston.body_ref, body, &d_f, &(skew(&rho) * d_f));
+            jac.add_coordinates(block.body_ref, body, &-d_f, &(-skew(&arm) * d_f));
+        }
+        // Through v_p, the axis and the arms: twist form, piston then block.
+        let du_piston = point_velocity_twist(&w_p, &rho) - skew(&w_b) * point_twist(&rho);
+        let du_block = twist_from(&skew(&w_b), &Mat3::zeros(), &-Mat3::identity(), &skew(&arm));
+        let d_z = axis_twist(&z);
+        let mut minus_r = TwistJacobian::zeros();
+        minus_r
+            .fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&-Mat3::identity());
+        let sides = [
+            (
+                du_piston,
+                TwistJacobian::zeros(),
+                piston.body_ref,
+                piston.body,
+            ),
+            (du_block, d_z, block.body_ref, block.body),
+        ];
+        for (k, (du, dz, body, bk)) in sides.iter().enumerate() {
+            let d_vp = z.transpose() * du + u.transpose() * dz;
+            let d_force = z * (d_vp * f_v) + dz * f;
+            let (arm_p, arm_b) = if k == 0 {
+                (arm_twist(&rho), point_twist(&rho))
+            } else {
+                (TwistJacobian::zeros(), minus_r)
+            };
+            jac.add_force_at(piston.body_ref, *body, bk, &rho, &force, &d_force, &arm_p);
+            jac.add_force_at(block.body_ref, *body, bk, &arm, &-force, &-d_force, &arm_b);
+        }
+        true
+    }
     /// `"{name}.force"`: `F_f`, N, on the piston along the cylinder axis.
     fn channel_names(&self) -> Vec<String> {
         vec![format!("{}.force", self.name)]
@@ -259,5 +336,33 @@ mod tests {
         let slope = ring_friction_force(a, f, k, h) / h;
         assert!((slope / (-f0 * 2.0 * k / PI) - 1.0).abs() < 1e-9);
         assert_eq!(ring_friction_force(a, f, k, 0.0), 0.0);
+    }
+}
+
+#[cfg(test)]
+mod jacobian_tests {
+    use super::*;
+    use crate::gas::jacobian_tests::engine;
+    use mbd_core::force::check_jacobian;
+
+    /// Ring friction with the default fmep between a spinning crank, a moving piston and a
+    /// moving block, with the seed's smoothing (100 s/m: the fixture's piston speed is on the
+    /// saturated part of the smoothed sign) and with 0.2 s/m (on its linear part): the
+    /// analytic Jacobian against central differences of the load. Bound 1e-7 of each row's
+    /// scale (the force varies on the scale of 0.01 m/s in `v_p` at 100 s/m, far beyond the
+    /// velocity steps of ~1e-6 m/s).
+    #[test]
+    fn jacobian_matches_differences_of_the_load() {
+        let (model, m, bodies) = engine();
+        let fmep: Arc<dyn ScalarFunction> = Arc::new(piston_assembly_fmep());
+        for k in [SEED_SMOOTHING, 0.2] {
+            let r = RingFriction::new("rings", m[0], m[1], m[2], m[3], 0.09, fmep.clone())
+                .unwrap()
+                .with_smoothing(k)
+                .unwrap();
+            let check = check_jacobian(&r, &model, &bodies).expect("analytic");
+            println!("ring friction, k = {k} s/m: {check}");
+            assert!(check.worst < 1e-7, "k = {k}: {check}");
+        }
     }
 }

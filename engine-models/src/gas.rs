@@ -6,10 +6,15 @@
 //! (towards the crank); its reaction on the block is applied to the block body (dropped when
 //! the block is ground).
 
+use mbd_beams::Argument;
 use mbd_core::MarkerId;
-use mbd_core::force::{ForceElement, ForceSink};
+use mbd_core::force::{
+    CoordinateJacobian, ForceElement, ForceJacobian, ForceSink, TwistJacobian, arm_twist,
+    axis_twist, point_twist,
+};
 use mbd_core::function::ScalarFunction;
 use mbd_core::kinematics::Kinematics;
+use mbd_core::math::{Mat3, skew};
 use mbd_joints::RotationAngle;
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -19,6 +24,13 @@ use std::sync::Arc;
 pub trait PressureTrace: Send + Sync {
     /// Pressure, Pa.
     fn pressure(&self, cycle_angle: f64) -> f64;
+    /// `dp/dφ`, Pa/rad (for the gas force's analytic Jacobian). By default a central
+    /// difference with step 1e-5 rad: truncation `h² p'''/6`, ~1e-7 of `p'` for a trace
+    /// varying on the scale of 0.4 rad (the benchmark's 25° combustion bump).
+    fn derivative(&self, cycle_angle: f64) -> f64 {
+        let h = 1e-5;
+        (self.pressure(cycle_angle + h) - self.pressure(cycle_angle - h)) / (2.0 * h)
+    }
 }
 
 /// `p = p_base + p_peak exp(−½ ((φ − φ_peak) / width)²)`: the analytic trace of
@@ -51,6 +63,10 @@ impl PressureTrace for GaussianPressure {
     fn pressure(&self, phi: f64) -> f64 {
         self.base + self.peak * (-0.5 * ((phi - self.peak_angle) / self.width).powi(2)).exp()
     }
+    fn derivative(&self, phi: f64) -> f64 {
+        let u = (phi - self.peak_angle) / self.width;
+        -self.peak * u / self.width * (-0.5 * u * u).exp()
+    }
 }
 
 /// A measured trace: a periodic function of the cycle angle over 720° (its argument is the
@@ -60,6 +76,9 @@ pub struct TracePressure(pub Arc<dyn ScalarFunction>);
 impl PressureTrace for TracePressure {
     fn pressure(&self, phi: f64) -> f64 {
         self.0.value(phi)
+    }
+    fn derivative(&self, phi: f64) -> f64 {
+        self.0.derivative(phi)
     }
 }
 
@@ -85,6 +104,16 @@ pub struct GasForce {
     ignition: Option<(f64, Arc<dyn PressureTrace>)>,
     /// Fuel governor: full fuel up to the first crank speed, none from the second, rad/s.
     governor: Option<(f64, f64)>,
+}
+
+/// `d/dω` of [`governor_fraction`]: `−6 s (1 − s)/(none − full)` between, 0 outside.
+fn governor_slope(omega: f64, full: f64, none: f64) -> f64 {
+    let s = (omega - full) / (none - full);
+    if (0.0..1.0).contains(&s) {
+        -6.0 * s * (1.0 - s) / (none - full)
+    } else {
+        0.0
+    }
 }
 
 /// The fuel fraction of a droop governor: 1 up to `full` (rad/s), 0 from `none`, a cubic
@@ -156,6 +185,35 @@ impl GasForce {
             _ => self.trace.pressure(cycle),
         }
     }
+
+    /// `(p, ∂p/∂α, ∂p/∂ω)` at `kin`: the pressure (Pa), its derivatives with respect to the
+    /// crank angle α (Pa/rad) and, with a governor, the crank speed ω (Pa s/rad).
+    fn pressure_derivatives(&self, kin: &Kinematics) -> (f64, f64, f64) {
+        let alpha = self.crank_angle.value(kin);
+        let cycle = wrap_cycle(alpha - self.firing_angle);
+        match (&self.ignition, self.governor) {
+            (Some((start, motored)), _) if kin.t < *start => {
+                (motored.pressure(cycle), motored.derivative(cycle), 0.0)
+            }
+            (Some((_, motored)), Some((full, none))) => {
+                let (a, c) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
+                let omega = (c.body.omega() - a.body.omega()).dot(&a.axis(2));
+                let (pm, dpm) = (motored.pressure(cycle), motored.derivative(cycle));
+                let (pf, dpf) = (self.trace.pressure(cycle), self.trace.derivative(cycle));
+                let g = governor_fraction(omega, full, none);
+                (
+                    pm + g * (pf - pm),
+                    dpm + g * (dpf - dpm),
+                    governor_slope(omega, full, none) * (pf - pm),
+                )
+            }
+            _ => (
+                self.trace.pressure(cycle),
+                self.trace.derivative(cycle),
+                0.0,
+            ),
+        }
+    }
 }
 
 impl ForceElement for GasForce {
@@ -174,6 +232,88 @@ impl ForceElement for GasForce {
         sink.add_force_at_marker(&piston, &f);
         // The head reacts on the block at the piston's position.
         sink.add_force_at(block.body_ref, &block.body.r, &piston.origin(), &(-f));
+    }
+    /// Analytic. With `f = −(p − p_cc) A z` (z the block marker's z axis), `ρ` the piston
+    /// marker's arm and `a = p_piston − r_block` the arm of the reaction:
+    ///
+    /// ```text
+    /// ∂f = −A z (p_α ∂α + p_ω ∂ω) − [f]ₓ δπ_block        ∂α: RotationAngle::gradient
+    /// piston: ∂F = ∂f,   ∂n = [ρ]ₓ ∂f − [f]ₓ ∂ρ           ∂ρ = −[ρ]ₓ δπ_piston
+    /// block:  ∂F = −∂f,  ∂n = −[a]ₓ ∂f + [f]ₓ ∂a          ∂a = ∂p_piston − δr_block
+    /// ```
+    fn jacobian(&self, kin: &Kinematics, jac: &mut ForceJacobian) -> bool {
+        let (p, p_alpha, p_omega) = self.pressure_derivatives(kin);
+        let piston = kin.marker(self.markers[2]);
+        let block = kin.marker(self.markers[3]);
+        let z = block.axis(2);
+        let f = z * (-(p - self.crankcase) * self.area);
+        let rho = piston.body.a * piston.s_body;
+        let arm = piston.origin() - block.body.r;
+        let zero = TwistJacobian::zeros();
+        // Through the pressure: the crank angle and speed of the bodies of markers 0 and 1.
+        let (g_alpha_a, g_alpha_c) = self.crank_angle.gradient(kin);
+        let g_omega = if p_omega != 0.0 {
+            Argument::Speed {
+                i: self.markers[0],
+                j: self.markers[1],
+            }
+            .gradient(kin)
+        } else {
+            [[0.0; 12]; 2]
+        };
+        let dir = z * (-self.area);
+        for (s, g_alpha) in [g_alpha_a, g_alpha_c].iter().enumerate() {
+            let body = kin.marker(self.markers[s]).body_ref;
+            let d_f = CoordinateJacobian::from_fn(|r, c| {
+                let a = if c < 6 { g_alpha[c] } else { 0.0 };
+                dir[r] * (p_alpha * a + p_omega * g_omega[s][c])
+            });
+            jac.add_coordinates(piston.body_ref, body, &d_f, &(skew(&rho) * d_f));
+            jac.add_coordinates(block.body_ref, body, &-d_f, &(-skew(&arm) * d_f));
+        }
+        // Through the cylinder axis (the block's rotation) and the arms.
+        let d_f_block = axis_twist(&f);
+        let mut d_arm_block = zero;
+        d_arm_block
+            .fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&-Mat3::identity());
+        jac.add_force_at(
+            piston.body_ref,
+            block.body_ref,
+            block.body,
+            &rho,
+            &f,
+            &d_f_block,
+            &zero,
+        );
+        jac.add_force_at(
+            block.body_ref,
+            block.body_ref,
+            block.body,
+            &arm,
+            &-f,
+            &-d_f_block,
+            &d_arm_block,
+        );
+        jac.add_force_at(
+            piston.body_ref,
+            piston.body_ref,
+            piston.body,
+            &rho,
+            &f,
+            &zero,
+            &arm_twist(&rho),
+        );
+        jac.add_force_at(
+            block.body_ref,
+            piston.body_ref,
+            piston.body,
+            &arm,
+            &-f,
+            &zero,
+            &point_twist(&rho),
+        );
+        true
     }
     fn channel_names(&self) -> Vec<String> {
         vec![
@@ -214,5 +354,143 @@ mod tests {
         let g = GaussianPressure::benchmark();
         assert!((g.pressure(13f64.to_radians()) - 3.45e6).abs() < 1e-6);
         assert!((g.pressure(-PI) - 0.1e6).abs() < 1.0);
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod jacobian_tests {
+    use super::*;
+    use mbd_beams::snapshot::body_kin;
+    use mbd_core::body::{Body, BodyRef, cuboid_inertia};
+    use mbd_core::force::check_jacobian_at;
+    use mbd_core::kinematics::BodyKin;
+    use mbd_core::math::{Frame, Rot3, Vec3};
+    use mbd_core::{Model, ModelBuilder};
+
+    /// A moving block, crank and piston, with turned markers: [crank axis on the block,
+    /// crank, piston crown, cylinder axis on the block].
+    pub(crate) fn engine() -> (Model, [MarkerId; 4], Vec<BodyKin>) {
+        let mut mb = ModelBuilder::new();
+        let inertia = cuboid_inertia(1.0, 0.1, 0.1, 0.1);
+        let names = ["block", "crank", "piston"];
+        let b: Vec<_> = names
+            .iter()
+            .map(|n| BodyRef::Body(mb.add_body(Body::new(*n, 1.0, inertia))))
+            .collect();
+        let frame = |o: Vec3, r: Vec3| {
+            let mut f = Frame::at(o);
+            f.rotation = Rot3::from_scaled_axis(r);
+            f
+        };
+        let m = [
+            mb.add_marker(
+                "a",
+                b[0],
+                frame(Vec3::new(0.0, 0.0, -0.1), Vec3::new(0.1, 0.0, 0.2)),
+            ),
+            mb.add_marker(
+                "c",
+                b[1],
+                frame(Vec3::new(0.01, 0.0, 0.0), Vec3::new(0.0, -0.2, 0.1)),
+            ),
+            mb.add_marker("p", b[2], frame(Vec3::new(0.0, 0.02, 0.03), Vec3::zeros())),
+            mb.add_marker(
+                "z",
+                b[0],
+                frame(Vec3::new(0.0, 0.0, 0.2), Vec3::new(0.3, 0.1, 0.0)),
+            ),
+        ];
+        let bodies = vec![
+            body_kin(
+                &Vec3::new(0.01, -0.02, 0.0),
+                Rot3::from_scaled_axis(Vec3::new(0.05, 0.1, -0.02)).matrix(),
+                &Vec3::new(0.1, 0.0, -0.2),
+                &Vec3::new(1.0, -2.0, 0.5),
+            ),
+            body_kin(
+                &Vec3::new(0.0, 0.0, -0.1),
+                Rot3::from_scaled_axis(Vec3::new(0.1, -0.05, 1.3)).matrix(),
+                &Vec3::new(0.0, 0.3, 0.1),
+                &Vec3::new(0.5, 1.0, 300.0),
+            ),
+            body_kin(
+                &Vec3::new(0.02, 0.01, 0.15),
+                Rot3::from_scaled_axis(Vec3::new(0.0, 0.2, 0.0)).matrix(),
+                &Vec3::new(0.0, 1.0, 5.0),
+                &Vec3::new(0.0, 20.0, 0.0),
+            ),
+        ];
+        (mb.build().unwrap(), m, bodies)
+    }
+
+    /// The gas force fired (near the peak of the benchmark trace, where `p'` is largest),
+    /// motored before ignition (a measured trace through a periodic spline) and governed
+    /// (the fuel fraction on its ramp): the analytic Jacobian against central differences of
+    /// the load. Bound 1e-6 of each row's scale: the default trace derivative's truncation
+    /// (~1e-7 of `p'`) and the differences' round-off (~1e-9).
+    #[test]
+    fn jacobian_matches_differences_of_the_load() {
+        let (model, m, bodies) = engine();
+        let ground = BodyKin::ground();
+        let kin = Kinematics::new(0.0, &model, &bodies, &ground);
+        let alpha = RotationAngle::new(m[0], m[1]).value(&kin);
+        let omega = {
+            let (a, c) = (kin.marker(m[0]), kin.marker(m[1]));
+            (c.body.omega() - a.body.omega()).dot(&a.axis(2))
+        };
+        let fired: Arc<dyn PressureTrace> = Arc::new(GaussianPressure::benchmark());
+        let xs: Vec<f64> = (0..72)
+            .map(|k| -2.0 * PI + k as f64 * 4.0 * PI / 72.0)
+            .collect();
+        let ys: Vec<f64> = xs.iter().map(|x| 1e5 + 2e6 * (-x * x).exp()).collect();
+        let spline = mbd_core::function::PeriodicSpline::new(xs, ys, 4.0 * PI).unwrap();
+        let motored: Arc<dyn PressureTrace> = Arc::new(TracePressure(Arc::new(spline)));
+        let gas = |firing: f64| {
+            GasForce::new(
+                "gas",
+                m[0],
+                m[1],
+                m[2],
+                m[3],
+                0.09,
+                firing,
+                1e5,
+                fired.clone(),
+            )
+        };
+        let cases = [
+            ("fired", gas(alpha - 0.3), 0.0),
+            (
+                "motored",
+                gas(alpha - 0.2).with_ignition(0.1, motored.clone()),
+                0.0,
+            ),
+            (
+                "governed",
+                gas(alpha - 0.3)
+                    .with_ignition(0.1, motored.clone())
+                    .with_governor(omega - 20.0, omega + 30.0),
+                0.2,
+            ),
+        ];
+        let mut worst = 0.0f64;
+        for (what, g, t) in &cases {
+            let check = check_jacobian_at(g, &model, *t, &bodies).expect("analytic");
+            assert!(check.worst < 1e-6, "{what}: {check}");
+            worst = worst.max(check.worst);
+        }
+        println!("gas force: worst relative difference {worst:.1e}");
+    }
+
+    /// The benchmark trace's analytic derivative against a central difference (step 1e-5
+    /// rad: truncation ~0.1 Pa/rad of ~1e7 Pa/rad).
+    #[test]
+    fn gaussian_derivative_matches_a_difference() {
+        let g = GaussianPressure::benchmark();
+        for phi in [-1.0, 0.0, 0.2, 0.5, 3.0] {
+            let h = 1e-5;
+            let fd = (g.pressure(phi + h) - g.pressure(phi - h)) / (2.0 * h);
+            assert!((g.derivative(phi) - fd).abs() < 1.0, "{phi}");
+        }
     }
 }

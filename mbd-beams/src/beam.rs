@@ -47,10 +47,11 @@
 
 use crate::error::{Check, ElementError};
 use crate::relative::{LocalWrench, RelativeMotion, apply_pair, marker_axes};
+use crate::relative_jacobian::{RelativeJacobian, apply_pair_jacobian};
 use mbd_core::MarkerId;
-use mbd_core::force::{ForceElement, ForceSink};
+use mbd_core::force::{ForceElement, ForceJacobian, ForceSink};
 use mbd_core::kinematics::Kinematics;
-use mbd_core::math::Vec3;
+use mbd_core::math::{Mat3, Vec3};
 
 /// Material, cross-section and damping of a beam (without its length).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -305,6 +306,25 @@ impl ForceElement for Beam {
         apply_pair(sink, &i, &j, &(a_j * w.force), &(a_j * w.torque));
     }
 
+    /// Analytic: `∂(f, t) = −K (∂δ + c_ratio ∂δ')` from the derivatives of the relative
+    /// motion, applied as a pair ([`crate::relative_jacobian`]).
+    fn jacobian(&self, kin: &Kinematics, jac: &mut ForceJacobian) -> bool {
+        let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
+        let rel = RelativeMotion::of(&i, &j);
+        let w = self.wrench_of(&rel);
+        let d = RelativeJacobian::of(&i, &j, &rel);
+        let block = |r: usize, c: usize| Mat3::from_fn(|a, b| self.k[r + a][c + b]);
+        let (kff, kft, ktf, ktt) = (block(0, 0), block(0, 3), block(3, 0), block(3, 3));
+        let c = self.section.c_ratio;
+        let d_local = [0, 1].map(|s| {
+            let dd = d.position[s] + d.velocity[s] * c;
+            let dt = d.angles[s] + d.angular_velocity[s] * c;
+            (-(kff * dd + kft * dt), -(ktf * dd + ktt * dt))
+        });
+        apply_pair_jacobian(jac, &i, &j, &w, &d_local);
+        true
+    }
+
     fn channel_names(&self) -> Vec<String> {
         [
             "dx", "dy", "dz", "ax", "ay", "az", "fx", "fy", "fz", "tx", "ty", "tz",
@@ -325,6 +345,60 @@ impl ForceElement for Beam {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::relative_jacobian::tests::{Mixed, pair_state, two_bodies};
+    use mbd_core::force::check_jacobian;
+
+    /// A stiff steel beam (axial stiffness EA/L = 3.3e9 N/m) between two bodies spinning at
+    /// 300 rad/s and vibrating relative to each other, deformed by up to 1 mm and 2 mrad (and
+    /// once by a large 0.6 rad turn): the analytic Jacobian against central differences of
+    /// the load. Bound 1e-7 of each row's scale: the differences' truncation `h² f'''/6` is
+    /// ~1e-12 (the load is linear in δ, and δ varies on the scale of 0.1 m and 1 rad), and
+    /// their round-off `ε |f| / h` ~ 2e-16 · 1e6 N / 1e-6 m ~ 2e-4 N/m against row scales of
+    /// ~1e9 N/m. A Jacobian built with twice the damping fails it (the damping part is ~1e-3
+    /// of the row: c_ratio 1e-5 s times 300 rad/s).
+    #[test]
+    fn jacobian_matches_differences_of_the_load() {
+        let (model, mi, mj) = two_bodies();
+        let s = section()
+            .with_c_ratio(1e-5)
+            .with_shear_area_ratios(10.0 / 9.0, 10.0 / 9.0);
+        let beam = Beam::new("pin", mi, mj, 0.2, s).unwrap();
+        let wrong = Beam::new("pin", mi, mj, 0.2, s.with_c_ratio(2e-5)).unwrap();
+        let mut worst = 0.0f64;
+        for (d, theta, rates) in [
+            (
+                Vec3::new(0.2, 0.0, 0.0),
+                Vec3::zeros(),
+                (Vec3::zeros(), Vec3::zeros()),
+            ),
+            (
+                Vec3::new(0.2005, 1e-3, -4e-4),
+                Vec3::new(2e-3, -1e-3, 1.5e-3),
+                (Vec3::new(0.05, -0.2, 0.1), Vec3::new(3.0, -1.0, 2.0)),
+            ),
+            (
+                Vec3::new(0.1999, -2e-4, 8e-4),
+                Vec3::new(-5e-4, 2e-3, -1e-3),
+                (Vec3::new(-0.1, 0.3, -0.2), Vec3::new(-2.0, 4.0, -1.0)),
+            ),
+            (
+                Vec3::new(0.19, 0.02, -0.01),
+                Vec3::new(0.3, -0.4, 0.3),
+                (Vec3::new(0.1, 0.1, 0.1), Vec3::new(1.0, 1.0, 1.0)),
+            ),
+        ] {
+            let bodies = pair_state(&model, (mi, mj), d, theta, 300.0, rates);
+            let check = check_jacobian(&beam, &model, &bodies).expect("analytic");
+            assert!(check.worst < 1e-7, "d {d:?}, θ {theta:?}: {check}");
+            worst = worst.max(check.worst);
+            if rates.0 != Vec3::zeros() {
+                let bad = check_jacobian(&Mixed(&beam, &wrong), &model, &bodies).unwrap();
+                println!("wrong Jacobian caught: {:.1e}", bad.worst);
+                assert!(bad.worst > 1e-5, "doubled damping passes: {bad}");
+            }
+        }
+        println!("beam: worst relative difference {worst:.1e}");
+    }
 
     fn section() -> BeamSection {
         BeamSection::circular(2.1e11, 8.1e10, 0.02)

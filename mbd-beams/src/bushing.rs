@@ -20,10 +20,11 @@
 
 use crate::error::{Check, ElementError};
 use crate::relative::{LocalWrench, RelativeMotion, apply_pair, marker_axes};
+use crate::relative_jacobian::{RelativeJacobian, apply_pair_jacobian};
 use mbd_core::MarkerId;
-use mbd_core::force::{ForceElement, ForceSink};
+use mbd_core::force::{ForceElement, ForceJacobian, ForceSink};
 use mbd_core::kinematics::Kinematics;
-use mbd_core::math::Vec3;
+use mbd_core::math::{Mat3, Vec3};
 
 /// Stiffness, damping and preload of a bushing, J's frame (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -180,6 +181,27 @@ impl ForceElement for Bushing {
         apply_pair(sink, &i, &j, &(a_j * w.force), &(a_j * w.torque));
     }
 
+    /// Analytic: `∂f = −k ∘ ∂d − c ∘ ∂d'`, `∂t = −kt ∘ ∂θ − ct ∘ ∂ω` from the derivatives of
+    /// the relative motion, applied as a pair ([`crate::relative_jacobian`]).
+    fn jacobian(&self, kin: &Kinematics, jac: &mut ForceJacobian) -> bool {
+        let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
+        let rel = RelativeMotion::of(&i, &j);
+        let w = self.wrench_of(&rel);
+        let d = RelativeJacobian::of(&i, &j, &rel);
+        let p = &self.p;
+        let diag = |v: &Vec3| Mat3::from_diagonal(v);
+        let (k, c) = (diag(&p.stiffness), diag(&p.damping));
+        let (kt, ct) = (diag(&p.torsional_stiffness), diag(&p.torsional_damping));
+        let d_local = [0, 1].map(|s| {
+            (
+                -(k * d.position[s] + c * d.velocity[s]),
+                -(kt * d.angles[s] + ct * d.angular_velocity[s]),
+            )
+        });
+        apply_pair_jacobian(jac, &i, &j, &w, &d_local);
+        true
+    }
+
     fn channel_names(&self) -> Vec<String> {
         [
             "dx", "dy", "dz", "ax", "ay", "az", "fx", "fy", "fz", "tx", "ty", "tz",
@@ -200,6 +222,82 @@ impl ForceElement for Bushing {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::relative_jacobian::tests::{Mixed, pair_state, two_bodies};
+    use mbd_core::body::{BodyRef, cuboid_inertia};
+    use mbd_core::force::check_jacobian;
+    use mbd_core::math::{Frame, Rot3};
+
+    fn mount() -> BushingProperties {
+        BushingProperties::new(Vec3::new(2e6, 3e6, 5e6), Vec3::new(1e4, 2e4, 4e4))
+            .with_damping(Vec3::new(200.0, 300.0, 500.0), Vec3::new(1.0, 2.0, 4.0))
+            .with_preload(Vec3::new(100.0, -2000.0, 50.0), Vec3::new(10.0, -5.0, 20.0))
+    }
+
+    /// A preloaded, damped bushing between two moving bodies, at rest-like, deflected and
+    /// largely turned states, and one to ground: the analytic Jacobian against central
+    /// differences of the load. Bound 1e-7 of each row's scale: truncation ~1e-12 (the load
+    /// is linear in the relative motion, which varies on the scale of 0.1 m and 1 rad),
+    /// round-off `ε |f| / h` ~ 2e-16 · 1e4 N / 1e-6 m ~ 2e-6 N/m against row scales ~1e6 N/m.
+    /// A Jacobian without the preload's rotation with J (`−[f]ₓ` on J's small rotation) fails.
+    #[test]
+    fn jacobian_matches_differences_of_the_load() {
+        let (model, mi, mj) = two_bodies();
+        let b = Bushing::new("mount", mi, mj, mount()).unwrap();
+        let unloaded = mount().with_preload(Vec3::zeros(), Vec3::zeros());
+        let unloaded = Bushing::new("mount", mi, mj, unloaded).unwrap();
+        let mut worst = 0.0f64;
+        for (d, theta, rates) in [
+            (Vec3::zeros(), Vec3::zeros(), (Vec3::zeros(), Vec3::zeros())),
+            (
+                Vec3::new(1e-3, -2e-3, 5e-4),
+                Vec3::new(2e-3, 1e-3, -3e-3),
+                (Vec3::new(0.1, -0.2, 0.05), Vec3::new(2.0, -1.0, 3.0)),
+            ),
+            (
+                Vec3::new(0.01, 0.02, -0.03),
+                Vec3::new(0.5, -0.7, 0.2),
+                (Vec3::new(-0.3, 0.2, 0.1), Vec3::new(-2.0, 1.0, 1.0)),
+            ),
+        ] {
+            let bodies = pair_state(&model, (mi, mj), d, theta, 100.0, rates);
+            let check = check_jacobian(&b, &model, &bodies).expect("analytic");
+            assert!(check.worst < 1e-7, "d {d:?}, θ {theta:?}: {check}");
+            worst = worst.max(check.worst);
+            let bad = check_jacobian(&Mixed(&b, &unloaded), &model, &bodies).unwrap();
+            println!("wrong Jacobian caught: {:.1e}", bad.worst);
+            assert!(
+                bad.worst > 1e-4,
+                "the preload's geometric terms are not checked: {bad}"
+            );
+        }
+        // To ground: J on ground, I on a moving body.
+        let mut mb = mbd_core::ModelBuilder::new();
+        let body = mb.add_body(mbd_core::Body::new(
+            "engine",
+            80.0,
+            cuboid_inertia(80.0, 0.4, 0.3, 0.3),
+        ));
+        let mut fi = Frame::at(Vec3::new(0.2, -0.1, 0.05));
+        fi.rotation = Rot3::from_scaled_axis(Vec3::new(0.0, 0.3, 0.0));
+        let i = mb.add_marker("engine.mount", BodyRef::Body(body), fi);
+        let j = mb.add_marker(
+            "ground.mount",
+            BodyRef::Ground,
+            Frame::at(Vec3::new(0.2, -0.1, 0.0)),
+        );
+        let model = mb.build().unwrap();
+        let b = Bushing::new("mount", i, j, mount()).unwrap();
+        let k = crate::snapshot::body_kin(
+            &Vec3::new(1e-3, 2e-3, 0.05),
+            Rot3::from_scaled_axis(Vec3::new(0.01, -0.3, 0.02)).matrix(),
+            &Vec3::new(0.01, -0.02, 0.03),
+            &Vec3::new(0.5, 1.0, -2.0),
+        );
+        let check = check_jacobian(&b, &model, &[k]).expect("analytic");
+        assert!(check.worst < 1e-7, "to ground: {check}");
+        worst = worst.max(check.worst);
+        println!("bushing: worst relative difference {worst:.1e}");
+    }
 
     #[test]
     fn negative_stiffness_and_nan_preload_are_refused() {

@@ -3,10 +3,13 @@
 //! starter-motor torque-speed curve, a harmonic excitation.
 
 use mbd_core::MarkerId;
-use mbd_core::force::{Direction, ForceElement, ForceSink, LoadKind};
+use mbd_core::force::{
+    CoordinateJacobian, Direction, ForceElement, ForceJacobian, ForceSink, LoadKind, TwistJacobian,
+    arm_twist, axis_twist, coordinate_jacobian,
+};
 use mbd_core::function::ScalarFunction;
 use mbd_core::kinematics::Kinematics;
-use mbd_core::math::Vec3;
+use mbd_core::math::{Mat3, Vec3, skew};
 use mbd_joints::RotationAngle;
 use std::sync::Arc;
 
@@ -38,6 +41,42 @@ impl Argument {
                 (mj.body.omega() - mi.body.omega()).dot(&mi.axis(2))
             }
         }
+    }
+
+    /// `∂x/∂(q, u)` of the bodies of the argument's markers `(i, j)` (zero for time): the
+    /// angle's gradient ([`RotationAngle::gradient`], no velocity dependence), or for the
+    /// speed `x = (ω_j − ω_i)·z_i`: `∂x = z_i·(δω_j − δω_i) + (z_i × (ω_j − ω_i))·δπ_i`.
+    pub fn gradient(&self, kin: &Kinematics) -> [[f64; 12]; 2] {
+        let mut g = [[0.0; 12]; 2];
+        match self {
+            Argument::Time => {}
+            Argument::Angle(a) => {
+                let (gi, gj) = a.gradient(kin);
+                g[0][..6].copy_from_slice(&gi);
+                g[1][..6].copy_from_slice(&gj);
+            }
+            Argument::Speed { i, j } => {
+                let (mi, mj) = (kin.marker(*i), kin.marker(*j));
+                let z = mi.axis(2);
+                let w = mj.body.omega() - mi.body.omega();
+                let zw = z.cross(&w);
+                let row = |pi: &Vec3, omega: &Vec3| {
+                    let mut t = TwistJacobian::zeros();
+                    for k in 0..3 {
+                        t[(0, 3 + k)] = pi[k];
+                        t[(0, 9 + k)] = omega[k];
+                    }
+                    t
+                };
+                let ci = coordinate_jacobian(mi.body, &row(&zw, &-z));
+                let cj = coordinate_jacobian(mj.body, &row(&Vec3::zeros(), &z));
+                for k in 0..12 {
+                    g[0][k] = ci[(0, k)];
+                    g[1][k] = cj[(0, k)];
+                }
+            }
+        }
+        g
     }
 
     /// The markers the argument reads.
@@ -165,6 +204,58 @@ impl ForceElement for FunctionLoad {
         }
     }
 
+    /// Analytic, with the load `g = R v f(x)` (`R = I` for global components, the marker's
+    /// axes `A_m` otherwise): `∂g = R v f'(x) ∂x − [g]ₓ δπ_m` (the second term for marker
+    /// components only), and for a force at the marker origin `∂n = [ρ]ₓ ∂g − [g]ₓ ∂ρ`
+    /// (ρ the marker's arm about its body's centre of mass).
+    fn jacobian(&self, kin: &Kinematics, jac: &mut ForceJacobian) -> bool {
+        let x = self.argument.value(kin);
+        let (factor, slope) = (self.function.value(x), self.function.derivative(x));
+        let m = kin.marker(self.markers[0]);
+        let axes = match self.direction {
+            Direction::Global => Mat3::identity(),
+            Direction::Marker => m.body.a * m.axes_body,
+        };
+        let g = axes * self.value * factor;
+        let rho = m.body.a * m.s_body;
+        // Through the load marker's own rotation and arm.
+        let rotates = self.direction == Direction::Marker;
+        let d_g = if rotates {
+            axis_twist(&g)
+        } else {
+            TwistJacobian::zeros()
+        };
+        match self.kind {
+            LoadKind::Force => jac.add_force_at(
+                m.body_ref,
+                m.body_ref,
+                m.body,
+                &rho,
+                &g,
+                &d_g,
+                &arm_twist(&rho),
+            ),
+            LoadKind::Torque => jac.add_torque(m.body_ref, m.body_ref, m.body, &d_g),
+        }
+        // Through the argument.
+        let dir = axes * self.value * slope;
+        let grads = self.argument.gradient(kin);
+        for (s, grad) in grads.iter().enumerate() {
+            let Some(&marker) = self.markers.get(1 + s) else {
+                break;
+            };
+            let body = kin.marker(marker).body_ref;
+            let d_g = CoordinateJacobian::from_fn(|r, c| dir[r] * grad[c]);
+            match self.kind {
+                LoadKind::Force => jac.add_coordinates(m.body_ref, body, &d_g, &(skew(&rho) * d_g)),
+                LoadKind::Torque => {
+                    jac.add_coordinates(m.body_ref, body, &CoordinateJacobian::zeros(), &d_g)
+                }
+            }
+        }
+        true
+    }
+
     fn channel_names(&self) -> Vec<String> {
         vec![
             format!("{}.argument", self.name),
@@ -176,5 +267,76 @@ impl ForceElement for FunctionLoad {
         let x = self.argument.value(kin);
         row.push(x);
         row.push(self.function.value(x));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::relative_jacobian::tests::{pair_state, two_bodies};
+    use mbd_core::force::check_jacobian_at;
+    use mbd_core::function::{Harmonic, Polynomial};
+
+    /// Forces and torques in global and marker components, scaled by functions of time, of
+    /// a joint angle and of a relative speed, on two spinning bodies: the analytic Jacobian
+    /// against central differences of the load. Bound 1e-7 of each row's scale: the loads
+    /// (~1e3 N) vary on the scale of 1 rad and 0.1 m, so truncation is ~1e-12 and round-off
+    /// ~1e-9 of the row.
+    #[test]
+    fn jacobian_matches_differences_of_the_load() {
+        let (model, mi, mj) = two_bodies();
+        let wave: Arc<dyn ScalarFunction> = Arc::new(Harmonic::new(0.8, 3.0, 0.4, 0.5).unwrap());
+        let poly: Arc<dyn ScalarFunction> =
+            Arc::new(Polynomial::new(vec![0.2, 0.01, 1e-4]).unwrap());
+        let v = Vec3::new(300.0, -500.0, 800.0);
+        let loads = [
+            FunctionLoad::force("t", mi, Direction::Marker, v, wave.clone(), Argument::Time),
+            FunctionLoad::force(
+                "a",
+                mi,
+                Direction::Global,
+                v,
+                wave.clone(),
+                Argument::Angle(RotationAngle::new(mj, mi)),
+            ),
+            FunctionLoad::torque(
+                "a",
+                mj,
+                Direction::Marker,
+                v,
+                wave,
+                Argument::Angle(RotationAngle::new(mj, mi)),
+            ),
+            FunctionLoad::force(
+                "s",
+                mi,
+                Direction::Marker,
+                v,
+                poly.clone(),
+                Argument::Speed { i: mj, j: mi },
+            ),
+            FunctionLoad::torque(
+                "s",
+                mi,
+                Direction::Global,
+                v,
+                poly,
+                Argument::Speed { i: mj, j: mi },
+            ),
+        ];
+        let mut worst = 0.0f64;
+        for (d, theta) in [
+            (Vec3::new(0.1, 0.02, -0.03), Vec3::new(0.3, -0.2, 0.6)),
+            (Vec3::new(-0.05, 0.1, 0.0), Vec3::new(-0.2, 0.5, 2.0)),
+        ] {
+            let rates = (Vec3::new(0.1, 0.2, -0.3), Vec3::new(4.0, -3.0, 20.0));
+            let bodies = pair_state(&model, (mi, mj), d, theta, 150.0, rates);
+            for load in &loads {
+                let check = check_jacobian_at(load, &model, 0.3, &bodies).expect("analytic");
+                assert!(check.worst < 1e-7, "{}: {check}", load.name());
+                worst = worst.max(check.worst);
+            }
+        }
+        println!("function load: worst relative difference {worst:.1e}");
     }
 }

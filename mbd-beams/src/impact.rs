@@ -30,12 +30,13 @@
 //! 1/500).
 
 use crate::error::{Check, ElementError};
-use crate::relative::{RelativeMotion, apply_pair, marker_axes};
+use crate::relative::{LocalWrench, RelativeMotion, apply_pair, marker_axes};
+use crate::relative_jacobian::{RelativeJacobian, apply_pair_jacobian};
 use mbd_core::MarkerId;
-use mbd_core::force::{ForceElement, ForceSink};
+use mbd_core::force::{ForceElement, ForceJacobian, ForceSink, TwistJacobian};
 use mbd_core::function::{ScalarFunction, Step};
 use mbd_core::kinematics::Kinematics;
-use mbd_core::math::Vec3;
+use mbd_core::math::{Mat3, Vec3};
 
 /// Parameters of an impact contact (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -133,6 +134,21 @@ impl Impact {
         }
     }
 
+    /// `(∂F/∂x, ∂F/∂x')` at gap `x` (m) and gap rate `x'` (m/s): `(−k e (x1 − x)^(e−1) −
+    /// STEP'(x) x', −STEP(x))` in contact, `(0, 0)` out of contact or where the clamp holds
+    /// the force at zero (N/m, N s/m).
+    pub fn force_derivatives(&self, x: f64, x_dot: f64) -> (f64, f64) {
+        let p = &self.p;
+        if self.force_at(x, x_dot) <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let d_elastic = -p.stiffness * p.exponent * (p.trigger - x).powf(p.exponent - 1.0);
+        (
+            d_elastic - self.ramp.derivative(x) * x_dot,
+            -self.ramp.value(x),
+        )
+    }
+
     /// Gap `x` (m) and its rate `x'` (m/s) at `kin`.
     pub fn gap(&self, kin: &Kinematics) -> (f64, f64) {
         let rel = RelativeMotion::of(&kin.marker(self.markers[0]), &kin.marker(self.markers[1]));
@@ -165,6 +181,38 @@ impl ForceElement for Impact {
         }
     }
 
+    /// Analytic: the force on I in J's frame is `(0, 0, F(x, x'))` with `x`, `x'` the z
+    /// components of the relative position and velocity, so `∂w_f = e_z (F_x ∂x + F_x' ∂x')`
+    /// ([`Impact::force_derivatives`]), applied as a pair ([`crate::relative_jacobian`]).
+    /// Zero out of contact and where the clamp holds (no load).
+    fn jacobian(&self, kin: &Kinematics, jac: &mut ForceJacobian) -> bool {
+        let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
+        let rel = RelativeMotion::of(&i, &j);
+        let (x, x_dot) = (rel.position.z, rel.velocity.z);
+        let f = self.force_at(x, x_dot);
+        if f <= 0.0 {
+            return true;
+        }
+        let (f_x, f_v) = self.force_derivatives(x, x_dot);
+        let d = RelativeJacobian::of(&i, &j, &rel);
+        let (pick_x, pick_v) = (
+            Mat3::from_diagonal(&Vec3::new(0.0, 0.0, f_x)),
+            Mat3::from_diagonal(&Vec3::new(0.0, 0.0, f_v)),
+        );
+        let d_local = [0, 1].map(|s| {
+            (
+                pick_x * d.position[s] + pick_v * d.velocity[s],
+                TwistJacobian::zeros(),
+            )
+        });
+        let local = LocalWrench {
+            force: Vec3::new(0.0, 0.0, f),
+            torque: Vec3::zeros(),
+        };
+        apply_pair_jacobian(jac, &i, &j, &local, &d_local);
+        true
+    }
+
     fn channel_names(&self) -> Vec<String> {
         ["gap", "rate", "force"]
             .iter()
@@ -181,6 +229,60 @@ impl ForceElement for Impact {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::relative_jacobian::tests::{Mixed, pair_state, two_bodies};
+    use mbd_core::force::check_jacobian;
+
+    /// A Hertzian contact (e = 1.5, k = 1e8) between two spinning bodies: approaching on
+    /// the damping ramp, approaching beyond it, separating (damping reduces the force but the
+    /// clamp does not hold), in the gap and clamped: the analytic Jacobian against central
+    /// differences of the load. Bound 1e-7 of each row's scale, as for the bushing (force
+    /// ~1e2-1e3 N, row scales ~1e6 N/m; the penetrations, ≥ 20 µm, and the ramp's ends are
+    /// far beyond the steps ~1e-6 of the positions; the ramp is C1 and `(x1 − x)^e` smooth
+    /// there). Outside contact and under the clamp both are zero (an exact check). A
+    /// Jacobian without damping fails it.
+    #[test]
+    fn jacobian_matches_differences_of_the_load_in_and_out_of_contact() {
+        let (model, mi, mj) = two_bodies();
+        let c = contact();
+        let undamped = Impact::new(
+            "c",
+            mi,
+            mj,
+            ImpactProperties {
+                damping: 0.0,
+                ..*c.properties()
+            },
+        )
+        .unwrap();
+        let c = Impact::new("c", mi, mj, *c.properties()).unwrap();
+        let mut worst = 0.0f64;
+        for (z, z_dot, in_contact) in [
+            (-5e-5, -2.0, true),
+            (-2.5e-4, -0.5, true),
+            (-2e-4, 0.3, true),
+            (1e-3, -2.0, false),
+            (-2e-5, 5.0, false),
+        ] {
+            let d = Vec3::new(0.05, -0.02, z);
+            let theta = Vec3::new(0.2, -0.1, 0.3);
+            let rates = (Vec3::new(0.3, -0.4, z_dot), Vec3::new(1.0, 2.0, -1.0));
+            let bodies = pair_state(&model, (mi, mj), d, theta, 200.0, rates);
+            let ground = mbd_core::kinematics::BodyKin::ground();
+            let kin = Kinematics::new(0.0, &model, &bodies, &ground);
+            assert_eq!(c.contact_force(&kin) > 0.0, in_contact, "z {z}, z' {z_dot}");
+            let check = check_jacobian(&c, &model, &bodies).expect("analytic");
+            assert!(check.worst < 1e-7, "z {z}, z' {z_dot}: {check}");
+            if !in_contact {
+                assert_eq!((check.worst, check.numeric), (0.0, 0.0), "{check}");
+            } else {
+                let bad = check_jacobian(&Mixed(&c, &undamped), &model, &bodies).unwrap();
+                println!("wrong Jacobian caught: {:.1e}", bad.worst);
+                assert!(bad.worst > 1e-3, "the damping is not checked: {bad}");
+            }
+            worst = worst.max(check.worst);
+        }
+        println!("impact: worst relative difference {worst:.1e}");
+    }
 
     fn contact() -> Impact {
         let p = ImpactProperties {

@@ -38,6 +38,7 @@ pub mod error;
 pub mod function_load;
 pub mod impact;
 pub mod relative;
+pub mod relative_jacobian;
 pub mod shaft;
 pub mod snapshot;
 pub mod spring;

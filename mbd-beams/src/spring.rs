@@ -33,9 +33,13 @@
 use crate::error::{Check, ElementError};
 use crate::relative::marker_axes;
 use mbd_core::MarkerId;
-use mbd_core::force::{ForceElement, ForceSink};
+use mbd_core::force::{
+    ForceElement, ForceJacobian, ForceSink, TwistJacobian, arm_twist, axis_twist, point_twist,
+    point_velocity_twist, twist_from,
+};
 use mbd_core::function::{Extrapolation, PiecewiseLinear, ScalarFunction};
 use mbd_core::kinematics::Kinematics;
+use mbd_core::math::Mat3;
 use std::f64::consts::PI;
 
 /// `∫_0^x f` for a piecewise-linear table extended linearly beyond its ends (exact: the
@@ -133,6 +137,15 @@ impl TranslationalSpringDamper {
         }
     }
 
+    /// Spring stiffness `ds/dx` (N/m) at deflection `x = l − l0` (m): `k`, or the slope of
+    /// the table's piece holding `x`.
+    pub fn spring_stiffness(&self, x: f64) -> f64 {
+        match &self.table {
+            Some(t) => t.derivative(x),
+            None => self.stiffness,
+        }
+    }
+
     /// Elastic energy at deflection `x = l − l0` (m), J (joules): `∫_0^x s`.
     pub fn spring_energy(&self, x: f64) -> f64 {
         match &self.table {
@@ -191,6 +204,63 @@ impl ForceElement for TranslationalSpringDamper {
         let f = -(self.spring_force(l - self.free_length) + self.damping * rate) + self.preload;
         sink.add_force_at_marker(&i, &(u * f));
         sink.add_force_at_marker(&j, &(u * -f));
+    }
+
+    /// Analytic, with `r = p_I − p_J`, `ṙ = v_I − v_J` (marker velocities):
+    ///
+    /// ```text
+    /// ∂l = uᵀ ∂r       ∂u = (I − u uᵀ) ∂r / l       ∂l' = ṙᵀ ∂u + uᵀ ∂ṙ
+    /// ∂F = −s'(l − l0) ∂l − c ∂l'                    ∂(u F) = F ∂u + u ∂F
+    /// ```
+    ///
+    /// applied at the two marker origins (`s'` the table's slope on the piece holding the
+    /// deflection: at a knot, the piece to the right). Zero where `l = 0` (no load).
+    fn jacobian(&self, kin: &Kinematics, jac: &mut ForceJacobian) -> bool {
+        let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
+        let r = i.origin() - j.origin();
+        let l = r.norm();
+        if l == 0.0 {
+            return true;
+        }
+        let u = r / l;
+        let r_dot = i.velocity() - j.velocity();
+        let rate = u.dot(&r_dot);
+        let x = l - self.free_length;
+        let f = -(self.spring_force(x) + self.damping * rate) + self.preload;
+        let k = self.spring_stiffness(x);
+        let (rho_i, rho_j) = (i.body.a * i.s_body, j.body.a * j.s_body);
+        let project = (Mat3::identity() - u * u.transpose()) / l;
+        let sides = [
+            (
+                point_twist(&rho_i),
+                point_velocity_twist(&i.body.omega(), &rho_i),
+            ),
+            (
+                -point_twist(&rho_j),
+                -point_velocity_twist(&j.body.omega(), &rho_j),
+            ),
+        ];
+        for (s, (d_r, d_r_dot)) in sides.iter().enumerate() {
+            let (body, bk) = if s == 0 {
+                (i.body_ref, i.body)
+            } else {
+                (j.body_ref, j.body)
+            };
+            let d_u = project * d_r;
+            let d_l = u.transpose() * d_r;
+            let d_rate = r_dot.transpose() * d_u + u.transpose() * d_r_dot;
+            let d_f_scalar = d_l * -k - d_rate * self.damping;
+            let d_f = d_u * f + u * d_f_scalar;
+            let zero = TwistJacobian::zeros();
+            let (arm_i, arm_j) = if s == 0 {
+                (arm_twist(&rho_i), zero)
+            } else {
+                (zero, arm_twist(&rho_j))
+            };
+            jac.add_force_at(i.body_ref, body, bk, &rho_i, &(u * f), &d_f, &arm_i);
+            jac.add_force_at(j.body_ref, body, bk, &rho_j, &(u * -f), &-d_f, &arm_j);
+        }
+        true
     }
 
     fn channel_names(&self) -> Vec<String> {
@@ -311,6 +381,62 @@ impl ForceElement for RotationalSpringDamper {
         sink.add_torque(j.body_ref, &(z_j * -t));
     }
 
+    /// Analytic, with `a = x_I·y_J`, `b = x_I·x_J` (so `θ = atan2(a, b)`), `w = ω_I − ω_J`
+    /// and the small rotations `δπ_I`, `δπ_J` of the bodies:
+    ///
+    /// ```text
+    /// ∂θ = (b ∂a − a ∂b) / (a² + b²)    ∂a = (x_I × y_J)·δπ_I + (y_J × x_I)·δπ_J   (b: x_J for y_J)
+    /// ∂θ' = z_J·(δω_I − δω_J) + (z_J × w)·δπ_J        ∂T = −k ∂θ − c ∂θ'
+    /// ∂(z_J T) = z_J ∂T − T [z_J]ₓ δπ_J               (the negative on J)
+    /// ```
+    ///
+    /// (`Δ` has the derivative of `θ` except at the wrap, where the torque jumps.)
+    fn jacobian(&self, kin: &Kinematics, jac: &mut ForceJacobian) -> bool {
+        let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
+        let (a_i, a_j) = (marker_axes(&i), marker_axes(&j));
+        let x_i = a_i.column(0).into_owned();
+        let (x_j, y_j, z_j) = (
+            a_j.column(0).into_owned(),
+            a_j.column(1).into_owned(),
+            a_j.column(2).into_owned(),
+        );
+        let (a, b) = (x_i.dot(&y_j), x_i.dot(&x_j));
+        let w = i.body.omega() - j.body.omega();
+        let t = self.state(kin).3;
+        let z = Mat3::zeros();
+        let d_omega = twist_from(&z, &z, &z, &Mat3::identity());
+        let (d_x_i, d_x_j, d_y_j) = (axis_twist(&x_i), axis_twist(&x_j), axis_twist(&y_j));
+        let d_z_j = axis_twist(&z_j);
+        let n2 = a * a + b * b;
+        let sides = [
+            (
+                y_j.transpose() * d_x_i,
+                x_j.transpose() * d_x_i,
+                z_j.transpose() * d_omega,
+                i.body_ref,
+                i.body,
+            ),
+            (
+                x_i.transpose() * d_y_j,
+                x_i.transpose() * d_x_j,
+                w.transpose() * d_z_j - z_j.transpose() * d_omega,
+                j.body_ref,
+                j.body,
+            ),
+        ];
+        for (s, (d_a, d_b, d_rate, body, bk)) in sides.iter().enumerate() {
+            let d_theta = (d_a * b - d_b * a) / n2;
+            let d_t = d_theta * -self.stiffness - d_rate * self.damping;
+            let mut d_n = z_j * d_t;
+            if s == 1 {
+                d_n += d_z_j * t;
+            }
+            jac.add_torque(i.body_ref, *body, bk, &d_n);
+            jac.add_torque(j.body_ref, *body, bk, &-d_n);
+        }
+        true
+    }
+
     fn channel_names(&self) -> Vec<String> {
         ["angle", "rate", "torque"]
             .iter()
@@ -327,6 +453,90 @@ impl ForceElement for RotationalSpringDamper {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::relative_jacobian::tests::{Mixed, pair_state, two_bodies};
+    use mbd_core::force::check_jacobian;
+    use mbd_core::math::Vec3;
+
+    /// Relative placements of I in J's frame `(d, θ, (d', ω))` for the spring checks.
+    fn placements() -> [(Vec3, Vec3, (Vec3, Vec3)); 3] {
+        [
+            (
+                Vec3::new(0.202, 0.0, 0.0),
+                Vec3::zeros(),
+                (Vec3::zeros(), Vec3::zeros()),
+            ),
+            (
+                Vec3::new(0.15, 0.12, -0.05),
+                Vec3::new(0.1, -0.2, 0.3),
+                (Vec3::new(0.3, -0.2, 0.5), Vec3::new(2.0, -1.0, 3.0)),
+            ),
+            (
+                Vec3::new(-0.05, 0.1, 0.17),
+                Vec3::new(-0.4, 0.1, 1.2),
+                (Vec3::new(-0.4, 0.1, 0.2), Vec3::new(-3.0, 2.0, 5.0)),
+            ),
+        ]
+    }
+
+    /// A damped, preloaded spring with a force table (the deflections, 2, −1.5 and 3.5 mm,
+    /// stay 1.5 mm or more from the knots, far beyond the steps) and a linear one, between two bodies spinning
+    /// at 200 rad/s: the analytic Jacobian against central differences of the load. Bound
+    /// 1e-7 of each row's scale: truncation `h² f'''/6` ~1e-11 (the line's direction varies on
+    /// the scale of `l` = 0.2 m), round-off `ε |f| / h` ~ 2e-16 · 1e3 N / 1e-6 m ~ 2e-7 N/m
+    /// against row scales ~1e5 N/m. The table's Jacobian built with the linear stiffness
+    /// fails it.
+    #[test]
+    fn translational_jacobian_matches_differences_of_the_load() {
+        let (model, mi, mj) = two_bodies();
+        let linear = TranslationalSpringDamper::new("s", mi, mj, 2e5, 300.0, 0.2)
+            .unwrap()
+            .with_preload(150.0)
+            .unwrap();
+        let tabled = linear
+            .clone()
+            .with_force_table(&[(-0.01, -3000.0), (0.0, 0.0), (0.005, 2000.0), (0.02, 2e4)])
+            .unwrap();
+        let mut worst = 0.0f64;
+        for (d, theta, rates) in placements() {
+            let bodies = pair_state(&model, (mi, mj), d, theta, 200.0, rates);
+            for spring in [&linear, &tabled] {
+                let check = check_jacobian(spring, &model, &bodies).expect("analytic");
+                assert!(check.worst < 1e-7, "d {d:?}: {check}");
+                worst = worst.max(check.worst);
+            }
+            let bad = check_jacobian(&Mixed(&tabled, &linear), &model, &bodies).unwrap();
+            println!("wrong Jacobian caught: {:.1e}", bad.worst);
+            assert!(bad.worst > 1e-3, "a wrong table slope passes: {bad}");
+        }
+        println!("translational spring-damper: worst relative difference {worst:.1e}");
+    }
+
+    /// A damped, preloaded torsional spring at general (non-parallel z axes) relative
+    /// placements: bound and round-off as for the translational spring (torques ~1e2 N m,
+    /// row scales ~1e3 N m/rad). Without the preload's turning with `z_J` in the Jacobian
+    /// (the Jacobian of the unloaded spring) the check fails.
+    #[test]
+    fn rotational_jacobian_matches_differences_of_the_load() {
+        let (model, mi, mj) = two_bodies();
+        let plain = RotationalSpringDamper::new("r", mi, mj, 800.0, 2.0, 0.3).unwrap();
+        let loaded = plain.clone().with_preload(-40.0).unwrap();
+        let mut worst = 0.0f64;
+        for (d, theta, rates) in placements() {
+            let bodies = pair_state(&model, (mi, mj), d, theta, 200.0, rates);
+            for spring in [&plain, &loaded] {
+                let check = check_jacobian(spring, &model, &bodies).expect("analytic");
+                assert!(check.worst < 1e-7, "θ {theta:?}: {check}");
+                worst = worst.max(check.worst);
+            }
+            let bad = check_jacobian(&Mixed(&loaded, &plain), &model, &bodies).unwrap();
+            println!("wrong Jacobian caught: {:.1e}", bad.worst);
+            assert!(
+                bad.worst > 1e-3,
+                "the preload's turning is not checked: {bad}"
+            );
+        }
+        println!("rotational spring-damper: worst relative difference {worst:.1e}");
+    }
 
     fn table(points: &[(f64, f64)]) -> TranslationalSpringDamper {
         TranslationalSpringDamper::new("s", MarkerId(0), MarkerId(1), 0.0, 0.0, 0.1)

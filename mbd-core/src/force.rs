@@ -9,6 +9,23 @@
 //!
 //! Elements only report forces and torques per body (about the centre of mass, global); the
 //! core maps them to `Q_e` once per body.
+//!
+//! **Derivatives.** The iteration matrix needs `∂(F, Q_e)/∂(q, u)` of every element. An
+//! element may provide `∂(F_b, n_b)/∂(q_c, u_c)` analytically ([`ForceElement::jacobian`];
+//! [`ForceJacobian`] documents the layout, the rigid-variation ("twist") derivatives elements
+//! build it from, and a worked example); the core adds the derivative of the map to `Q_e`
+//! (`crate::jacobian`). Otherwise the core differences `load`. [`check_jacobian`] compares an
+//! element's Jacobian with central differences of its load, for its tests.
+
+mod check;
+mod jacobian;
+
+pub use check::{JacobianCheck, check_jacobian, check_jacobian_at};
+pub(crate) use jacobian::BLOCK;
+pub use jacobian::{
+    CoordinateJacobian, ForceJacobian, TwistJacobian, arm_twist, axis_twist, coordinate_jacobian,
+    point_twist, point_velocity_twist, twist_from,
+};
 
 use crate::body::{BodyRef, MarkerId};
 use crate::kinematics::{Kinematics, MarkerKin};
@@ -23,6 +40,16 @@ pub trait ForceElement: Send + Sync {
     fn markers(&self) -> &[MarkerId];
     /// Add the element's loads at the current kinematics.
     fn load(&self, kin: &Kinematics, sink: &mut ForceSink);
+    /// `∂(F_b, n_b)/∂(q_c, u_c)`: the derivatives of the per-body resultant force `F_b` and
+    /// torque `n_b` about the centre of mass (global, as the element adds them to a
+    /// [`ForceSink`]) with respect to the coordinates `q = (x, y, z, ψ, θ, φ)` and velocities
+    /// `u = (v, ė)` of each body `c` the element reads, added into `jac` (see
+    /// [`ForceJacobian`] for the layout and the helpers). Return `false` (the default) when
+    /// not provided: the core then differences [`ForceElement::load`] instead. An element
+    /// returning `true` must add every nonzero derivative (blocks it leaves alone are zero).
+    fn jacobian(&self, _kin: &Kinematics, _jac: &mut ForceJacobian) -> bool {
+        false
+    }
     /// Names of the element's result channels, `"{element}.{quantity}"` (a beam's forces and
     /// deformations, an impact's contact force), in the order of
     /// [`ForceElement::channel_values`]. None by default.

@@ -173,6 +173,21 @@ impl BodyKin {
         -self.a * skew(s_body) * self.b
     }
 
+    /// Second derivatives of a rotated body vector with respect to the angles, rad⁻²:
+    /// `W[k][l] = ∂²(A s')/∂e_k∂e_l = A (B_l × (B_k × s') + (∂B_k/∂e_l) × s')`, from
+    /// `∂(A s')/∂e_k = A (B_k × s')` and `∂A/∂e_l = A [B_l]ₓ`, with `B_k` column `k` of `B`
+    /// and `∂B/∂ψ = 0`, `∂B/∂θ = b_theta`, `∂B/∂φ = b_phi`. Symmetric in `k, l` (tested);
+    /// zero for ground.
+    pub fn rotated_second_derivatives(&self, s_body: &Vec3) -> [[Vec3; 3]; 3] {
+        let db = [Mat3::zeros(), self.b_theta, self.b_phi];
+        std::array::from_fn(|k| {
+            let bk_s = self.b.column(k).cross(s_body);
+            std::array::from_fn(|l| {
+                self.a * (self.b.column(l).cross(&bk_s) + db[l].column(k).cross(s_body))
+            })
+        })
+    }
+
     /// Velocity of the rotated body vector: `d(A s')/dt = A (omega' × s')`.
     pub fn rotated_rate(&self, s_body: &Vec3) -> Vec3 {
         self.a * self.omega_body.cross(s_body)
@@ -238,12 +253,65 @@ impl MarkerKin<'_> {
         [c.x, c.y, c.z, g.x, g.y, g.z]
     }
 
+    /// Partial derivatives of the origin with respect to the body coordinates
+    /// `(x, y, z, psi, theta, phi)`, one column per coordinate: `∂p/∂r = I`,
+    /// `∂p/∂e_k = A (B_k × s')`.
+    pub fn origin_jacobian(&self) -> [Vec3; 6] {
+        let d = self.body.d_rotated_d_angles(&self.s_body);
+        std::array::from_fn(|c| {
+            if c < 3 {
+                Vec3::ith(c, 1.0)
+            } else {
+                d.column(c - 3).into_owned()
+            }
+        })
+    }
+
+    /// Partial derivatives of axis `k` with respect to the body coordinates, one column per
+    /// coordinate (the first three zero), 1/rad.
+    pub fn axis_jacobian(&self, k: usize) -> [Vec3; 6] {
+        let d = self
+            .body
+            .d_rotated_d_angles(&self.axes_body.column(k).into_owned());
+        std::array::from_fn(|c| {
+            if c < 3 {
+                Vec3::zeros()
+            } else {
+                d.column(c - 3).into_owned()
+            }
+        })
+    }
+
+    /// Hessian of `c · origin` with respect to the body coordinates `(r, e)`, for a constant
+    /// global vector `c`: `p = r + A s'` is linear in `r`, so only the angle block
+    /// `c · ∂²(A s')/∂e_k∂e_l` (see [`BodyKin::rotated_second_derivatives`]) is non-zero.
+    pub fn origin_hessian(&self, c: &Vec3) -> [[f64; 6]; 6] {
+        angle_block(&self.body.rotated_second_derivatives(&self.s_body), c)
+    }
+
+    /// Hessian of `c · axis(k)` with respect to the body coordinates `(r, e)`.
+    pub fn axis_hessian(&self, k: usize, c: &Vec3) -> [[f64; 6]; 6] {
+        let a = self.axes_body.column(k).into_owned();
+        angle_block(&self.body.rotated_second_derivatives(&a), c)
+    }
+
     /// Gradient of `c · axis(k)` with respect to the body coordinates `(r, e)`.
     pub fn axis_gradient(&self, k: usize, c: &Vec3) -> [f64; 6] {
         let a = self.axes_body.column(k).into_owned();
         let g = self.body.d_rotated_d_angles(&a).transpose() * c;
         [0.0, 0.0, 0.0, g.x, g.y, g.z]
     }
+}
+
+/// The 6×6 Hessian whose angle block is `c · w[k][l]` and whose other entries are zero.
+fn angle_block(w: &[[Vec3; 3]; 3], c: &Vec3) -> [[f64; 6]; 6] {
+    let mut h = [[0.0; 6]; 6];
+    for (k, row) in w.iter().enumerate() {
+        for (l, v) in row.iter().enumerate() {
+            h[3 + k][3 + l] = c.dot(v);
+        }
+    }
+    h
 }
 
 /// The kinematics of the whole model at time `t`: what constraints and forces read.
@@ -323,6 +391,34 @@ impl<'a> Kinematics<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `rotated_second_derivatives` against central differences of the analytic first
+    /// derivative `∂(A s')/∂e = −A [s']ₓ B`, at a general orientation (θ away from 0 and π).
+    /// Step 1e-5: truncation `h² |f‴|/6` and round-off `ε/h` both near 1e-11 for a unit
+    /// vector, so 1e-9 is a bound a wrong term (of size ~1) cannot meet.
+    #[test]
+    #[allow(clippy::needless_range_loop)] // k, l index w and the difference columns alike
+    fn rotated_second_derivatives_match_differences_of_the_first() {
+        let r_ref = Euler313::new(0.3, 1.1, -0.4).matrix();
+        let q = [0.1, -0.2, 0.3, 2.7, 1.2, -3.4];
+        let base = BodyKin::new(&r_ref, &q, &[0.0; 3], &[0.0; 3]);
+        let s = Vec3::new(0.3, -0.5, 0.8);
+        let w = base.rotated_second_derivatives(&s);
+        let h = 1e-5;
+        let mut worst: f64 = 0.0;
+        for l in 0..3 {
+            let (p, m) = (base.perturbed(3 + l, h), base.perturbed(3 + l, -h));
+            let fd = (p.d_rotated_d_angles(&s) - m.d_rotated_d_angles(&s)) / (2.0 * h);
+            for k in 0..3 {
+                worst = worst.max((fd.column(k) - w[k][l]).norm());
+                worst = worst.max((w[k][l] - w[l][k]).norm());
+            }
+        }
+        println!("rotated second derivatives: worst difference {worst:.2e}");
+        assert!(worst < 1e-9, "{worst}");
+        // Each term matters: the entries are of order one.
+        assert!(w[1][1].norm() > 0.1 && w[2][1].norm() > 0.1);
+    }
 
     /// `perturbed` recomputes only what a component changes; every field must still equal
     /// a fresh evaluation at the changed state (to round-off).

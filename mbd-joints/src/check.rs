@@ -1,14 +1,18 @@
 //! Finite-difference checks of a constraint's derivatives: the analytic Jacobian `Φ_q`,
-//! `Φ_t` and the acceleration term `γ` against central differences of `Φ` itself.
+//! `Φ_t` and the acceleration term `γ` against central differences of `Φ` itself, and the
+//! second derivatives of [`Constraint::hessian`] against central differences of the
+//! analytic `Φ_q` and `Φ_t`.
 //!
 //! Use them in the tests of a user's own constraint exactly as the built-ins do:
 //!
 //! ```ignore
 //! let report = check::finite_differences(&model, 0, &states, 0.3);
 //! assert!(report.max_error() < 1e-7, "{report:?}");
+//! let second = check::hessian_differences(&model, 0, &states, 0.3).expect("provided");
+//! assert!(second.max_error() < 1e-8, "{second:?}");
 //! ```
 
-use mbd_core::constraint::{Constraint, JacobianBlocks};
+use mbd_core::constraint::{Constraint, HessianBlocks, JacobianBlocks};
 use mbd_core::kinematics::{BodyKin, Kinematics};
 use mbd_core::math::Mat3;
 use mbd_core::model::Model;
@@ -160,4 +164,134 @@ pub fn finite_differences(model: &Model, index: usize, bodies: &[BodyMotion], t:
         phi_t: phi_t_err,
         gamma: gamma_err,
     }
+}
+
+/// Largest absolute differences between a constraint's analytic second derivatives and
+/// central differences of its analytic `Φ_q` and `Φ_t`, per body (slots on one body summed,
+/// ground dropped, as the core assembles them), with the largest entry for scale.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HessianReport {
+    /// `∂²Φ/∂q∂q`, over all rows and body pairs.
+    pub hessian: f64,
+    /// `∂Φ_t/∂q`.
+    pub phi_t_gradient: f64,
+    /// The largest `|∂²Φ/∂q∂q|` entry.
+    pub hessian_scale: f64,
+}
+
+impl HessianReport {
+    /// The larger of the two errors.
+    pub fn max_error(&self) -> f64 {
+        self.hessian.max(self.phi_t_gradient)
+    }
+}
+
+/// Per body of `model`: `Φ_q` summed over the constraint's markers on it, `[body][row][col]`.
+fn body_jacobian(model: &Model, c: &dyn Constraint, kin: &Kinematics) -> Vec<Vec<[f64; 6]>> {
+    let n = c.n_equations();
+    let markers = c.markers();
+    let mut blocks = vec![0.0; markers.len() * n * 6];
+    c.jacobian(kin, &mut JacobianBlocks::new(n, &mut blocks));
+    let mut jac = vec![vec![[0.0; 6]; n]; model.bodies().len()];
+    for (m, id) in markers.iter().enumerate() {
+        if let Some(b) = model.markers()[id.0].body.id() {
+            for (r, row) in jac[b.0].iter_mut().enumerate() {
+                for (col, v) in row.iter_mut().enumerate() {
+                    *v += blocks[(m * n + r) * 6 + col];
+                }
+            }
+        }
+    }
+    jac
+}
+
+/// Check [`Constraint::hessian`] of constraint `index` of `model` at time `t` with the
+/// bodies in `bodies` (one per model body): each column `(b, c)` of the second derivatives
+/// against `(Φ_q(q + h e) − Φ_q(q − h e)) / 2h` with `h = 1e-5`, whose truncation
+/// (`h² |∂⁴Φ|/6`) and round-off (`ε |Φ_q| / h`) errors are both near 1e-11 for entries of
+/// order one. `None` if the constraint gives no Hessian.
+pub fn hessian_differences(
+    model: &Model,
+    index: usize,
+    bodies: &[BodyMotion],
+    t: f64,
+) -> Option<HessianReport> {
+    let c = model.constraints()[index].as_ref();
+    let n = c.n_equations();
+    let markers = c.markers();
+    let nm = markers.len();
+    let kin_at = |bodies: &[BodyMotion]| -> Vec<BodyKin> {
+        bodies
+            .iter()
+            .map(|b| BodyKin::new(&Mat3::identity(), &b.q, &b.u[..3], &b.u[3..]))
+            .collect()
+    };
+    let ground = BodyKin::ground();
+    let base = kin_at(bodies);
+    let k = Kinematics::new(t, model, &base, &ground);
+    let mut data = vec![0.0; HessianBlocks::buffer_len(n, nm)];
+    let mut h = HessianBlocks::new(n, nm, &mut data);
+    if !c.hessian(&k, &mut h) {
+        return None;
+    }
+    let body_of = |m: usize| model.markers()[markers[m].0].body.id().map(|b| b.0);
+    let nb = bodies.len();
+    // Per body pair: hs[r][bk][bl][i][col]. The loops' indices name the blocks' entries.
+    let mut hs = vec![vec![vec![[[0.0; 6]; 6]; nb]; nb]; n];
+    let mut gs = vec![vec![[0.0; 6]; nb]; n];
+    #[allow(clippy::needless_range_loop)]
+    for mk in 0..nm {
+        let Some(bk) = body_of(mk) else { continue };
+        for r in 0..n {
+            for col in 0..6 {
+                gs[r][bk][col] += h.phi_t_gradient(r, mk, col);
+            }
+            for ml in 0..nm {
+                let Some(bl) = body_of(ml) else { continue };
+                for i in 0..6 {
+                    for col in 0..6 {
+                        hs[r][bk][bl][i][col] += h.get(r, mk, ml, i, col);
+                    }
+                }
+            }
+        }
+    }
+    let step = 1e-5;
+    let mut report = HessianReport {
+        hessian: 0.0,
+        phi_t_gradient: 0.0,
+        hessian_scale: 0.0,
+    };
+    for bl in 0..nb {
+        for col in 0..6 {
+            let (mut plus, mut minus) = (bodies.to_vec(), bodies.to_vec());
+            plus[bl].q[col] += step;
+            minus[bl].q[col] -= step;
+            let (kp, km) = (kin_at(&plus), kin_at(&minus));
+            let (kin_p, kin_m) = (
+                Kinematics::new(t, model, &kp, &ground),
+                Kinematics::new(t, model, &km, &ground),
+            );
+            let (jp, jm) = (
+                body_jacobian(model, c, &kin_p),
+                body_jacobian(model, c, &kin_m),
+            );
+            let (mut tp, mut tm) = (vec![0.0; n], vec![0.0; n]);
+            c.phi_t(&kin_p, &mut tp);
+            c.phi_t(&kin_m, &mut tm);
+            for r in 0..n {
+                let fd_t = (tp[r] - tm[r]) / (2.0 * step);
+                report.phi_t_gradient = report.phi_t_gradient.max((fd_t - gs[r][bl][col]).abs());
+                for bk in 0..nb {
+                    for i in 0..6 {
+                        let fd = (jp[bk][r][i] - jm[bk][r][i]) / (2.0 * step);
+                        let an = hs[r][bk][bl][i][col];
+                        report.hessian = report.hessian.max((fd - an).abs());
+                        report.hessian_scale = report.hessian_scale.max(an.abs());
+                    }
+                }
+            }
+        }
+    }
+    Some(report)
 }

@@ -13,7 +13,7 @@
 
 use crate::measure::RotationAngle;
 use mbd_core::MarkerId;
-use mbd_core::constraint::{Constraint, JacobianBlocks};
+use mbd_core::constraint::{Constraint, HessianBlocks, JacobianBlocks};
 use mbd_core::kinematics::Kinematics;
 
 /// Which coordinate of a joint a coupler reads.
@@ -72,6 +72,20 @@ impl CouplerTerm {
                 )
             }
             JointCoordinate::Rotation => self.angle.gradient(kin),
+        }
+    }
+
+    /// Second derivatives of the coordinate, slots as in [`CouplerTerm::gradient`]: those of
+    /// the in-plane separation `z_i·d` for a translation, of the angle for a rotation.
+    fn hessian(&self, kin: &Kinematics) -> crate::curvature::PairHessian {
+        match self.coordinate {
+            JointCoordinate::Translation => {
+                use crate::curvature::MarkerVectors;
+                let mi = MarkerVectors::new(&kin.marker(self.angle.i));
+                let mj = MarkerVectors::new(&kin.marker(self.angle.j));
+                crate::Primitive::InPlane.hessian(&mi, &mj, 0)
+            }
+            JointCoordinate::Rotation => self.angle.hessian(kin),
         }
     }
 }
@@ -165,6 +179,13 @@ impl Constraint for Coupler {
     }
     fn phi_t(&self, _kin: &Kinematics, phi_t: &mut [f64]) {
         phi_t.fill(0.0);
+    }
+    /// `Σ r_k ∇²s_k`, term `k` on slots `2k, 2k + 1`; `Φ_t = 0`.
+    fn hessian(&self, kin: &Kinematics, h: &mut HessianBlocks) -> bool {
+        for (k, t) in self.terms.iter().enumerate() {
+            crate::curvature::add_pair(h, 0, [2 * k, 2 * k + 1], &t.hessian(kin), t.ratio);
+        }
+        true
     }
     // γ: the finite-difference default (`mbd_core::constraint::numeric`), which is used only
     // for initial conditions.

@@ -16,7 +16,7 @@
 
 use crate::primitive::{Axis, Primitive};
 use mbd_core::MarkerId;
-use mbd_core::constraint::{Constraint, JacobianBlocks};
+use mbd_core::constraint::{Constraint, HessianBlocks, JacobianBlocks};
 use mbd_core::kinematics::Kinematics;
 
 /// A joint between markers I and J, built from primitives.
@@ -179,5 +179,18 @@ impl Constraint for Joint {
         for (p, r) in self.rows() {
             p.acceleration_rhs(&i, &j, &mut gamma[r..r + p.n_equations()]);
         }
+    }
+
+    /// The primitives' Hessians; `Φ_t = 0`, so its gradient is zero.
+    fn hessian(&self, kin: &Kinematics, h: &mut HessianBlocks) -> bool {
+        use crate::curvature::{MarkerVectors, add_pair};
+        let i = MarkerVectors::new(&kin.marker(self.markers[0]));
+        let j = MarkerVectors::new(&kin.marker(self.markers[1]));
+        for (p, r) in self.rows() {
+            for k in 0..p.n_equations() {
+                add_pair(h, r + k, [0, 1], &p.hessian(&i, &j, k), 1.0);
+            }
+        }
+        true
     }
 }

@@ -9,6 +9,7 @@
 
 pub mod check;
 pub mod coupler;
+mod curvature;
 pub mod joint;
 pub mod measure;
 pub mod motion;

@@ -1,6 +1,7 @@
 //! Joint coordinates measured between two markers, for couplers, motions and force elements
 //! that need them (a crank angle for a cylinder-pressure trace).
 
+use crate::curvature::{self, MarkerVector, PairHessian};
 use mbd_core::MarkerId;
 use mbd_core::kinematics::Kinematics;
 use std::f64::consts::PI;
@@ -75,5 +76,49 @@ impl RotationAngle {
         let gi = std::array::from_fn(|k| a * gsi[k] + b * gci[k]);
         let gj = mj.axis_gradient(0, &(yi * a + xi * b));
         (gi, gj)
+    }
+
+    /// Second derivatives with respect to the coordinates of the bodies of I (slot 0) and J
+    /// (slot 1). With `n = c² + s²`, `g = ∇θ = (c∇s − s∇c)/n` and `a = (c∇c + s∇s)/n`
+    /// (so that `∇c = c a − s g`, `∇s = s a + c g`):
+    /// `∇²θ = (c ∇²s − s ∇²c)/n − g aᵀ − a gᵀ`.
+    pub(crate) fn hessian(&self, kin: &Kinematics) -> PairHessian {
+        let (mi, mj) = (kin.marker(self.i), kin.marker(self.j));
+        let (xi, yi, xj) = (
+            MarkerVector::axis(&mi, 0),
+            MarkerVector::axis(&mi, 1),
+            MarkerVector::axis(&mj, 0),
+        );
+        let (c, s) = (xi.value.dot(&xj.value), yi.value.dot(&xj.value));
+        let n = c * c + s * s;
+        let (mut h_c, mut h_s) = (curvature::ZERO, curvature::ZERO);
+        curvature::add_dot(&mut h_c, (0, &xi), (1, &xj), 1.0);
+        curvature::add_dot(&mut h_s, (0, &yi), (1, &xj), 1.0);
+        // Gradients over the pair: slot 0 then slot 1, 6 coordinates each.
+        let grad_c = [
+            mi.axis_gradient(0, &xj.value),
+            mj.axis_gradient(0, &xi.value),
+        ];
+        let grad_s = [
+            mi.axis_gradient(1, &xj.value),
+            mj.axis_gradient(0, &yi.value),
+        ];
+        let g = grad_s.map(|gs| gs.map(|v| c * v / n));
+        let g: [[f64; 6]; 2] =
+            std::array::from_fn(|k| std::array::from_fn(|i| g[k][i] - s * grad_c[k][i] / n));
+        let a: [[f64; 6]; 2] = std::array::from_fn(|k| {
+            std::array::from_fn(|i| (c * grad_c[k][i] + s * grad_s[k][i]) / n)
+        });
+        std::array::from_fn(|k| {
+            std::array::from_fn(|l| {
+                std::array::from_fn(|i| {
+                    std::array::from_fn(|col| {
+                        (c * h_s[k][l][i][col] - s * h_c[k][l][i][col]) / n
+                            - g[k][i] * a[l][col]
+                            - a[k][i] * g[l][col]
+                    })
+                })
+            })
+        })
     }
 }

@@ -1,7 +1,8 @@
 //! Motions: a joint coordinate prescribed as a function of time.
 
+use crate::curvature::{self, MarkerVector};
 use mbd_core::MarkerId;
-use mbd_core::constraint::{Constraint, JacobianBlocks};
+use mbd_core::constraint::{Constraint, HessianBlocks, JacobianBlocks};
 use mbd_core::kinematics::{Kinematics, MarkerKin};
 use std::sync::Arc;
 
@@ -17,6 +18,8 @@ pub type Profile = Arc<dyn Fn(f64) -> [f64; 3] + Send + Sync>;
 /// ```text
 /// Φ'' = cos f s'' − sin f c'' − 2 f' (sin f s' + cos f c') − f'' (s sin f + c cos f) − f'² Φ
 /// ```
+///
+/// Second derivatives `∇²Φ = cos f ∇²s − sin f ∇²c`, `∇Φ_t = −(sin f ∇s + cos f ∇c) f'`.
 pub struct AngleMotion {
     name: String,
     markers: [MarkerId; 2],
@@ -115,6 +118,29 @@ impl Constraint for AngleMotion {
             - fdd * (s * sf + c * cf)
             - fd * fd * phi);
     }
+
+    fn hessian(&self, kin: &Kinematics, h: &mut HessianBlocks) -> bool {
+        let (i, j, [f, fd, _]) = self.parts(kin);
+        let (sf, cf) = f.sin_cos();
+        let (xi, yi, xj) = (
+            MarkerVector::axis(&i, 0),
+            MarkerVector::axis(&i, 1),
+            MarkerVector::axis(&j, 0),
+        );
+        let mut pair = curvature::ZERO;
+        curvature::add_dot(&mut pair, (0, &yi), (1, &xj), cf);
+        curvature::add_dot(&mut pair, (0, &xi), (1, &xj), -sf);
+        curvature::add_pair(h, 0, [0, 1], &pair, 1.0);
+        let (gi_s, gi_c) = (i.axis_gradient(1, &xj.value), i.axis_gradient(0, &xj.value));
+        let gj = j.axis_gradient(0, &(yi.value * sf + xi.value * cf));
+        h.add_phi_t_gradient(
+            0,
+            0,
+            &std::array::from_fn(|k| -fd * (sf * gi_s[k] + cf * gi_c[k])),
+        );
+        h.add_phi_t_gradient(0, 1, &gj.map(|v| -fd * v));
+        true
+    }
 }
 
 /// The displacement of marker J's origin along the z axis of marker I, prescribed:
@@ -180,5 +206,13 @@ impl Constraint for DisplacementMotion {
             + 2.0 * i.axis_rate(2).dot(&d_dot)
             + i.axis(2).dot(&(j.origin_bias() - i.origin_bias()));
         gamma[0] = -bias + (self.profile)(kin.t)[2];
+    }
+    /// Those of the in-plane separation `z_i·d`; `Φ_t = −f'(t)` does not depend on `q`.
+    fn hessian(&self, kin: &Kinematics, h: &mut HessianBlocks) -> bool {
+        let i = curvature::MarkerVectors::new(&kin.marker(self.markers[0]));
+        let j = curvature::MarkerVectors::new(&kin.marker(self.markers[1]));
+        let pair = crate::Primitive::InPlane.hessian(&i, &j, 0);
+        curvature::add_pair(h, 0, [0, 1], &pair, 1.0);
+        true
     }
 }

@@ -13,7 +13,11 @@
 //! Gradients follow from `∂(A s')/∂e = −A [s']ₓ B` (see `mbd_core::kinematics`), and every
 //! `γ` from the second derivative of `Φ`, e.g. for a product `a·b`:
 //! `(a·b)'' = a''·b + 2 a'·b' + a·b''`, the `q''`-free part of `a''` being its bias.
+//! The Hessians (for the iteration matrix) apply the product rule of [`crate::curvature`]
+//! to the same products: `a_i·b_j` for a perpendicularity, `a_i·p_j − a_i·p_i` for a
+//! separation, `±e_r·p` for a coincident point.
 
+use crate::curvature::{self, MarkerVectors, PairHessian};
 use mbd_core::kinematics::MarkerKin;
 use mbd_core::math::Vec3;
 
@@ -106,6 +110,29 @@ impl Primitive {
                 )
             }
         }
+    }
+
+    /// Second derivatives of equation `row` with respect to the coordinates of the bodies
+    /// of I (slot 0) and J (slot 1), from the vectors of the two markers.
+    pub(crate) fn hessian(self, i: &MarkerVectors, j: &MarkerVectors, row: usize) -> PairHessian {
+        let mut h = curvature::ZERO;
+        match self {
+            Primitive::AtPoint => {
+                let c = Vec3::ith(row, 1.0);
+                curvature::add_linear(&mut h, 1, &j.origin, &c, 1.0);
+                curvature::add_linear(&mut h, 0, &i.origin, &c, -1.0);
+            }
+            Primitive::InLine | Primitive::InPlane => {
+                let a = &i.axes[self.separation_axes()[row]];
+                curvature::add_dot(&mut h, (0, a), (1, &j.origin), 1.0);
+                curvature::add_dot(&mut h, (0, a), (0, &i.origin), -1.0);
+            }
+            Primitive::Perpendicular(a, b) => {
+                let (a, b) = (&i.axes[a as usize], &j.axes[b as usize]);
+                curvature::add_dot(&mut h, (0, a), (1, b), 1.0);
+            }
+        }
+        h
     }
 
     /// `∂Φ/∂q · u` of equation `row`, the velocity-level value (for checks).

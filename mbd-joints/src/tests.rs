@@ -214,3 +214,215 @@ fn coupler_needs_two_or_three_terms() {
     assert!(Coupler::new("c", vec![t(), t(), t(), t()], 0.0).is_err());
     assert!(Coupler::new("c", vec![t(), t()], f64::NAN).is_err());
 }
+
+/// Body states in general position for the second-derivative checks: a fixed linear
+/// congruential sequence, positions within ±0.5 m, `ψ, φ` anywhere in (−π, π), `θ` within
+/// [0.3, π − 0.3] (away from the 3-1-3 singularity, where `B` loses rank), rates of a few
+/// rad/s. The first state is `motions()`.
+fn random_states(count: usize) -> Vec<Vec<BodyMotion>> {
+    use std::f64::consts::PI;
+    let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut next = move |lo: f64, hi: f64| {
+        seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    let mut states = vec![motions()];
+    for _ in 1..count {
+        states.push(
+            (0..2)
+                .map(|_| BodyMotion {
+                    q: [
+                        next(-0.5, 0.5),
+                        next(-0.5, 0.5),
+                        next(-0.5, 0.5),
+                        next(-PI, PI),
+                        next(0.3, PI - 0.3),
+                        next(-PI, PI),
+                    ],
+                    u: std::array::from_fn(|_| next(-3.0, 3.0)),
+                    a: [0.0; 6],
+                })
+                .collect(),
+        );
+    }
+    states
+}
+
+/// The worst Hessian report of constraint 0 of `model` over `random_states(6)` at time `t`,
+/// relative to the largest entry (at least 1).
+fn worst_hessian_error(model: &Model, t: f64) -> (f64, f64) {
+    let mut worst: (f64, f64) = (0.0, 0.0);
+    for state in random_states(6) {
+        let r = crate::check::hessian_differences(model, 0, &state, t).expect("analytic");
+        worst.0 = worst.0.max(r.hessian / r.hessian_scale.max(1.0));
+        worst.1 = worst.1.max(r.phi_t_gradient);
+    }
+    worst
+}
+
+/// Bound on the second-derivative errors, relative to the largest entry (at least 1):
+/// central differences of the analytic `Φ_q` with step 1e-5 carry truncation and round-off
+/// near 1e-11 (see `check::hessian_differences`); measured worst 2.5e-11 for the primitives,
+/// joints and motions, 1e-9 for the coupler, whose angle `atan2(s, c)` has derivatives
+/// growing like powers of `1/(c² + s²)` (down to ~0.2 at these states, whose z axes are not
+/// aligned). A wrong or missing term is of the size of the entries (0.05 to 6 here), so 1e-8
+/// still separates the two by six orders.
+const HESSIAN_BOUND: f64 = 1e-8;
+
+#[test]
+fn primitive_and_joint_hessians_match_differences_of_the_jacobian() {
+    use crate::{Axis, Primitive};
+    use JointKind::*;
+    let axes = [Axis::X, Axis::Y, Axis::Z];
+    let mut primitives = vec![
+        vec![Primitive::AtPoint],
+        vec![Primitive::InLine],
+        vec![Primitive::InPlane],
+    ];
+    for a in axes {
+        for b in axes {
+            primitives.push(vec![Primitive::Perpendicular(a, b)]);
+        }
+    }
+    let joints = [
+        Spherical,
+        Universal,
+        Revolute,
+        Cylindrical,
+        Translational,
+        Planar,
+        Fixed,
+    ]
+    .map(|k| k.primitives());
+    let mut overall: f64 = 0.0;
+    for list in primitives.iter().chain(&joints) {
+        for ground_i in [false, true] {
+            let model = fixture(ground_i, |mb, i, j| {
+                mb.add_constraint(Joint::from_primitives("joint", Fixed, i, j, list.clone()));
+            });
+            let (hessian, phi_t) = worst_hessian_error(&model, 0.0);
+            assert!(
+                hessian < HESSIAN_BOUND,
+                "{list:?} (I on ground: {ground_i}): {hessian:e}"
+            );
+            assert_eq!(phi_t, 0.0, "{list:?}");
+            overall = overall.max(hessian);
+        }
+    }
+    println!("primitives and joints: worst relative Hessian difference {overall:.2e}");
+}
+
+#[test]
+fn motion_and_coupler_hessians_match_differences_of_the_jacobian() {
+    use crate::{Coupler, CouplerTerm, DisplacementMotion, JointCoordinate};
+    for ground_i in [false, true] {
+        let angle = fixture(ground_i, |mb, i, j| {
+            mb.add_constraint(AngleMotion::new("drive", i, j, |t| {
+                [0.3 + 2.0 * t + 0.5 * t * t, 2.0 + t, 1.0]
+            }));
+        });
+        let slide = fixture(ground_i, |mb, i, j| {
+            mb.add_constraint(DisplacementMotion::new("slide", i, j, |t| {
+                [0.01 * (3.0 * t).sin(), 0.03 * (3.0 * t).cos(), 0.0]
+            }));
+        });
+        let coupler = fixture(ground_i, |mb, i, j| {
+            let terms = vec![
+                CouplerTerm::new(i, j, JointCoordinate::Rotation, 0.5),
+                CouplerTerm::new(i, j, JointCoordinate::Translation, -2.0),
+                CouplerTerm::new(j, i, JointCoordinate::Rotation, 1.5),
+            ];
+            mb.add_constraint(Coupler::new("gear", terms, 0.1).unwrap());
+        });
+        for (what, model) in [("angle", &angle), ("slide", &slide), ("coupler", &coupler)] {
+            let (hessian, phi_t) = worst_hessian_error(model, 0.7);
+            println!("{what} (I on ground: {ground_i}): {hessian:.2e}, ∂Φ_t/∂q {phi_t:.2e}");
+            assert!(hessian < HESSIAN_BOUND, "{what}: {hessian:e}");
+            // ∂Φ_t/∂q: entries of order f' = 2.7 rad/s, same differences.
+            assert!(phi_t < 1e-8, "{what}: {phi_t:e}");
+        }
+    }
+}
+
+/// The second-derivative check is itself able to fail: a Hessian that forgets the rotation
+/// curvature of the marker offset, or a wrong `∂Φ_t/∂q`, is caught; a constraint without a
+/// Hessian is reported as such.
+#[test]
+fn hessian_check_catches_a_wrong_hessian() {
+    use mbd_core::constraint::{Constraint, HessianBlocks, JacobianBlocks};
+    use mbd_core::kinematics::Kinematics;
+    /// `Φ = (p_j − p_i)·e_x + κ t (x_j − x_i)` with a correct Jacobian and a Hessian that
+    /// is zero (wrong for `κ = 0`: the offsets' angle blocks are missing) or, for `κ ≠ 0`, has
+    /// the right blocks but no `∂Φ_t/∂q = κ (e_x, −e_x)`.
+    struct WrongHessian([mbd_core::MarkerId; 2], f64);
+    impl Constraint for WrongHessian {
+        fn name(&self) -> &str {
+            "wrong"
+        }
+        fn n_equations(&self) -> usize {
+            1
+        }
+        fn markers(&self) -> &[mbd_core::MarkerId] {
+            &self.0
+        }
+        fn position(&self, kin: &Kinematics, phi: &mut [f64]) {
+            let (i, j) = (kin.marker(self.0[0]), kin.marker(self.0[1]));
+            phi[0] = (j.origin() - i.origin()).x + self.1 * kin.t * (j.body.r - i.body.r).x;
+        }
+        fn jacobian(&self, kin: &Kinematics, jac: &mut JacobianBlocks) {
+            let (i, j) = (kin.marker(self.0[0]), kin.marker(self.0[1]));
+            let ex = mbd_core::math::Vec3::x();
+            jac.add(1, 0, &j.origin_gradient(&ex));
+            jac.sub(0, 0, &i.origin_gradient(&ex));
+            let kt = self.1 * kin.t;
+            jac.add(1, 0, &[kt, 0.0, 0.0, 0.0, 0.0, 0.0]);
+            jac.add(0, 0, &[-kt, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        }
+        fn phi_t(&self, kin: &Kinematics, phi_t: &mut [f64]) {
+            let (i, j) = (kin.marker(self.0[0]), kin.marker(self.0[1]));
+            phi_t[0] = self.1 * (j.body.r - i.body.r).x;
+        }
+        fn hessian(&self, kin: &Kinematics, h: &mut HessianBlocks) -> bool {
+            if self.1 != 0.0 {
+                let (i, j) = (kin.marker(self.0[0]), kin.marker(self.0[1]));
+                let ex = mbd_core::math::Vec3::x();
+                h.add(0, 1, 1, &j.origin_hessian(&ex));
+                h.add(0, 0, 0, &i.origin_hessian(&-ex));
+            }
+            true
+        }
+    }
+    for (kappa, wrong_hessian) in [(0.0, true), (3.0, false)] {
+        let model = fixture(false, |mb, i, j| {
+            mb.add_constraint(WrongHessian([i, j], kappa));
+        });
+        let r = crate::check::hessian_differences(&model, 0, &motions(), 0.7).unwrap();
+        if wrong_hessian {
+            assert!(r.hessian > 1e-3, "{r:?}");
+        } else {
+            assert!(r.hessian < HESSIAN_BOUND && r.phi_t_gradient > 1.0, "{r:?}");
+        }
+    }
+    // No Hessian given: reported as such (the core then differences Φ_q).
+    struct ResidualOnly([mbd_core::MarkerId; 2]);
+    impl Constraint for ResidualOnly {
+        fn name(&self) -> &str {
+            "residual only"
+        }
+        fn n_equations(&self) -> usize {
+            1
+        }
+        fn markers(&self) -> &[mbd_core::MarkerId] {
+            &self.0
+        }
+        fn position(&self, kin: &Kinematics, phi: &mut [f64]) {
+            phi[0] = (kin.marker(self.0[1]).origin() - kin.marker(self.0[0]).origin()).x;
+        }
+    }
+    let model = fixture(false, |mb, i, j| {
+        mb.add_constraint(ResidualOnly([i, j]));
+    });
+    assert!(crate::check::hessian_differences(&model, 0, &motions(), 0.0).is_none());
+}

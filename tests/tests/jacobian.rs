@@ -5,76 +5,24 @@
 use engine_models::crank_train::CrankTrain;
 use engine_models::gas::GaussianPressure;
 use examples::slider_crank::{Drive, SliderCrank};
-use mbd_core::dae::Dae;
-use mbd_core::ida::DaeProblem;
-use mbd_core::{Model, ModelBuilder, Simulation, SimulationOptions};
+use mbd_core::{Model, ModelBuilder};
 use std::sync::Arc;
 
-/// Largest difference between the assembled matrix and central differences of the residual,
-/// at the state the model reaches after `t` seconds, relative to the largest entry of its
-/// row, or to 1 if that is smaller (each residual row has its own unit). The curvature and
-/// force-element blocks are forward differences with steps `h = 3e-8 (1 + |x|)`, whose
-/// truncation error `h f''/2` is up to 4e-6 of the row's scale (measured: 3.7e-6 on the
-/// spinning beam, whose axial stiffness is 1.3e9 N/m; 3.5e-6 of the GGL rows of the driven
-/// slider-crank; 2e-7 on the crank train), so the bound is 1e-5: an entry missing, or wrong
-/// by a unit term, in a row of scale 1e5 still fails it.
-fn compare(model: &Model, t: f64, c_j: f64) -> (f64, usize, usize) {
-    let mut sim = Simulation::new(
-        model,
-        &SimulationOptions {
-            rtol: 1e-8,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    sim.advance_to(t).unwrap();
-    let op = sim.operating_point();
-    let mut dae = Dae::new(model, 0.5);
-    dae.set_references(&op.reference);
-    let y = op.y.clone();
-    let n = y.len();
-    let nnz = dae.jacobian_pattern().nnz();
-    let pattern = dae.jacobian_pattern().clone();
-    let mut vals = vec![0.0; nnz];
-    let missing = dae.jacobian_values(op.t, &y, c_j, &mut vals);
-    // yp consistent with y is irrelevant for J (F is affine in y'); use zeros.
-    let yp = vec![0.0; n];
-    let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
-    let mut diff = vec![0.0f64; n];
-    let mut scale = vec![0.0f64; n];
-    for k in 0..n {
-        let h = 1e-7 * (1.0 + y[k].abs());
-        let (mut y2, mut yp2) = (y.clone(), yp.clone());
-        y2[k] += h;
-        yp2[k] += c_j * h;
-        dae.residual(op.t, &y2, &yp2, &mut rp).unwrap();
-        y2[k] -= 2.0 * h;
-        yp2[k] -= 2.0 * c_j * h;
-        dae.residual(op.t, &y2, &yp2, &mut rm).unwrap();
-        for i in 0..n {
-            let fd = (rp[i] - rm[i]) / (2.0 * h);
-            let an = pattern.index(i, k).map_or(0.0, |p| vals[p]);
-            diff[i] = diff[i].max((fd - an).abs());
-            scale[i] = scale[i].max(fd.abs());
-        }
-    }
-    let worst = diff
-        .iter()
-        .zip(&scale)
-        .map(|(d, s)| d / s.max(1.0))
-        .fold(0.0, f64::max);
-    (worst, missing, nnz)
-}
+#[path = "support/matrix_check.rs"]
+mod matrix_check;
+use matrix_check::compare;
 
 #[test]
 fn sparse_jacobian_matches_finite_differences_on_the_slider_crank() {
     let (model, _) = SliderCrank::default().build(Drive::Free).unwrap();
-    let (worst, missing, nnz) = compare(&model, 0.013, 2.0e4);
+    let (worst, missing, nnz) = compare(&model, 0.013, 2.0e4, None);
     println!("slider-crank: {nnz} nonzeros, worst relative difference {worst:.2e}");
     assert_eq!(missing, 0);
     assert!(worst < 1e-5, "{worst}");
     let (model, _) = SliderCrank::default().build(Drive::ConstantSpeed).unwrap();
-    let (worst, _, _) = compare(&model, 0.013, 2.0e4);
+    let (worst, missing, nnz) = compare(&model, 0.013, 2.0e4, None);
+    println!("driven slider-crank: {nnz} nonzeros, worst relative difference {worst:.2e}");
+    assert_eq!(missing, 0);
     assert!(worst < 1e-5, "driven: {worst}");
 }
 
@@ -86,7 +34,7 @@ fn sparse_jacobian_matches_finite_differences_on_the_crank_train() {
         .unwrap();
     let model = mb.build().unwrap();
     // 2 ms after firing TDC: cylinder 1's gas force is near its peak.
-    let (worst, missing, nnz) = compare(&model, 0.002, 5.0e4);
+    let (worst, missing, nnz) = compare(&model, 0.002, 5.0e4, None);
     let n = model.bodies().len() * 15 + 2 * model.n_constraint_rows();
     println!(
         "crank train: {n} unknowns, {nnz} nonzeros ({:.1} %), worst relative difference {worst:.2e}",
@@ -133,8 +81,105 @@ fn sparse_jacobian_matches_finite_differences_on_a_spinning_beam() {
     );
     mb.add_force(Beam::new("beam", i, j, 0.2, s).unwrap());
     let model = mb.build().unwrap();
-    let (worst, missing, nnz) = compare(&model, 0.003, 1.0e5);
+    let (worst, missing, nnz) = compare(&model, 0.003, 1.0e5, None);
     println!("spinning beam: {nnz} nonzeros, worst relative difference {worst:.2e}");
     assert_eq!(missing, 0);
     assert!(worst < 1e-5, "{worst}");
+}
+
+/// A joint without `Constraint::hessian`: the constraint's analytic `Φ_q`, nothing else.
+struct NoHessian(mbd_joints::Joint);
+
+impl mbd_core::constraint::Constraint for NoHessian {
+    fn name(&self) -> &str {
+        self.0.name()
+    }
+    fn n_equations(&self) -> usize {
+        self.0.n_equations()
+    }
+    fn markers(&self) -> &[mbd_core::MarkerId] {
+        self.0.markers()
+    }
+    fn position(&self, kin: &mbd_core::kinematics::Kinematics, phi: &mut [f64]) {
+        self.0.position(kin, phi)
+    }
+    fn jacobian(
+        &self,
+        kin: &mbd_core::kinematics::Kinematics,
+        jac: &mut mbd_core::constraint::JacobianBlocks,
+    ) {
+        self.0.jacobian(kin, jac)
+    }
+    fn phi_t(&self, kin: &mbd_core::kinematics::Kinematics, phi_t: &mut [f64]) {
+        self.0.phi_t(kin, phi_t)
+    }
+    fn analytic_jacobian(&self) -> bool {
+        true
+    }
+    fn acceleration_rhs(&self, kin: &mbd_core::kinematics::Kinematics, gamma: &mut [f64]) {
+        self.0.acceleration_rhs(kin, gamma)
+    }
+}
+
+/// A double pendulum whose links hang from offset markers on constraints without second
+/// derivatives: residual-only fixed distances (`numeric`: numeric `Φ_q`, the curvature
+/// differenced centrally) or revolute joints that give their `Φ_q` only (forward
+/// differences). The second link's constraint acts between two bodies, so a curvature
+/// column (one body perturbed) meets the numeric `Φ_q` perturbing the other.
+fn fallback_pendulum(numeric: bool) -> Model {
+    use examples::fixed_distance::FixedDistance;
+    use mbd_core::body::{Body, BodyRef, cuboid_inertia};
+    use mbd_core::math::{Frame, Vec3};
+    let mut mb = ModelBuilder::new();
+    mb.gravity(Vec3::new(0.0, -9.81, 0.0));
+    let inertia = cuboid_inertia(1.0, 0.3, 0.05, 0.05);
+    let upper = mb.add_body(
+        Body::new("upper", 1.0, inertia)
+            .at(Vec3::new(0.25, -0.1, 0.0))
+            .with_angular_velocity(Vec3::new(0.0, 0.0, 1.5)),
+    );
+    let lower = mb.add_body(Body::new("lower", 0.7, inertia * 0.7).at(Vec3::new(0.6, -0.1, 0.0)));
+    // The fixed distances' links, 0.1 m (top) and 0.05 m (elbow), hang along −y; the
+    // revolute joints' points coincide.
+    let link = if numeric { [0.1, 0.05] } else { [0.0, 0.0] };
+    let mut marker = |name: &str, body, x: f64, y: f64| {
+        mb.add_marker(name, body, Frame::at(Vec3::new(x, y, 0.0)))
+    };
+    let pivot = marker("ground.pivot", BodyRef::Ground, 0.1, -0.1 + link[0]);
+    let top = marker("upper.top", BodyRef::Body(upper), -0.15, 0.0);
+    let elbow_u = marker("upper.elbow", BodyRef::Body(upper), 0.15, 0.0);
+    let elbow_l = marker("lower.elbow", BodyRef::Body(lower), -0.2, -link[1]);
+    if numeric {
+        mb.add_constraint(FixedDistance::new("top", pivot, top, link[0]).unwrap());
+        mb.add_constraint(FixedDistance::new("elbow", elbow_u, elbow_l, link[1]).unwrap());
+    } else {
+        let revolute = mbd_joints::Joint::revolute;
+        mb.add_constraint(NoHessian(revolute("top", pivot, top)));
+        mb.add_constraint(NoHessian(revolute("elbow", elbow_u, elbow_l)));
+    }
+    mb.build().unwrap()
+}
+
+/// The fallback curvature paths. Forward differences of an analytic `Φ_q`: the same bound
+/// as for the analytic paths. Central differences (step 1e-4) of a numeric `Φ_q` (itself
+/// central differences of `Φ`, step 1e-6): the inner differences' round-off, `ε |Φ| / 1e-6`,
+/// divided by the outer step, and the outer truncation `h² |∂⁴Φ| / 6` leave errors near 1e-5
+/// of the row scale on these 5 to 10 cm links (whose `∂⁴Φ ~ 1/L³`), and the reference (the
+/// residual differenced with step 1e-7) carries the inner round-off too: measured 3.4e-5
+/// (forward: 4e-9). The bound is 3e-4, which a missing curvature term (relative size 1, as
+/// when the numeric `Φ_q` could not see the perturbed body) fails by far.
+#[test]
+fn sparse_jacobian_matches_finite_differences_without_second_derivatives() {
+    let (worst, missing, nnz) = compare(&fallback_pendulum(false), 0.05, 2.0e4, None);
+    println!(
+        "fallback (forward) double pendulum: {nnz} nonzeros, worst relative difference {worst:.2e}"
+    );
+    assert_eq!(missing, 0);
+    assert!(worst < 1e-5, "{worst}");
+    let (worst, missing, nnz) = compare(&fallback_pendulum(true), 0.05, 2.0e4, None);
+    println!(
+        "fallback (numeric) double pendulum: {nnz} nonzeros, worst relative difference {worst:.2e}"
+    );
+    assert_eq!(missing, 0);
+    assert!(worst < 3e-4, "{worst}");
 }

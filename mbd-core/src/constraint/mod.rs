@@ -16,6 +16,11 @@
 //! Only [`Constraint::position`] is mandatory. `Φ_q`, `Φ_t` and `γ` default to the
 //! finite differences of [`numeric`]; the built-in joints override all three analytically
 //! (and are tested against those same differences).
+//!
+//! The iteration matrix also needs the curvature terms `∂(Φ_qᵀλ)/∂q` and
+//! `∂(Φ_q u + Φ_t)/∂q`. A constraint may give them through [`Constraint::hessian`] (second
+//! derivatives of `Φ` and the gradient of `Φ_t`, per pair of markers in [`HessianBlocks`]);
+//! otherwise the core differences [`Constraint::jacobian`].
 
 pub mod numeric;
 
@@ -29,10 +34,13 @@ use crate::kinematics::Kinematics;
 /// A point of one body held at a fixed height `h` above ground, one equation
 /// `Φ = z_i − h`. The residual alone is enough (the derivatives then come from finite
 /// differences); here the analytic gradient `[0 0 1 | (∂p/∂e)^T e_z]` and `γ = −e_z · bias`
-/// are given too, for speed. `docs/extending.md` walks through a complete user primitive.
+/// are given too, for speed, and so is the Hessian for the iteration matrix: with
+/// `p = r + A s'` linear in `r`, `∂²Φ/∂q∂q` is zero but for its angle block
+/// `e_z · ∂²(A s')/∂e_k∂e_l` (zero only if the marker sits at the centre of mass), and
+/// `Φ_t = 0` has a zero gradient. `docs/extending.md` walks through a complete user primitive.
 ///
 /// ```
-/// use mbd_core::constraint::{Constraint, JacobianBlocks};
+/// use mbd_core::constraint::{Constraint, HessianBlocks, JacobianBlocks};
 /// use mbd_core::kinematics::Kinematics;
 /// use mbd_core::body::MarkerId;
 /// use mbd_core::math::Vec3;
@@ -52,8 +60,17 @@ use crate::kinematics::Kinematics;
 ///     fn acceleration_rhs(&self, kin: &Kinematics, gamma: &mut [f64]) {
 ///         gamma[0] = -kin.marker(self.marker[0]).origin_bias().z;
 ///     }
+///     fn hessian(&self, kin: &Kinematics, h: &mut HessianBlocks) -> bool {
+///         // Row 0, slots (0, 0); ∂Φ_t/∂q stays zero.
+///         h.add(0, 0, 0, &kin.marker(self.marker[0]).origin_hessian(&Vec3::z()));
+///         true
+///     }
 /// }
 /// ```
+///
+/// For a constraint between two markers, slots 0 and 1, a product `Φ = a_0 · b_1` of a
+/// vector of each has the blocks `H_00 = b·∂²a`, `H_11 = a·∂²b`, `H_01 = (∂a)ᵀ∂b` and
+/// `H_10 = H_01ᵀ`: every block is given, the mixed ones both ways round.
 pub trait Constraint: Send + Sync {
     /// Name used in errors and result channels.
     fn name(&self) -> &str;
@@ -73,10 +90,11 @@ pub trait Constraint: Send + Sync {
     fn phi_t(&self, kin: &Kinematics, phi_t: &mut [f64]) {
         numeric::phi_t(self, kin, phi_t);
     }
-    /// Whether [`Constraint::jacobian`] is analytic (true for the built-in joints). The sparse
-    /// iteration matrix differentiates `Φ_q` once more for its curvature terms, with a step
-    /// near the square root of round-off for an analytic `Φ_q` and a larger one (1e-4) for
-    /// the finite-difference default, whose own round-off would otherwise swamp them.
+    /// Whether [`Constraint::jacobian`] is analytic (true for the built-in joints). For a
+    /// constraint without [`Constraint::hessian`], the sparse iteration matrix differentiates
+    /// `Φ_q` once more for its curvature terms, with a step near the square root of round-off
+    /// for an analytic `Φ_q` and a larger one (1e-4) for the finite-difference default, whose
+    /// own round-off would otherwise swamp them.
     fn analytic_jacobian(&self) -> bool {
         false
     }
@@ -85,6 +103,102 @@ pub trait Constraint: Send + Sync {
     /// current velocities ([`numeric::acceleration_rhs`]).
     fn acceleration_rhs(&self, kin: &Kinematics, gamma: &mut [f64]) {
         numeric::acceleration_rhs(self, kin, gamma);
+    }
+    /// Second derivatives of Φ for the curvature terms of the iteration matrix: for every
+    /// row `r` and marker slots `k, l`, the 6×6 block `∂²Φ_r/∂q_k∂q_l` (rows: the 6
+    /// coordinates `(x, y, z, ψ, θ, φ)` of slot `k`'s body, columns: slot `l`'s), and
+    /// `∂Φ_t,r/∂q_l`, added into `h` (zeroed before the call). Each slot is treated as if its
+    /// body were independent of the others; the core sums the slots on one body and drops
+    /// those on ground, as for [`JacobianBlocks`]. Give every block `(k, l)` including both
+    /// mixed ones (`H_lk = H_klᵀ`).
+    ///
+    /// Return false (the default) when not provided: the core then differences
+    /// [`Constraint::jacobian`] instead. The answer must not depend on the state (the matrix
+    /// pattern is recorded from one assembly).
+    fn hessian(&self, _kin: &Kinematics, _h: &mut HessianBlocks) -> bool {
+        false
+    }
+}
+
+/// Second-derivative blocks of one constraint (see [`Constraint::hessian`]): per row `r` and
+/// marker slots `k, l`, a 6×6 block `∂²Φ_r/∂q_k∂q_l`, and per row and slot the 6-gradient
+/// `∂Φ_t,r/∂q_l`. Units: those of `Φ` per unit of the two coordinates (m or rad).
+pub struct HessianBlocks<'a> {
+    n_equations: usize,
+    n_slots: usize,
+    data: &'a mut [f64],
+}
+
+impl<'a> HessianBlocks<'a> {
+    /// The buffer length [`HessianBlocks::new`] needs: `n_equations · n_slots² · 36` block
+    /// entries and `n_equations · n_slots · 6` gradient entries.
+    pub fn buffer_len(n_equations: usize, n_slots: usize) -> usize {
+        n_equations * n_slots * (36 * n_slots + 6)
+    }
+
+    /// Blocks over `data` (length [`HessianBlocks::buffer_len`]), for `n_slots` markers.
+    pub fn new(n_equations: usize, n_slots: usize, data: &'a mut [f64]) -> Self {
+        assert_eq!(data.len(), Self::buffer_len(n_equations, n_slots));
+        HessianBlocks {
+            n_equations,
+            n_slots,
+            data,
+        }
+    }
+
+    fn block_start(&self, row: usize, k: usize, l: usize) -> usize {
+        debug_assert!(row < self.n_equations && k < self.n_slots && l < self.n_slots);
+        ((row * self.n_slots + k) * self.n_slots + l) * 36
+    }
+
+    fn gradient_start(&self, row: usize, l: usize) -> usize {
+        debug_assert!(row < self.n_equations && l < self.n_slots);
+        self.n_equations * self.n_slots * self.n_slots * 36 + (row * self.n_slots + l) * 6
+    }
+
+    /// Add `block[i][c] = ∂²Φ_row/∂q_k,i ∂q_l,c` to the block of row `row`, slots `(k, l)`.
+    pub fn add(&mut self, row: usize, k: usize, l: usize, block: &[[f64; 6]; 6]) {
+        let start = self.block_start(row, k, l);
+        for (d, v) in self.data[start..start + 36]
+            .iter_mut()
+            .zip(block.iter().flatten())
+        {
+            *d += v;
+        }
+    }
+
+    /// Add `gradient[c] = ∂Φ_t,row/∂q_l,c` for slot `l`.
+    pub fn add_phi_t_gradient(&mut self, row: usize, l: usize, gradient: &[f64; 6]) {
+        let start = self.gradient_start(row, l);
+        for (d, v) in self.data[start..start + 6].iter_mut().zip(gradient) {
+            *d += v;
+        }
+    }
+
+    /// Number of equations.
+    pub fn n_equations(&self) -> usize {
+        self.n_equations
+    }
+
+    /// Number of marker slots.
+    pub fn n_slots(&self) -> usize {
+        self.n_slots
+    }
+
+    /// `∂²Φ_row/∂q_k,i ∂q_l,c`.
+    pub fn get(&self, row: usize, k: usize, l: usize, i: usize, c: usize) -> f64 {
+        self.data[self.block_start(row, k, l) + 6 * i + c]
+    }
+
+    /// The block of row `row`, slots `(k, l)`: entry `(i, c)` at `6 i + c`.
+    pub fn block(&self, row: usize, k: usize, l: usize) -> &[f64; 36] {
+        let start = self.block_start(row, k, l);
+        self.data[start..start + 36].try_into().expect("36 entries")
+    }
+
+    /// `∂Φ_t,row/∂q_l,c`.
+    pub fn phi_t_gradient(&self, row: usize, l: usize, c: usize) -> f64 {
+        self.data[self.gradient_start(row, l) + c]
     }
 }
 

@@ -20,7 +20,9 @@ fn eval<C: Constraint + ?Sized>(c: &C, kin: &Kinematics, out: &mut [f64]) {
 }
 
 /// `Φ_q` by central differences, added into `jac`. Markers on the same body share one
-/// derivative, written into the first of their blocks.
+/// derivative, written into the first of their blocks. Each body is perturbed through
+/// [`Kinematics::replacing`], which holds one body: `kin` itself should have none replaced
+/// but the body being differenced (the core passes a full copy when it perturbs another).
 pub fn jacobian<C: Constraint + ?Sized>(c: &C, kin: &Kinematics, jac: &mut JacobianBlocks) {
     let n = c.n_equations();
     let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
@@ -35,7 +37,7 @@ pub fn jacobian<C: Constraint + ?Sized>(c: &C, kin: &Kinematics, jac: &mut Jacob
         if first != Some(k) {
             continue;
         }
-        let body = &kin.bodies()[b.0];
+        let body = kin.body(BodyRef::Body(b));
         let q = body.coordinates();
         for col in 0..6 {
             let h = 1e-6 * (1.0 + q[col].abs());

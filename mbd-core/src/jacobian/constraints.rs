@@ -1,11 +1,25 @@
 //! The constraint contributions to the iteration matrix: `Φ_q` into the `λ` and `μ` rows,
 //! `Φ_qᵀ` into the body rows, and the curvature terms `∂(Φ_qᵀλ)/∂q` and
 //! `∂(Φ_q u + Φ_t)/∂q`.
+//!
+//! The curvature terms come from the constraint's second derivatives when it gives them
+//! ([`Constraint::hessian`](crate::constraint::Constraint::hessian)): with `H^r_kl` the block
+//! of row `r` and marker slots `k, l` on bodies `b_k, b_l`,
+//!
+//! ```text
+//! ∂(Φ_qᵀλ)_{b_k,i}/∂q_{b_l,c}  += λ_r H^r_kl[i][c]
+//! ∂(Φ_q u + Φ_t)_r/∂q_{b_l,c}  += Σ_i H^r_kl[i][c] u_{b_k,i} + ∂Φ_t,r/∂q_{l,c}
+//! ```
+//!
+//! summed over the slots on each body, ground slots dropped. Otherwise they are differences
+//! of `Φ_q` (forward from the state for an analytic `Φ_q`, central for a numeric one). Both
+//! paths visit the same entries in the same order.
 
 use super::{Sink, body_row, fd_magnitude};
-use crate::constraint::JacobianBlocks;
+use crate::constraint::{HessianBlocks, JacobianBlocks};
 use crate::dae::Dae;
 use crate::kinematics::Kinematics;
+use crate::layout::Layout;
 
 impl Dae<'_> {
     pub(super) fn assemble_constraints(&mut self, t: f64, y: &[f64], sink: &mut dyn Sink) {
@@ -13,6 +27,7 @@ impl Dae<'_> {
         let model = self.model;
         let lambda = &y[l.lambda()];
         let mut s = self.jac_scratch.take().unwrap_or_else(|| self.scratch());
+        let mut copied = false;
         for (ci, c) in model.constraints().iter().enumerate() {
             let rows = model.constraint_rows(ci);
             let n = rows.len();
@@ -37,26 +52,52 @@ impl Dae<'_> {
                 }
             }
             // Curvature: ∂(Φ_qᵀλ)/∂q into the body rows, ∂(Φ_q u + Φ_t)/∂q into the μ rows.
-            // An analytic Φ_q is differenced forward from the blocks already evaluated at the
-            // state; a numeric one (itself a difference of Φ) centrally, with a larger step.
-            let nblk = bodies.len() * n * 6;
+            // From the constraint's own second derivatives if it gives them.
+            let frame = CurvatureFrame {
+                bodies,
+                unique,
+                lambda,
+                y,
+                l: &l,
+                row0: rows.start,
+            };
             let nplus = 6 * unique.len() + n;
+            let nh = HessianBlocks::buffer_len(n, bodies.len());
+            s.hessian[..nh].fill(0.0);
+            let kin = Kinematics::new(t, model, &self.ws.bodies, &self.ws.ground);
+            let mut hess = HessianBlocks::new(n, bodies.len(), &mut s.hessian[..nh]);
+            if c.hessian(&kin, &mut hess) {
+                for &b_in in unique.iter() {
+                    let columns = &mut s.columns[..6 * nplus];
+                    columns.fill(0.0);
+                    frame.analytic_columns(&hess, b_in, columns);
+                    for (col, out) in columns.chunks_exact(nplus).enumerate() {
+                        frame.emit(b_in, col, out, 1.0, sink);
+                    }
+                }
+                continue;
+            }
+            // Otherwise by differences. An analytic Φ_q is differenced forward from the
+            // blocks already evaluated at the state; a numeric one (itself a difference of
+            // Φ) centrally, with a larger step.
+            let nblk = bodies.len() * n * 6;
             let central = !c.analytic_jacobian();
             let outer = if central { 1e-4 } else { 3e-8 };
             if !central {
                 s.plus_base[..nplus].fill(0.0);
-                accumulate_curvature(
+                frame.accumulate(
                     &self.ws.blocks[start..start + nblk],
                     &self.ws.phi_t[rows.clone()],
                     1.0,
-                    bodies,
-                    unique,
-                    lambda,
-                    y,
-                    &l,
-                    rows.start,
                     &mut s.plus_base[..nplus],
                 );
+            }
+            // The perturbed body is changed in a copy of the kinematics, not through
+            // `Kinematics::replacing`, which the constraint's own numeric Φ_q needs for the
+            // body it perturbs in turn.
+            if !copied {
+                s.bodies.copy_from_slice(&self.ws.bodies);
+                copied = true;
             }
             for &b_in in unique {
                 let k0 = self.ws.bodies[b_in];
@@ -70,22 +111,16 @@ impl Dae<'_> {
                         &[(1.0, 1.0)]
                     };
                     for &(sign, dir) in steps {
-                        let kp = k0.perturbed(col, dir * h);
-                        let kin = Kinematics::new(t, model, &self.ws.bodies, &self.ws.ground)
-                            .replacing(b_in, &kp);
+                        s.bodies[b_in] = k0.perturbed(col, dir * h);
+                        let kin = Kinematics::new(t, model, &s.bodies, &self.ws.ground);
                         s.blocks[..nblk].fill(0.0);
                         c.jacobian(&kin, &mut JacobianBlocks::new(n, &mut s.blocks[..nblk]));
                         c.phi_t(&kin, &mut s.phi_t[..n]);
-                        accumulate_curvature(
+                        s.bodies[b_in] = k0;
+                        frame.accumulate(
                             &s.blocks[..nblk],
                             &s.phi_t[..n],
                             sign,
-                            bodies,
-                            unique,
-                            lambda,
-                            y,
-                            &l,
-                            rows.start,
                             &mut s.plus[..nplus],
                         );
                     }
@@ -95,19 +130,7 @@ impl Dae<'_> {
                             *p -= b;
                         }
                     }
-                    let qcol = l.q(b_in).start + col;
-                    for (slot, &b_out) in unique.iter().enumerate() {
-                        for cc in 0..6 {
-                            sink.add(body_row(&l, b_out, cc), qcol, s.plus[6 * slot + cc] / width);
-                        }
-                    }
-                    for r in 0..n {
-                        sink.add(
-                            l.mu().start + rows.start + r,
-                            qcol,
-                            s.plus[6 * unique.len() + r] / width,
-                        );
-                    }
+                    frame.emit(b_in, col, &s.plus[..nplus], 1.0 / width, sink);
                 }
             }
         }
@@ -115,35 +138,94 @@ impl Dae<'_> {
     }
 }
 
-/// Adds `sign` times the curvature sums of one constraint evaluation to `out`: per distinct
-/// body (slot), `Σ blockᵀλ` (6 entries); then per row, `block·u + Φ_t`.
-#[allow(clippy::too_many_arguments)]
-fn accumulate_curvature(
-    blocks: &[f64],
-    phi_t: &[f64],
-    sign: f64,
-    bodies: &[Option<usize>],
-    unique: &[usize],
-    lambda: &[f64],
-    y: &[f64],
-    l: &crate::layout::Layout,
+/// What the curvature terms of one constraint are written against: its marker bodies
+/// (`None` for ground), the distinct bodies (slots of the curvature column), `λ`, the state
+/// and the constraint's first row.
+struct CurvatureFrame<'a> {
+    bodies: &'a [Option<usize>],
+    unique: &'a [usize],
+    lambda: &'a [f64],
+    y: &'a [f64],
+    l: &'a Layout,
     row0: usize,
-    out: &mut [f64],
-) {
-    let n = phi_t.len();
-    for (k, b) in bodies.iter().enumerate() {
-        let Some(b) = *b else { continue };
-        let slot = unique.iter().position(|x| *x == b).expect("listed");
-        let u = &y[l.u(b)];
-        for r in 0..n {
-            for cc in 0..6 {
-                let v = blocks[(k * n + r) * 6 + cc];
-                out[6 * slot + cc] += sign * v * lambda[row0 + r];
-                out[6 * unique.len() + r] += sign * v * u[cc];
+}
+
+impl CurvatureFrame<'_> {
+    /// Adds to `columns` the six columns of the coordinates of body `b_in` (`columns[c]`,
+    /// each of length `6 U + n`) from the analytic blocks: per distinct body,
+    /// `Σ_r λ_r Σ_{k,l} H^r_kl[·][c]` (6 entries), then per row
+    /// `Σ_{k,l} Σ_i H^r_kl[i][c] u_{b_k,i} + Σ_l ∂Φ_t,r/∂q_{l,c}`, with `l` over the slots on
+    /// `b_in` and `k` over all slots off ground.
+    fn analytic_columns(&self, h: &HessianBlocks, b_in: usize, columns: &mut [f64]) {
+        let nu = self.unique.len();
+        let stride = columns.len() / 6;
+        for (sl, bl) in self.bodies.iter().enumerate() {
+            if *bl != Some(b_in) {
+                continue;
+            }
+            for r in 0..h.n_equations() {
+                let lam = self.lambda[self.row0 + r];
+                let rate = 6 * nu + r;
+                for c in 0..6 {
+                    columns[c * stride + rate] += h.phi_t_gradient(r, sl, c);
+                }
+                for (sk, bk) in self.bodies.iter().enumerate() {
+                    let Some(bk) = *bk else { continue };
+                    let slot = self.slot(bk);
+                    let u = &self.y[self.l.u(bk)];
+                    let block = h.block(r, sk, sl);
+                    for (i, ui) in u.iter().enumerate() {
+                        for c in 0..6 {
+                            let v = block[6 * i + c];
+                            columns[c * stride + 6 * slot + i] += lam * v;
+                            columns[c * stride + rate] += v * ui;
+                        }
+                    }
+                }
             }
         }
     }
-    for r in 0..n {
-        out[6 * unique.len() + r] += sign * phi_t[r];
+
+    /// Writes `scale · out` (one of `analytic_columns` or as filled by `accumulate`) as
+    /// column `col` of body `b_in`: the body rows of every distinct body, then the `μ` rows.
+    fn emit(&self, b_in: usize, col: usize, out: &[f64], scale: f64, sink: &mut dyn Sink) {
+        let l = self.l;
+        let qcol = l.q(b_in).start + col;
+        for (slot, &b_out) in self.unique.iter().enumerate() {
+            for cc in 0..6 {
+                sink.add(body_row(l, b_out, cc), qcol, out[6 * slot + cc] * scale);
+            }
+        }
+        let nu = self.unique.len();
+        for r in 0..out.len() - 6 * nu {
+            sink.add(l.mu().start + self.row0 + r, qcol, out[6 * nu + r] * scale);
+        }
+    }
+
+    /// Adds `sign` times the curvature sums of one evaluation of `Φ_q` (`blocks`) and `Φ_t`
+    /// to `out`: per distinct body (slot), `Σ blockᵀλ` (6 entries); then per row,
+    /// `block·u + Φ_t` (the difference path).
+    fn accumulate(&self, blocks: &[f64], phi_t: &[f64], sign: f64, out: &mut [f64]) {
+        let n = phi_t.len();
+        let nu = self.unique.len();
+        for (k, b) in self.bodies.iter().enumerate() {
+            let Some(b) = *b else { continue };
+            let slot = self.slot(b);
+            let u = &self.y[self.l.u(b)];
+            for r in 0..n {
+                for cc in 0..6 {
+                    let v = blocks[(k * n + r) * 6 + cc];
+                    out[6 * slot + cc] += sign * v * self.lambda[self.row0 + r];
+                    out[6 * nu + r] += sign * v * u[cc];
+                }
+            }
+        }
+        for r in 0..n {
+            out[6 * nu + r] += sign * phi_t[r];
+        }
+    }
+
+    fn slot(&self, b: usize) -> usize {
+        self.unique.iter().position(|x| *x == b).expect("listed")
     }
 }

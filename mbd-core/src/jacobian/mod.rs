@@ -13,16 +13,22 @@
 //! | `Φ_q u + Φ_t` | `u`, `q` | `Φ_q`, `∂(Φ_q u + Φ_t)/∂q` |
 //!
 //! Analytic: every first-derivative block (`Φ_q` from the constraints, the mass and
-//! momentum-definition terms) and the body's own rotation terms `∂(∂T/∂e)/∂(e, ė)`. By
-//! forward differences local to one element, from its evaluation at the state itself: the
-//! constraint curvature terms (a constraint's `Φ_q` re-evaluated with one body's coordinate
-//! changed) and the force elements (re-evaluated with one body's coordinate or velocity
-//! changed), in the modules `constraints` and `forces`. Only the changed body's kinematics are
+//! momentum-definition terms); the body's own rotation terms `∂(∂T/∂e)/∂(e, ė)`; the
+//! constraint curvature terms of every constraint that gives its second derivatives
+//! ([`crate::constraint::Constraint::hessian`]: all built-in primitives, joints, motions and
+//! couplers; module `constraints`); and the force-element terms of every element that gives
+//! `∂(F_b, n_b)/∂(q_c, u_c)` ([`crate::force::ForceElement::jacobian`]: every built-in element
+//! but `Applied`, whose load is an arbitrary closure; module `forces`), to which the core adds
+//! `∂(BᵀAᵀ)/∂e · n` for `Q_e = BᵀAᵀ n`.
+//!
+//! The fallback, for a user's element that gives none: forward differences local to the
+//! element, from its evaluation at the state itself, with only the changed body's kinematics
 //! recomputed ([`crate::kinematics::BodyKin::perturbed`]). The step is `3e-8 (1 + |x|)`, with
 //! `|x|` at most π for an angle: forward differences' truncation error `h f''/2` against
-//! round-off `ε f/h`, measured to stay within 4e-6 of each row's scale on stiff beams
-//! (`tests/tests/jacobian.rs`). A numeric `Φ_q` (a user constraint without analytic
-//! derivatives) is differenced centrally with a step of 1e-4.
+//! round-off `ε f/h`, measured within 4e-6 of each row's scale on a stiff beam. A numeric
+//! `Φ_q` (a user constraint without analytic derivatives) is differenced centrally with a
+//! step of 1e-4. Both paths visit the same entries in the same order, so the pattern and the
+//! scatter plan do not depend on which is used.
 //!
 //! The term `∂(Φ_qᵀμ)/∂q` is left out: `μ` vanishes on the exact solution and stays at the
 //! Newton tolerance, so Newton converges as with the full matrix (a modified Newton).
@@ -312,8 +318,19 @@ impl Dae<'_> {
             .chain(force_bodies.iter().map(Vec::len))
             .max()
             .unwrap_or(0);
+        let max_hessian = model
+            .constraints()
+            .iter()
+            .map(|c| {
+                crate::constraint::HessianBlocks::buffer_len(c.n_equations(), c.markers().len())
+            })
+            .max()
+            .unwrap_or(0);
         let nb = self.layout.n_bodies;
         JacobianScratch {
+            hessian: vec![0.0; max_hessian],
+            columns: vec![0.0; 6 * (6 * max_bodies + max_rows)],
+            bodies: vec![crate::kinematics::BodyKin::ground(); nb],
             constraint_bodies,
             force_bodies,
             blocks: vec![0.0; max_markers * max_rows * 6],
@@ -324,6 +341,7 @@ impl Dae<'_> {
             dq: vec![Vec3::zeros(); 2 * max_bodies],
             base: vec![Vec3::zeros(); 2 * max_bodies],
             plus_base: vec![0.0; 6 * max_bodies + max_rows],
+            fjac: vec![0.0; max_bodies * max_bodies * crate::force::BLOCK],
         }
     }
 }
@@ -344,4 +362,15 @@ pub(crate) struct JacobianScratch {
     base: Vec<Vec3>,
     /// The curvature sums of a constraint at the state itself.
     plus_base: Vec<f64>,
+    /// The analytic blocks `∂(F_b, n_b)/∂(q_c, u_c)` of one force element
+    /// ([`crate::force::ForceJacobian`]).
+    fjac: Vec<f64>,
+    /// The second-derivative blocks of one constraint (`crate::constraint::HessianBlocks`).
+    hessian: Vec<f64>,
+    /// The six curvature columns of one body's coordinates, from those blocks.
+    columns: Vec<f64>,
+    /// A copy of the body kinematics with one body perturbed in place, for the curvature
+    /// differences of a constraint without second derivatives (its own numeric `Φ_q` may
+    /// perturb another body through `Kinematics::replacing`, which holds one replacement).
+    bodies: Vec<crate::kinematics::BodyKin>,
 }
