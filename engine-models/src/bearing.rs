@@ -16,11 +16,11 @@
 
 use mbd_core::MarkerId;
 use mbd_core::force::{
-    ForceElement, ForceJacobian, ForceSink, TwistJacobian, arm_twist, axis_twist, point_twist,
-    point_velocity_twist,
+    ForceElement, ForceJacobian, ForceSink, TwistJacobian, arm_twist, axis_twist, centre_twist,
+    point_twist, point_velocity_twist,
 };
 use mbd_core::kinematics::Kinematics;
-use mbd_core::math::{Mat3, Vec3};
+use mbd_core::math::Vec3;
 
 /// Stiffness and damping of a main bearing, SI.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -141,10 +141,6 @@ impl ForceElement for MainBearing {
         let arm_j = i.origin() - j.body.r;
         let zz = z * z.transpose();
         let d_z = axis_twist(&z);
-        let mut minus_r = TwistJacobian::zeros();
-        minus_r
-            .fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&-Mat3::identity());
         let sides = [
             (
                 point_twist(&rho_i),
@@ -161,17 +157,17 @@ impl ForceElement for MainBearing {
                 j.body,
             ),
         ];
-        for (k, (dd, dv, dz, body, bk)) in sides.iter().enumerate() {
+        for (k, &(dd, dv, dz, body, bk)) in sides.iter().enumerate() {
             let d_f = dd * -s.radial_stiffness - dv * s.radial_damping
                 + (zz * dd + dz * z.dot(&d) + z * (d.transpose() * dz)) * dk
                 + (zz * dv + dz * z.dot(&v) + z * (v.transpose() * dz)) * dc;
             let (arm_i, arm_jd) = if k == 0 {
                 (arm_twist(&rho_i), point_twist(&rho_i))
             } else {
-                (TwistJacobian::zeros(), minus_r)
+                (TwistJacobian::zeros(), -centre_twist())
             };
-            jac.add_force_at(i.body_ref, *body, bk, &rho_i, &f, &d_f, &arm_i);
-            jac.add_force_at(j.body_ref, *body, bk, &arm_j, &-f, &-d_f, &arm_jd);
+            jac.add_force_at(i.body_ref, body, bk, &rho_i, &f, &d_f, &arm_i);
+            jac.add_force_at(j.body_ref, body, bk, &arm_j, &-f, &-d_f, &arm_jd);
         }
         true
     }
@@ -193,13 +189,15 @@ impl ForceElement for MainBearing {
 mod tests {
     use super::*;
     use crate::gas::jacobian_tests::engine;
-    use mbd_core::force::check_jacobian;
+    use mbd_core::force::{MixedJacobian, check_jacobian};
 
     /// A thrust bearing (radial and axial stiffness and damping) between a spinning crank
     /// and a moving block, journal off the bearing centre: the analytic Jacobian against
     /// central differences of the load. Bound 1e-7 of each row's scale: the load is linear in
     /// the displacement and velocity, which vary on the scale of 0.1 m and 1 rad (truncation
-    /// ~1e-12, round-off ~1e-9).
+    /// ~1e-12, round-off ~1e-9). The control: the Jacobian of the same bearing with the
+    /// axial stiffness and damping equal to the radial ones (an isotropic support: no
+    /// `z zᵀ` and `∂z` terms) fails it.
     #[test]
     fn jacobian_matches_differences_of_the_load() {
         let (model, m, bodies) = engine();
@@ -213,5 +211,19 @@ mod tests {
         let check = check_jacobian(&b, &model, &bodies).expect("analytic");
         println!("main bearing: {check}");
         assert!(check.worst < 1e-7, "{check}");
+        let isotropic = MainBearing::new(
+            "main",
+            m[1],
+            m[0],
+            BearingSupport {
+                axial_stiffness: support.radial_stiffness,
+                axial_damping: support.radial_damping,
+                ..support
+            },
+        )
+        .unwrap();
+        let bad = check_jacobian(&MixedJacobian::new(&b, &isotropic), &model, &bodies).unwrap();
+        println!("wrong Jacobian caught: {bad}");
+        assert!(bad.worst > 1e-3, "the axial terms are not checked: {bad}");
     }
 }

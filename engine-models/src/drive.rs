@@ -243,13 +243,15 @@ impl ForceElement for PetroffBearing {
 mod tests {
     use super::*;
     use crate::gas::jacobian_tests::engine;
-    use mbd_core::force::check_jacobian;
+    use mbd_core::force::{MixedJacobian, check_jacobian};
     use mbd_core::kinematics::BodyKin;
 
     /// The starter on the sloped part of its characteristic and the Petroff bearing, between
     /// a spinning crank and a moving block: the analytic Jacobians against central differences
     /// of the loads. Bound 1e-7 of each row's scale (the torques are linear in the spin, which
-    /// varies on the scale of 1 rad through the axis).
+    /// varies on the scale of 1 rad through the axis). The controls fail it: the starter with
+    /// the Jacobian of one with the same torque at the state but a third of the slope (twice
+    /// the free speed, two thirds of the stall torque), the bearing with that of one twice as viscous.
     #[test]
     fn jacobians_match_differences_of_the_loads() {
         let (model, m, bodies) = engine();
@@ -267,10 +269,29 @@ mod tests {
             film: Film::Full,
         };
         let petroff = PetroffBearing::new("petroff", m[1], m[0], &bearing).unwrap();
-        for e in [&starter as &dyn ForceElement, &petroff] {
+        // T = 300 (1 − w/(2w)) = 150 N m = 200 (1 − w/(4w)).
+        let flatter =
+            StarterMotor::new("starter", m[1], m[0], 200.0, 4.0 * w, (-1.0, 1.0)).unwrap();
+        assert!((flatter.torque(&kin) - starter.torque(&kin)).abs() < 1e-9);
+        let viscous = PetroffBearing::new(
+            "petroff",
+            m[1],
+            m[0],
+            &JournalBearing {
+                viscosity: 0.02,
+                ..bearing
+            },
+        )
+        .unwrap();
+        let pairs: [(&dyn ForceElement, &dyn ForceElement); 2] =
+            [(&starter, &flatter), (&petroff, &viscous)];
+        for (e, wrong) in pairs {
             let check = check_jacobian(e, &model, &bodies).expect("analytic");
             println!("{}: {check}", e.name());
             assert!(check.worst < 1e-7, "{}: {check}", e.name());
+            let bad = check_jacobian(&MixedJacobian::new(e, wrong), &model, &bodies).unwrap();
+            println!("{}: wrong Jacobian caught: {bad}", e.name());
+            assert!(bad.worst > 1e-3, "{}: {bad}", e.name());
         }
     }
 }

@@ -168,7 +168,7 @@ pub struct EngineSpec {
 }
 
 /// A droop governor: full fuel up to `full_fuel_rpm`, none from `no_fuel_rpm`
-/// ([`crate::gas::governor_fraction`]).
+/// ([`crate::gas::Governor`]).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GovernorSpec {
@@ -762,6 +762,12 @@ impl EngineSpec {
             )?);
         }
         // Cylinders: each pressure's crank angle from its own pin.
+        let governor = self
+            .governor
+            .map(|g| {
+                crate::gas::Governor::new(g.full_fuel_rpm * PI / 30.0, g.no_fuel_rpm * PI / 30.0)
+            })
+            .transpose()?;
         for (k, &body) in pin_body.iter().enumerate() {
             let axis = mb.add_marker(
                 format!("block.angle{}", k + 1),
@@ -776,10 +782,8 @@ impl EngineSpec {
             let fired: Arc<dyn PressureTrace> = scaled(&combustion.fired, combustion.scale[k]);
             let decorate = |g: crate::gas::GasForce| {
                 let g = g.with_ignition(self.ignition_time, combustion.motored.clone());
-                match &self.governor {
-                    Some(gov) => {
-                        g.with_governor(gov.full_fuel_rpm * PI / 30.0, gov.no_fuel_rpm * PI / 30.0)
-                    }
+                match governor {
+                    Some(gov) => g.with_governor(gov),
                     None => g,
                 }
             };

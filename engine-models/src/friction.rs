@@ -24,7 +24,7 @@ use mbd_beams::Argument;
 use mbd_core::MarkerId;
 use mbd_core::force::{
     CoordinateJacobian, ForceElement, ForceJacobian, ForceSink, TwistJacobian, arm_twist,
-    axis_twist, point_twist, point_velocity_twist, twist_from,
+    axis_twist, centre_twist, point_twist, point_velocity_twist, twist_from,
 };
 use mbd_core::function::{Polynomial, ScalarFunction};
 use mbd_core::kinematics::Kinematics;
@@ -250,17 +250,19 @@ impl ForceElement for RingFriction {
         for (k, grad) in g.iter().enumerate() {
             let body = kin.marker(self.markers[k]).body_ref;
             let d_f = CoordinateJacobian::from_fn(|r, c| z[r] * f_omega * grad[c]);
-            jac.add_coordinates(piston.body_ref, body, &d_f, &(skew(&rho) * d_f));
-            jac.add_coordinates(block.body_ref, body, &-d_f, &(-skew(&arm) * d_f));
+            jac.add_reacted_force_coordinates(
+                piston.body_ref,
+                &rho,
+                block.body_ref,
+                &arm,
+                body,
+                &d_f,
+            );
         }
         // Through v_p, the axis and the arms: twist form, piston then block.
         let du_piston = point_velocity_twist(&w_p, &rho) - skew(&w_b) * point_twist(&rho);
         let du_block = twist_from(&skew(&w_b), &Mat3::zeros(), &-Mat3::identity(), &skew(&arm));
         let d_z = axis_twist(&z);
-        let mut minus_r = TwistJacobian::zeros();
-        minus_r
-            .fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&-Mat3::identity());
         let sides = [
             (
                 du_piston,
@@ -270,16 +272,16 @@ impl ForceElement for RingFriction {
             ),
             (du_block, d_z, block.body_ref, block.body),
         ];
-        for (k, (du, dz, body, bk)) in sides.iter().enumerate() {
+        for (k, &(du, dz, body, bk)) in sides.iter().enumerate() {
             let d_vp = z.transpose() * du + u.transpose() * dz;
             let d_force = z * (d_vp * f_v) + dz * f;
             let (arm_p, arm_b) = if k == 0 {
                 (arm_twist(&rho), point_twist(&rho))
             } else {
-                (TwistJacobian::zeros(), minus_r)
+                (TwistJacobian::zeros(), -centre_twist())
             };
-            jac.add_force_at(piston.body_ref, *body, bk, &rho, &force, &d_force, &arm_p);
-            jac.add_force_at(block.body_ref, *body, bk, &arm, &-force, &-d_force, &arm_b);
+            jac.add_force_at(piston.body_ref, body, bk, &rho, &force, &d_force, &arm_p);
+            jac.add_force_at(block.body_ref, body, bk, &arm, &-force, &-d_force, &arm_b);
         }
         true
     }
@@ -343,18 +345,23 @@ mod tests {
 mod jacobian_tests {
     use super::*;
     use crate::gas::jacobian_tests::engine;
-    use mbd_core::force::check_jacobian;
+    use mbd_core::force::{MixedJacobian, check_jacobian};
+    use mbd_core::kinematics::BodyKin;
 
     /// Ring friction with the default fmep between a spinning crank, a moving piston and a
     /// moving block, with the seed's smoothing (100 s/m: the fixture's piston speed is on the
     /// saturated part of the smoothed sign) and with 0.2 s/m (on its linear part): the
     /// analytic Jacobian against central differences of the load. Bound 1e-7 of each row's
     /// scale (the force varies on the scale of 0.01 m/s in `v_p` at 100 s/m, far beyond the
-    /// velocity steps of ~1e-6 m/s).
+    /// velocity steps of ~1e-6 m/s). The control: the Jacobian of the same friction with
+    /// `f` held at its value at the state (a constant fmep: the same force there, without
+    /// the `f'(ω) ∂ω_cr` term) fails it.
     #[test]
     fn jacobian_matches_differences_of_the_load() {
         let (model, m, bodies) = engine();
         let fmep: Arc<dyn ScalarFunction> = Arc::new(piston_assembly_fmep());
+        let ground = BodyKin::ground();
+        let kin = Kinematics::new(0.0, &model, &bodies, &ground);
         for k in [SEED_SMOOTHING, 0.2] {
             let r = RingFriction::new("rings", m[0], m[1], m[2], m[3], 0.09, fmep.clone())
                 .unwrap()
@@ -363,6 +370,15 @@ mod jacobian_tests {
             let check = check_jacobian(&r, &model, &bodies).expect("analytic");
             println!("ring friction, k = {k} s/m: {check}");
             assert!(check.worst < 1e-7, "k = {k}: {check}");
+            let held = fmep.value(r.crank_speed(&kin).abs());
+            let constant: Arc<dyn ScalarFunction> = Arc::new(Polynomial::new([held]).unwrap());
+            let frozen = RingFriction::new("rings", m[0], m[1], m[2], m[3], 0.09, constant)
+                .unwrap()
+                .with_smoothing(k)
+                .unwrap();
+            let bad = check_jacobian(&MixedJacobian::new(&r, &frozen), &model, &bodies).unwrap();
+            println!("wrong Jacobian caught, k = {k} s/m: {bad}");
+            assert!(bad.worst > 1e-3, "k = {k}: f' is not checked: {bad}");
         }
     }
 }

@@ -10,11 +10,10 @@ use mbd_beams::Argument;
 use mbd_core::MarkerId;
 use mbd_core::force::{
     CoordinateJacobian, ForceElement, ForceJacobian, ForceSink, TwistJacobian, arm_twist,
-    axis_twist, point_twist,
+    axis_twist, centre_twist, point_twist,
 };
 use mbd_core::function::ScalarFunction;
 use mbd_core::kinematics::Kinematics;
-use mbd_core::math::{Mat3, skew};
 use mbd_joints::RotationAngle;
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -102,25 +101,66 @@ pub struct GasForce {
     trace: Arc<dyn PressureTrace>,
     /// Before this time (s) the cylinder is motored: the pressure follows the second trace.
     ignition: Option<(f64, Arc<dyn PressureTrace>)>,
-    /// Fuel governor: full fuel up to the first crank speed, none from the second, rad/s.
-    governor: Option<(f64, f64)>,
+    /// Fuel governor.
+    governor: Option<Governor>,
 }
 
-/// `d/dω` of [`governor_fraction`]: `−6 s (1 − s)/(none − full)` between, 0 outside.
-fn governor_slope(omega: f64, full: f64, none: f64) -> f64 {
-    let s = (omega - full) / (none - full);
-    if (0.0..1.0).contains(&s) {
-        -6.0 * s * (1.0 - s) / (none - full)
-    } else {
-        0.0
+/// A droop governor: full fuel up to the crank speed `full`, none from `none` (rad/s), a
+/// cubic smooth step between ([`Governor::fraction`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Governor {
+    /// Highest speed with full fuel, rad/s.
+    full: f64,
+    /// Lowest speed with no fuel, rad/s.
+    none: f64,
+}
+
+impl Governor {
+    /// A governor with full fuel up to `full` and none from `none` (rad/s). Errors unless
+    /// both are finite and `none > full` (the ramp's width divides the fraction's argument).
+    pub fn new(full: f64, none: f64) -> Result<Self, String> {
+        if !(full.is_finite() && none.is_finite() && none > full) {
+            return Err(format!(
+                "governor: the no-fuel speed ({none} rad/s) must be finite and exceed the full-fuel speed ({full} rad/s)"
+            ));
+        }
+        Ok(Governor { full, none })
+    }
+
+    /// The ramp's coordinate `s = (ω − full)/(none − full)`.
+    fn ramp(&self, omega: f64) -> f64 {
+        (omega - self.full) / (self.none - self.full)
+    }
+
+    /// The fuel fraction at crank speed `omega` (rad/s): 1 up to `full`, 0 from `none`, a
+    /// cubic smooth step `1 − s²(3 − 2s)` between (`s` of [`Governor::new`]'s ramp).
+    pub fn fraction(&self, omega: f64) -> f64 {
+        let s = self.ramp(omega).clamp(0.0, 1.0);
+        1.0 - s * s * (3.0 - 2.0 * s)
+    }
+
+    /// `d/dω` of [`Governor::fraction`], s/rad: `−6 s (1 − s)/(none − full)` between, 0
+    /// outside.
+    pub fn slope(&self, omega: f64) -> f64 {
+        let s = self.ramp(omega);
+        if (0.0..1.0).contains(&s) {
+            -6.0 * s * (1.0 - s) / (self.none - self.full)
+        } else {
+            0.0
+        }
     }
 }
 
-/// The fuel fraction of a droop governor: 1 up to `full` (rad/s), 0 from `none`, a cubic
-/// smooth step `1 − s²(3 − 2s)` between (`s = (ω − full)/(none − full)`).
-pub fn governor_fraction(omega: f64, full: f64, none: f64) -> f64 {
-    let s = ((omega - full) / (none - full)).clamp(0.0, 1.0);
-    1.0 - s * s * (3.0 - 2.0 * s)
+/// Where a cylinder's pressure comes from at one instant ([`GasForce::blend`]).
+enum Blend<'a> {
+    /// One trace: the motored one before ignition, the fired one after (ungoverned).
+    Only(&'a dyn PressureTrace),
+    /// `p_m + g (p_f − p_m)` with the fuel fraction `g` and its slope `∂g/∂ω` (s/rad).
+    Governed {
+        motored: &'a dyn PressureTrace,
+        fuel: f64,
+        fuel_slope: f64,
+    },
 }
 
 impl GasForce {
@@ -155,10 +195,10 @@ impl GasForce {
 
     /// The same cylinder with a fuel governor: the pressure is `p_m + g(ω) (p − p_m)` with
     /// the motored trace `p_m` (from [`GasForce::with_ignition`]; required) and the fuel
-    /// fraction `g` of [`governor_fraction`] between `full` and `none` (rad/s, `none > full`):
-    /// a diesel injection pump's all-speed governor with droop.
-    pub fn with_governor(mut self, full: f64, none: f64) -> Self {
-        self.governor = Some((full, none));
+    /// fraction `g` of the governor ([`Governor::fraction`]): a diesel injection pump's
+    /// all-speed governor with droop.
+    pub fn with_governor(mut self, governor: Governor) -> Self {
+        self.governor = Some(governor);
         self
     }
 
@@ -170,48 +210,58 @@ impl GasForce {
         self
     }
 
-    /// Cylinder pressure at the current kinematics, Pa.
-    pub fn pressure(&self, kin: &Kinematics) -> f64 {
+    /// The cycle angle (rad) and the source of the pressure at `kin`.
+    fn blend(&self, kin: &Kinematics) -> (f64, Blend<'_>) {
         let alpha = self.crank_angle.value(kin);
         let cycle = wrap_cycle(alpha - self.firing_angle);
-        match (&self.ignition, self.governor) {
-            (Some((start, motored)), _) if kin.t < *start => motored.pressure(cycle),
-            (Some((_, motored)), Some((full, none))) => {
+        let blend = match (&self.ignition, self.governor) {
+            (Some((start, motored)), _) if kin.t < *start => Blend::Only(motored.as_ref()),
+            (Some((_, motored)), Some(governor)) => {
                 let (a, c) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
                 let omega = (c.body.omega() - a.body.omega()).dot(&a.axis(2));
-                let pm = motored.pressure(cycle);
-                pm + governor_fraction(omega, full, none) * (self.trace.pressure(cycle) - pm)
+                Blend::Governed {
+                    motored: motored.as_ref(),
+                    fuel: governor.fraction(omega),
+                    fuel_slope: governor.slope(omega),
+                }
             }
-            _ => self.trace.pressure(cycle),
+            _ => Blend::Only(self.trace.as_ref()),
+        };
+        (cycle, blend)
+    }
+
+    /// Cylinder pressure at the current kinematics, Pa.
+    pub fn pressure(&self, kin: &Kinematics) -> f64 {
+        match self.blend(kin) {
+            (cycle, Blend::Only(trace)) => trace.pressure(cycle),
+            (cycle, Blend::Governed { motored, fuel, .. }) => {
+                let pm = motored.pressure(cycle);
+                pm + fuel * (self.trace.pressure(cycle) - pm)
+            }
         }
     }
 
     /// `(p, ∂p/∂α, ∂p/∂ω)` at `kin`: the pressure (Pa), its derivatives with respect to the
     /// crank angle α (Pa/rad) and, with a governor, the crank speed ω (Pa s/rad).
     fn pressure_derivatives(&self, kin: &Kinematics) -> (f64, f64, f64) {
-        let alpha = self.crank_angle.value(kin);
-        let cycle = wrap_cycle(alpha - self.firing_angle);
-        match (&self.ignition, self.governor) {
-            (Some((start, motored)), _) if kin.t < *start => {
-                (motored.pressure(cycle), motored.derivative(cycle), 0.0)
-            }
-            (Some((_, motored)), Some((full, none))) => {
-                let (a, c) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
-                let omega = (c.body.omega() - a.body.omega()).dot(&a.axis(2));
+        match self.blend(kin) {
+            (cycle, Blend::Only(trace)) => (trace.pressure(cycle), trace.derivative(cycle), 0.0),
+            (
+                cycle,
+                Blend::Governed {
+                    motored,
+                    fuel,
+                    fuel_slope,
+                },
+            ) => {
                 let (pm, dpm) = (motored.pressure(cycle), motored.derivative(cycle));
                 let (pf, dpf) = (self.trace.pressure(cycle), self.trace.derivative(cycle));
-                let g = governor_fraction(omega, full, none);
                 (
-                    pm + g * (pf - pm),
-                    dpm + g * (dpf - dpm),
-                    governor_slope(omega, full, none) * (pf - pm),
+                    pm + fuel * (pf - pm),
+                    dpm + fuel * (dpf - dpm),
+                    fuel_slope * (pf - pm),
                 )
             }
-            _ => (
-                self.trace.pressure(cycle),
-                self.trace.derivative(cycle),
-                0.0,
-            ),
         }
     }
 }
@@ -268,15 +318,18 @@ impl ForceElement for GasForce {
                 let a = if c < 6 { g_alpha[c] } else { 0.0 };
                 dir[r] * (p_alpha * a + p_omega * g_omega[s][c])
             });
-            jac.add_coordinates(piston.body_ref, body, &d_f, &(skew(&rho) * d_f));
-            jac.add_coordinates(block.body_ref, body, &-d_f, &(-skew(&arm) * d_f));
+            jac.add_reacted_force_coordinates(
+                piston.body_ref,
+                &rho,
+                block.body_ref,
+                &arm,
+                body,
+                &d_f,
+            );
         }
         // Through the cylinder axis (the block's rotation) and the arms.
         let d_f_block = axis_twist(&f);
-        let mut d_arm_block = zero;
-        d_arm_block
-            .fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&-Mat3::identity());
+        let d_arm_block = -centre_twist();
         jac.add_force_at(
             piston.body_ref,
             block.body_ref,
@@ -362,7 +415,7 @@ pub(crate) mod jacobian_tests {
     use super::*;
     use mbd_beams::snapshot::body_kin;
     use mbd_core::body::{Body, BodyRef, cuboid_inertia};
-    use mbd_core::force::check_jacobian_at;
+    use mbd_core::force::{MixedJacobian, check_jacobian_at};
     use mbd_core::kinematics::BodyKin;
     use mbd_core::math::{Frame, Rot3, Vec3};
     use mbd_core::{Model, ModelBuilder};
@@ -427,7 +480,10 @@ pub(crate) mod jacobian_tests {
     /// motored before ignition (a measured trace through a periodic spline) and governed
     /// (the fuel fraction on its ramp): the analytic Jacobian against central differences of
     /// the load. Bound 1e-6 of each row's scale: the default trace derivative's truncation
-    /// (~1e-7 of `p'`) and the differences' round-off (~1e-9).
+    /// (~1e-7 of `p'`) and the differences' round-off (~1e-9). The controls fail it: the
+    /// governed force with the Jacobian of a ramp ten times as wide with the same fuel
+    /// fraction at the state (so the governor's slope a tenth of the right one), and the fired
+    /// force with the motored one's Jacobian.
     #[test]
     fn jacobian_matches_differences_of_the_load() {
         let (model, m, bodies) = engine();
@@ -469,7 +525,7 @@ pub(crate) mod jacobian_tests {
                 "governed",
                 gas(alpha - 0.3)
                     .with_ignition(0.1, motored.clone())
-                    .with_governor(omega - 20.0, omega + 30.0),
+                    .with_governor(Governor::new(omega - 20.0, omega + 30.0).unwrap()),
                 0.2,
             ),
         ];
@@ -480,6 +536,51 @@ pub(crate) mod jacobian_tests {
             worst = worst.max(check.worst);
         }
         println!("gas force: worst relative difference {worst:.1e}");
+        // s = 0.4 on both ramps: the same fraction, the slope 50/500 of the right one.
+        let wide = gas(alpha - 0.3)
+            .with_ignition(0.1, motored.clone())
+            .with_governor(Governor::new(omega - 200.0, omega + 300.0).unwrap());
+        let governed = &cases[2].1;
+        let fired_kin = Kinematics::new(0.2, &model, &bodies, &ground);
+        let (p_wide, p_right) = (
+            wide.pressure_derivatives(&fired_kin),
+            governed.pressure_derivatives(&fired_kin),
+        );
+        assert!(
+            (p_wide.0 - p_right.0).abs() < 1e-6 * p_right.0,
+            "{p_wide:?} {p_right:?}"
+        );
+        let slope =
+            check_jacobian_at(&MixedJacobian::new(governed, &wide), &model, 0.2, &bodies).unwrap();
+        let motored = check_jacobian_at(
+            &MixedJacobian::new(&cases[0].1, &cases[1].1),
+            &model,
+            0.0,
+            &bodies,
+        )
+        .unwrap();
+        println!(
+            "wrong Jacobians caught: governor slope {:.1e}, trace {:.1e}",
+            slope.worst, motored.worst
+        );
+        assert!(
+            slope.worst > 1e-3,
+            "the governor slope is not checked: {slope}"
+        );
+        assert!(motored.worst > 1e-3, "the trace is not checked: {motored}");
+    }
+
+    /// A governor whose no-fuel speed does not exceed its full-fuel speed is refused (its
+    /// ramp would divide by a zero or negative width).
+    #[test]
+    fn degenerate_governor_is_refused() {
+        for (full, none) in [(300.0, 300.0), (300.0, 200.0), (f64::NAN, 400.0)] {
+            let e = Governor::new(full, none).unwrap_err();
+            assert!(e.contains("must be finite and exceed"), "{e}");
+        }
+        let g = Governor::new(300.0, 400.0).unwrap();
+        assert_eq!((g.fraction(250.0), g.fraction(450.0)), (1.0, 0.0));
+        assert_eq!(g.fraction(350.0), 0.5);
     }
 
     /// The benchmark trace's analytic derivative against a central difference (step 1e-5

@@ -345,7 +345,8 @@ impl ForceElement for Beam {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::relative_jacobian::tests::{Mixed, pair_state, two_bodies};
+    use crate::relative_jacobian::tests::{pair_state, two_bodies};
+    use mbd_core::force::MixedJacobian;
     use mbd_core::force::check_jacobian;
 
     /// A stiff steel beam (axial stiffness EA/L = 3.3e9 N/m) between two bodies spinning at
@@ -392,7 +393,8 @@ mod tests {
             assert!(check.worst < 1e-7, "d {d:?}, θ {theta:?}: {check}");
             worst = worst.max(check.worst);
             if rates.0 != Vec3::zeros() {
-                let bad = check_jacobian(&Mixed(&beam, &wrong), &model, &bodies).unwrap();
+                let bad =
+                    check_jacobian(&MixedJacobian::new(&beam, &wrong), &model, &bodies).unwrap();
                 println!("wrong Jacobian caught: {:.1e}", bad.worst);
                 assert!(bad.worst > 1e-5, "doubled damping passes: {bad}");
             }

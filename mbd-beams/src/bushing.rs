@@ -222,8 +222,9 @@ impl ForceElement for Bushing {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::relative_jacobian::tests::{Mixed, pair_state, two_bodies};
+    use crate::relative_jacobian::tests::{pair_state, two_bodies};
     use mbd_core::body::{BodyRef, cuboid_inertia};
+    use mbd_core::force::MixedJacobian;
     use mbd_core::force::check_jacobian;
     use mbd_core::math::{Frame, Rot3};
 
@@ -263,7 +264,7 @@ mod tests {
             let check = check_jacobian(&b, &model, &bodies).expect("analytic");
             assert!(check.worst < 1e-7, "d {d:?}, θ {theta:?}: {check}");
             worst = worst.max(check.worst);
-            let bad = check_jacobian(&Mixed(&b, &unloaded), &model, &bodies).unwrap();
+            let bad = check_jacobian(&MixedJacobian::new(&b, &unloaded), &model, &bodies).unwrap();
             println!("wrong Jacobian caught: {:.1e}", bad.worst);
             assert!(
                 bad.worst > 1e-4,

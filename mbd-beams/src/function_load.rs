@@ -63,17 +63,15 @@ impl Argument {
                 let row = |pi: &Vec3, omega: &Vec3| {
                     let mut t = TwistJacobian::zeros();
                     for k in 0..3 {
-                        t[(0, 3 + k)] = pi[k];
-                        t[(0, 9 + k)] = omega[k];
+                        t.0[(0, 3 + k)] = pi[k];
+                        t.0[(0, 9 + k)] = omega[k];
                     }
                     t
                 };
                 let ci = coordinate_jacobian(mi.body, &row(&zw, &-z));
                 let cj = coordinate_jacobian(mj.body, &row(&Vec3::zeros(), &z));
-                for k in 0..12 {
-                    g[0][k] = ci[(0, k)];
-                    g[1][k] = cj[(0, k)];
-                }
+                g[0].copy_from_slice(ci.0.row(0).transpose().as_slice());
+                g[1].copy_from_slice(cj.0.row(0).transpose().as_slice());
             }
         }
         g
@@ -274,6 +272,7 @@ impl ForceElement for FunctionLoad {
 mod tests {
     use super::*;
     use crate::relative_jacobian::tests::{pair_state, two_bodies};
+    use mbd_core::force::MixedJacobian;
     use mbd_core::force::check_jacobian_at;
     use mbd_core::function::{Harmonic, Polynomial};
 
@@ -281,7 +280,9 @@ mod tests {
     /// a joint angle and of a relative speed, on two spinning bodies: the analytic Jacobian
     /// against central differences of the load. Bound 1e-7 of each row's scale: the loads
     /// (~1e3 N) vary on the scale of 1 rad and 0.1 m, so truncation is ~1e-12 and round-off
-    /// ~1e-9 of the row.
+    /// ~1e-9 of the row. The control: each load of an angle or a speed with the Jacobian of
+    /// the same load scaled by a constant equal to its function's value at the state (the
+    /// same load there, without the argument's derivative) fails the bound.
     #[test]
     fn jacobian_matches_differences_of_the_load() {
         let (model, mi, mj) = two_bodies();
@@ -289,54 +290,65 @@ mod tests {
         let poly: Arc<dyn ScalarFunction> =
             Arc::new(Polynomial::new(vec![0.2, 0.01, 1e-4]).unwrap());
         let v = Vec3::new(300.0, -500.0, 800.0);
-        let loads = [
-            FunctionLoad::force("t", mi, Direction::Marker, v, wave.clone(), Argument::Time),
-            FunctionLoad::force(
-                "a",
-                mi,
-                Direction::Global,
-                v,
-                wave.clone(),
-                Argument::Angle(RotationAngle::new(mj, mi)),
-            ),
-            FunctionLoad::torque(
-                "a",
-                mj,
-                Direction::Marker,
-                v,
-                wave,
-                Argument::Angle(RotationAngle::new(mj, mi)),
-            ),
-            FunctionLoad::force(
-                "s",
-                mi,
-                Direction::Marker,
-                v,
-                poly.clone(),
-                Argument::Speed { i: mj, j: mi },
-            ),
-            FunctionLoad::torque(
-                "s",
-                mi,
-                Direction::Global,
-                v,
-                poly,
-                Argument::Speed { i: mj, j: mi },
-            ),
+        let argument = |name: &str| match name {
+            "time" => Argument::Time,
+            "angle" => Argument::Angle(RotationAngle::new(mj, mi)),
+            _ => Argument::Speed { i: mj, j: mi },
+        };
+        // (torque?, marker, components, function, argument)
+        let specs = [
+            (false, mi, Direction::Marker, wave.clone(), "time"),
+            (false, mi, Direction::Global, wave.clone(), "angle"),
+            (true, mj, Direction::Marker, wave, "angle"),
+            (false, mi, Direction::Marker, poly.clone(), "speed"),
+            (true, mi, Direction::Global, poly, "speed"),
         ];
-        let mut worst = 0.0f64;
+        type Spec = (
+            bool,
+            MarkerId,
+            Direction,
+            Arc<dyn ScalarFunction>,
+            &'static str,
+        );
+        let build = |(torque, m, dir, _, arg): &Spec, f: Arc<dyn ScalarFunction>| {
+            if *torque {
+                FunctionLoad::torque(*arg, *m, *dir, v, f, argument(arg))
+            } else {
+                FunctionLoad::force(*arg, *m, *dir, v, f, argument(arg))
+            }
+        };
+        let ground = mbd_core::kinematics::BodyKin::ground();
+        let (mut worst, mut caught) = (0.0f64, f64::INFINITY);
         for (d, theta) in [
             (Vec3::new(0.1, 0.02, -0.03), Vec3::new(0.3, -0.2, 0.6)),
             (Vec3::new(-0.05, 0.1, 0.0), Vec3::new(-0.2, 0.5, 2.0)),
         ] {
             let rates = (Vec3::new(0.1, 0.2, -0.3), Vec3::new(4.0, -3.0, 20.0));
             let bodies = pair_state(&model, (mi, mj), d, theta, 150.0, rates);
-            for load in &loads {
-                let check = check_jacobian_at(load, &model, 0.3, &bodies).expect("analytic");
-                assert!(check.worst < 1e-7, "{}: {check}", load.name());
+            let kin = Kinematics::new(0.3, &model, &bodies, &ground);
+            for spec in &specs {
+                let load = build(spec, spec.3.clone());
+                let check = check_jacobian_at(&load, &model, 0.3, &bodies).expect("analytic");
+                assert!(check.worst < 1e-7, "{}: {check}", spec.4);
                 worst = worst.max(check.worst);
+                if spec.4 == "time" {
+                    continue;
+                }
+                let held = spec.3.value(load.argument().value(&kin));
+                let frozen = build(spec, Arc::new(Polynomial::new(vec![held]).unwrap()));
+                let bad =
+                    check_jacobian_at(&MixedJacobian::new(&load, &frozen), &model, 0.3, &bodies)
+                        .unwrap();
+                assert!(
+                    bad.worst > 1e-3,
+                    "{}: the argument's derivative is not checked: {bad}",
+                    spec.4
+                );
+                caught = caught.min(bad.worst);
             }
         }
-        println!("function load: worst relative difference {worst:.1e}");
+        println!(
+            "function load: worst relative difference {worst:.1e}; wrong Jacobians caught at {caught:.1e} or more"
+        );
     }
 }

@@ -229,7 +229,8 @@ impl ForceElement for Impact {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::relative_jacobian::tests::{Mixed, pair_state, two_bodies};
+    use crate::relative_jacobian::tests::{pair_state, two_bodies};
+    use mbd_core::force::MixedJacobian;
     use mbd_core::force::check_jacobian;
 
     /// A Hertzian contact (e = 1.5, k = 1e8) between two spinning bodies: approaching on
@@ -275,7 +276,8 @@ mod tests {
             if !in_contact {
                 assert_eq!((check.worst, check.numeric), (0.0, 0.0), "{check}");
             } else {
-                let bad = check_jacobian(&Mixed(&c, &undamped), &model, &bodies).unwrap();
+                let bad =
+                    check_jacobian(&MixedJacobian::new(&c, &undamped), &model, &bodies).unwrap();
                 println!("wrong Jacobian caught: {:.1e}", bad.worst);
                 assert!(bad.worst > 1e-3, "the damping is not checked: {bad}");
             }

@@ -28,7 +28,9 @@
 //! (the half-angle form of `(1 + cos x)/(2x sin x)` stays finite up to `x = π`).
 
 use crate::relative::{LocalWrench, RelativeMotion, marker_axes};
-use mbd_core::force::{ForceJacobian, TwistJacobian, arm_twist, point_twist, twist_from};
+use mbd_core::force::{
+    ForceJacobian, TwistJacobian, arm_twist, axis_twist, centre_twist, point_twist, twist_from,
+};
 use mbd_core::kinematics::MarkerKin;
 use mbd_core::math::{Mat3, Vec3, skew};
 
@@ -129,16 +131,11 @@ pub fn apply_pair_jacobian(
         let (d_rho_i, d_arm_j) = if s == 0 {
             (arm_twist(&rho_i), point_twist(&rho_i))
         } else {
-            let mut d = TwistJacobian::zeros();
-            d.fixed_view_mut::<3, 3>(0, 0).copy_from(&-Mat3::identity());
-            (TwistJacobian::zeros(), d)
+            // A_J turns with J: −[f]ₓ and −[t]ₓ on δπ_J.
+            d_f += axis_twist(&f);
+            d_t += axis_twist(&t);
+            (TwistJacobian::zeros(), -centre_twist())
         };
-        if s == 1 {
-            let mut pf = d_f.fixed_view_mut::<3, 3>(0, 3);
-            pf -= s_f;
-            let mut pt = d_t.fixed_view_mut::<3, 3>(0, 3);
-            pt -= skew(&t);
-        }
         let n_i = s_rho * d_f - s_f * d_rho_i + d_t;
         let n_j = -s_arm * d_f + s_f * d_arm_j - d_t;
         jac.add_twist(i.body_ref, *body, kin, &d_f, &n_i);
@@ -154,28 +151,6 @@ pub(crate) mod tests {
     use mbd_core::kinematics::{BodyKin, Kinematics};
     use mbd_core::math::{Euler313, Frame, Rot3};
     use mbd_core::{MarkerId, Model, ModelBuilder};
-
-    /// The load of one element with the Jacobian of another: a wrong Jacobian for showing
-    /// that the checks catch one.
-    pub(crate) struct Mixed<'a>(
-        pub &'a dyn mbd_core::force::ForceElement,
-        pub &'a dyn mbd_core::force::ForceElement,
-    );
-
-    impl mbd_core::force::ForceElement for Mixed<'_> {
-        fn name(&self) -> &str {
-            "mixed"
-        }
-        fn markers(&self) -> &[MarkerId] {
-            self.0.markers()
-        }
-        fn load(&self, kin: &Kinematics, sink: &mut mbd_core::force::ForceSink) {
-            self.0.load(kin, sink)
-        }
-        fn jacobian(&self, kin: &Kinematics, jac: &mut ForceJacobian) -> bool {
-            self.1.jacobian(kin, jac)
-        }
-    }
 
     /// Two bodies, marker I on body 0 and J on body 1, both with turned axes.
     pub(crate) fn two_bodies() -> (Model, MarkerId, MarkerId) {
@@ -299,7 +274,7 @@ pub(crate) mod tests {
                         let fp = f(&RelativeMotion::of(&kp.marker(mi), &kp.marker(mj)));
                         let fm = f(&RelativeMotion::of(&km.marker(mi), &km.marker(mj)));
                         let fd = (fp - fm) / (2.0 * h);
-                        let err = (fd - an.column(c)).norm();
+                        let err = (fd - an.0.column(c)).norm();
                         worst = worst.max(err / (1.0 + fd.norm()));
                         assert!(
                             err < 1e-8 * (1.0 + fd.norm()),

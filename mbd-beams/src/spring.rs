@@ -13,8 +13,9 @@
 //! spring force (N, positive in tension, i.e. with the sign of `k (l − l0)`) against
 //! deflection (m). The two forces are collinear, so the pair is in equilibrium without a
 //! moment transfer; the undamped spring is exactly conservative with the energy
-//! `∫ s(x) dx` (`k (l − l0)²/2` for the linear one). At `l = 0` the line is undefined and the
-//! element applies nothing.
+//! `∫ s(x) dx` (`k (l − l0)²/2` for the linear one). Below `l` = [`MIN_LENGTH`] the line is
+//! undefined (and the derivative of `u`, `(I − u uᵀ)/l`, unbounded): the element applies
+//! nothing there, and its Jacobian is zero.
 //!
 //! **Rotational** ([`RotationalSpringDamper`]), about the common z axis of I and J (kept
 //! parallel by a revolute or cylindrical joint, say):
@@ -28,19 +29,49 @@
 //!
 //! with `k` N m/rad, `c` N m s/rad, `t0` N m. The torque jumps where `Δ` passes a half-turn
 //! (±π): the element is meant for relative rotations well inside one turn. When the z axes
-//! are parallel `θ'` is the exact rate of `θ` and the undamped spring is conservative.
+//! are parallel `θ'` is the exact rate of `θ` and the undamped spring is conservative. Where
+//! `x_I` is (within [`MIN_PROJECTION`]) parallel to `z_J` the angle is undefined: `θ = 0`
+//! there (as `atan2(0, 0)`), and its derivative zero.
 
 use crate::error::{Check, ElementError};
 use crate::relative::marker_axes;
 use mbd_core::MarkerId;
 use mbd_core::force::{
-    ForceElement, ForceJacobian, ForceSink, TwistJacobian, arm_twist, axis_twist, point_twist,
-    point_velocity_twist, twist_from,
+    ForceElement, ForceJacobian, ForceSink, TwistJacobian, angular_velocity_twist, arm_twist,
+    axis_twist, point_twist, point_velocity_twist,
 };
 use mbd_core::function::{Extrapolation, PiecewiseLinear, ScalarFunction};
 use mbd_core::kinematics::Kinematics;
-use mbd_core::math::Mat3;
+use mbd_core::math::{Mat3, Vec3};
 use std::f64::consts::PI;
+
+/// The shortest line a [`TranslationalSpringDamper`] acts along, m: 1 nm, far below any
+/// spring's length and far above the rounding of positions of the order of metres (~1e-16 m),
+/// so that the direction `u` is accurate where it is used.
+pub const MIN_LENGTH: f64 = 1e-9;
+
+/// The smallest projection `|x_I − (x_I·z_J) z_J|` of I's x axis on J's xy plane for which a
+/// [`RotationalSpringDamper`]'s angle is defined (module docs): 1e-9, where the angle's
+/// derivative (its inverse) is 1e9 rad/rad, far beyond any meaningful use.
+pub const MIN_PROJECTION: f64 = 1e-9;
+
+/// The line from J to I, `(l, u)`, if at least [`MIN_LENGTH`] long.
+fn line(r: &Vec3) -> Option<(f64, Vec3)> {
+    let l = r.norm();
+    (l >= MIN_LENGTH).then(|| (l, r / l))
+}
+
+/// `(θ, (∂θ/∂a, ∂θ/∂b))` with `θ = atan2(a, b)` (`a = x_I·y_J`, `b = x_I·x_J`):
+/// `∂θ/∂(a, b) = (b, −a)/(a² + b²)`; `(0, (0, 0))` where the projection `√(a² + b²)` is below
+/// [`MIN_PROJECTION`] (module docs).
+fn angle(a: f64, b: f64) -> (f64, (f64, f64)) {
+    let n2 = a * a + b * b;
+    if n2 < MIN_PROJECTION * MIN_PROJECTION {
+        (0.0, (0.0, 0.0))
+    } else {
+        (a.atan2(b), (b / n2, -a / n2))
+    }
+}
 
 /// `∫_0^x f` for a piecewise-linear table extended linearly beyond its ends (exact: the
 /// trapezoidal rule on each linear piece between 0, the knots inside `(0, x)` and `x`).
@@ -158,13 +189,16 @@ impl TranslationalSpringDamper {
     pub fn state(&self, kin: &Kinematics) -> (f64, f64, f64) {
         let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
         let r = i.origin() - j.origin();
-        let l = r.norm();
-        if l == 0.0 {
-            return (0.0, 0.0, 0.0);
-        }
-        let rate = r.dot(&(i.velocity() - j.velocity())) / l;
-        let f = -(self.spring_force(l - self.free_length) + self.damping * rate) + self.preload;
-        (l, rate, f)
+        let Some((l, u)) = line(&r) else {
+            return (r.norm(), 0.0, 0.0);
+        };
+        let rate = u.dot(&(i.velocity() - j.velocity()));
+        (l, rate, self.line_force(l, rate))
+    }
+
+    /// `F = −(s(l − l0) + c l') + f0` at length `l` (m) and rate `l'` (m/s), N.
+    fn line_force(&self, l: f64, rate: f64) -> f64 {
+        -(self.spring_force(l - self.free_length) + self.damping * rate) + self.preload
     }
 
     /// Force on I along `u = (p_I − p_J)/l` at `kin`, N (negative pulls I towards J).
@@ -194,14 +228,10 @@ impl ForceElement for TranslationalSpringDamper {
 
     fn load(&self, kin: &Kinematics, sink: &mut ForceSink) {
         let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
-        let r = i.origin() - j.origin();
-        let l = r.norm();
-        if l == 0.0 {
+        let Some((l, u)) = line(&(i.origin() - j.origin())) else {
             return;
-        }
-        let u = r / l;
-        let rate = u.dot(&(i.velocity() - j.velocity()));
-        let f = -(self.spring_force(l - self.free_length) + self.damping * rate) + self.preload;
+        };
+        let f = self.line_force(l, u.dot(&(i.velocity() - j.velocity())));
         sink.add_force_at_marker(&i, &(u * f));
         sink.add_force_at_marker(&j, &(u * -f));
     }
@@ -214,20 +244,16 @@ impl ForceElement for TranslationalSpringDamper {
     /// ```
     ///
     /// applied at the two marker origins (`s'` the table's slope on the piece holding the
-    /// deflection: at a knot, the piece to the right). Zero where `l = 0` (no load).
+    /// deflection: at a knot, the piece to the right). Zero below [`MIN_LENGTH`] (no load).
     fn jacobian(&self, kin: &Kinematics, jac: &mut ForceJacobian) -> bool {
         let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
-        let r = i.origin() - j.origin();
-        let l = r.norm();
-        if l == 0.0 {
+        let Some((l, u)) = line(&(i.origin() - j.origin())) else {
             return true;
-        }
-        let u = r / l;
+        };
         let r_dot = i.velocity() - j.velocity();
         let rate = u.dot(&r_dot);
-        let x = l - self.free_length;
-        let f = -(self.spring_force(x) + self.damping * rate) + self.preload;
-        let k = self.spring_stiffness(x);
+        let f = self.line_force(l, rate);
+        let k = self.spring_stiffness(l - self.free_length);
         let (rho_i, rho_j) = (i.body.a * i.s_body, j.body.a * j.s_body);
         let project = (Mat3::identity() - u * u.transpose()) / l;
         let sides = [
@@ -246,9 +272,9 @@ impl ForceElement for TranslationalSpringDamper {
             } else {
                 (j.body_ref, j.body)
             };
-            let d_u = project * d_r;
-            let d_l = u.transpose() * d_r;
-            let d_rate = r_dot.transpose() * d_u + u.transpose() * d_r_dot;
+            let d_u = project * *d_r;
+            let d_l = u.transpose() * *d_r;
+            let d_rate = r_dot.transpose() * d_u + u.transpose() * *d_r_dot;
             let d_f_scalar = d_l * -k - d_rate * self.damping;
             let d_f = d_u * f + u * d_f_scalar;
             let zero = TwistJacobian::zeros();
@@ -336,7 +362,7 @@ impl RotationalSpringDamper {
         let (i, j) = (kin.marker(self.markers[0]), kin.marker(self.markers[1]));
         let (a_i, a_j) = (marker_axes(&i), marker_axes(&j));
         let x_i = a_i.column(0);
-        let theta = x_i.dot(&a_j.column(1)).atan2(x_i.dot(&a_j.column(0)));
+        let (theta, _) = angle(x_i.dot(&a_j.column(1)), x_i.dot(&a_j.column(0)));
         let delta = wrap(theta - self.free_angle);
         let rate = a_j.column(2).dot(&(i.body.omega() - j.body.omega()));
         let t = -self.stiffness * delta - self.damping * rate + self.preload;
@@ -386,6 +412,7 @@ impl ForceElement for RotationalSpringDamper {
     ///
     /// ```text
     /// ∂θ = (b ∂a − a ∂b) / (a² + b²)    ∂a = (x_I × y_J)·δπ_I + (y_J × x_I)·δπ_J   (b: x_J for y_J)
+    ///                                  (zero below MIN_PROJECTION, as θ = 0 there)
     /// ∂θ' = z_J·(δω_I − δω_J) + (z_J × w)·δπ_J        ∂T = −k ∂θ − c ∂θ'
     /// ∂(z_J T) = z_J ∂T − T [z_J]ₓ δπ_J               (the negative on J)
     /// ```
@@ -403,11 +430,10 @@ impl ForceElement for RotationalSpringDamper {
         let (a, b) = (x_i.dot(&y_j), x_i.dot(&x_j));
         let w = i.body.omega() - j.body.omega();
         let t = self.state(kin).3;
-        let z = Mat3::zeros();
-        let d_omega = twist_from(&z, &z, &z, &Mat3::identity());
+        let d_omega = angular_velocity_twist();
         let (d_x_i, d_x_j, d_y_j) = (axis_twist(&x_i), axis_twist(&x_j), axis_twist(&y_j));
         let d_z_j = axis_twist(&z_j);
-        let n2 = a * a + b * b;
+        let (_, (theta_a, theta_b)) = angle(a, b);
         let sides = [
             (
                 y_j.transpose() * d_x_i,
@@ -425,9 +451,9 @@ impl ForceElement for RotationalSpringDamper {
             ),
         ];
         for (s, (d_a, d_b, d_rate, body, bk)) in sides.iter().enumerate() {
-            let d_theta = (d_a * b - d_b * a) / n2;
-            let d_t = d_theta * -self.stiffness - d_rate * self.damping;
-            let mut d_n = z_j * d_t;
+            let d_theta = *d_a * theta_a + *d_b * theta_b;
+            let d_t = d_theta * -self.stiffness - *d_rate * self.damping;
+            let mut d_n: TwistJacobian = z_j * d_t;
             if s == 1 {
                 d_n += d_z_j * t;
             }
@@ -453,7 +479,8 @@ impl ForceElement for RotationalSpringDamper {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::relative_jacobian::tests::{Mixed, pair_state, two_bodies};
+    use crate::relative_jacobian::tests::{pair_state, two_bodies};
+    use mbd_core::force::MixedJacobian;
     use mbd_core::force::check_jacobian;
     use mbd_core::math::Vec3;
 
@@ -504,7 +531,8 @@ mod tests {
                 assert!(check.worst < 1e-7, "d {d:?}: {check}");
                 worst = worst.max(check.worst);
             }
-            let bad = check_jacobian(&Mixed(&tabled, &linear), &model, &bodies).unwrap();
+            let bad =
+                check_jacobian(&MixedJacobian::new(&tabled, &linear), &model, &bodies).unwrap();
             println!("wrong Jacobian caught: {:.1e}", bad.worst);
             assert!(bad.worst > 1e-3, "a wrong table slope passes: {bad}");
         }
@@ -528,7 +556,8 @@ mod tests {
                 assert!(check.worst < 1e-7, "θ {theta:?}: {check}");
                 worst = worst.max(check.worst);
             }
-            let bad = check_jacobian(&Mixed(&loaded, &plain), &model, &bodies).unwrap();
+            let bad =
+                check_jacobian(&MixedJacobian::new(&loaded, &plain), &model, &bodies).unwrap();
             println!("wrong Jacobian caught: {:.1e}", bad.worst);
             assert!(
                 bad.worst > 1e-3,
@@ -536,6 +565,51 @@ mod tests {
             );
         }
         println!("rotational spring-damper: worst relative difference {worst:.1e}");
+    }
+
+    /// I's x axis along J's z axis (θ = atan2(0, 0) undefined, `a² + b²` ~ 1e-33): the
+    /// Jacobian is finite, the angle's part zero (as `load`'s θ = 0 there); 0.1 rad from that
+    /// pose it matches the differences to the bound of the test above (there `a² + b²` ~ 1e-2,
+    /// the angle's derivative ~10 rad/rad and its third derivative ~1e3: truncation ~1e-9).
+    /// And the translational spring's line is undefined below [`MIN_LENGTH`].
+    #[test]
+    fn rotational_jacobian_is_finite_where_the_angle_is_undefined() {
+        let (model, mi, mj) = two_bodies();
+        let spring = RotationalSpringDamper::new("r", mi, mj, 800.0, 2.0, 0.3)
+            .unwrap()
+            .with_preload(-40.0)
+            .unwrap();
+        let rates = (Vec3::new(0.3, -0.2, 0.5), Vec3::new(2.0, -1.0, 3.0));
+        let d = Vec3::new(0.05, 0.1, 0.17);
+        let ground = mbd_core::kinematics::BodyKin::ground();
+        // R_y(−π/2) takes x to z: x_I ∥ z_J.
+        let at = pair_state(
+            &model,
+            (mi, mj),
+            d,
+            Vec3::new(0.0, -PI / 2.0, 0.0),
+            200.0,
+            rates,
+        );
+        let kin = Kinematics::new(0.0, &model, &at, &ground);
+        let (theta, _, _, t) = spring.state(&kin);
+        assert_eq!(theta, 0.0);
+        assert!(t.is_finite());
+        // The differences jump with θ here, but are finite: so is every analytic entry (a NaN
+        // or an infinity would make the worst difference infinite).
+        let check = check_jacobian(&spring, &model, &at).expect("analytic");
+        assert!(check.worst.is_finite(), "{check}");
+        let mut worst = 0.0f64;
+        for off in [0.1, -0.1, 0.3] {
+            let near = Vec3::new(0.02, -PI / 2.0 + off, -0.03);
+            let bodies = pair_state(&model, (mi, mj), d, near, 200.0, rates);
+            let check = check_jacobian(&spring, &model, &bodies).expect("analytic");
+            assert!(check.worst < 1e-7, "{off} rad off: {check}");
+            worst = worst.max(check.worst);
+        }
+        println!("rotational spring near x_I ∥ z_J: worst relative difference {worst:.1e}");
+        let line = line(&Vec3::new(0.0, 0.5 * MIN_LENGTH, 0.0));
+        assert!(line.is_none());
     }
 
     fn table(points: &[(f64, f64)]) -> TranslationalSpringDamper {

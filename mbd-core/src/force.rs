@@ -20,11 +20,12 @@
 mod check;
 mod jacobian;
 
-pub use check::{JacobianCheck, check_jacobian, check_jacobian_at};
+pub use check::{JacobianCheck, MixedJacobian, check_jacobian, check_jacobian_at};
 pub(crate) use jacobian::BLOCK;
 pub use jacobian::{
-    CoordinateJacobian, ForceJacobian, TwistJacobian, arm_twist, axis_twist, coordinate_jacobian,
-    point_twist, point_velocity_twist, twist_from,
+    CoordinateJacobian, ForceJacobian, TwistGradient, TwistJacobian, angular_velocity_twist,
+    arm_twist, axis_twist, centre_twist, coordinate_jacobian, point_twist, point_velocity_twist,
+    twist_from,
 };
 
 use crate::body::{BodyRef, MarkerId};

@@ -163,6 +163,17 @@ impl BodyKin {
         BodyKin::new(&self.r_ref, q, &u[..3], &u[3..])
     }
 
+    /// The magnitude a finite-difference step of state component `k` (0..12, as in
+    /// [`BodyKin::perturbed`]) of value `x` is scaled with: `|x|`, but at most π for an angle,
+    /// whose size beyond a turn says nothing about the scale of the functions of it.
+    pub fn step_magnitude(k: usize, x: f64) -> f64 {
+        if (3..6).contains(&k) {
+            x.abs().min(std::f64::consts::PI)
+        } else {
+            x.abs()
+        }
+    }
+
     /// Global angular velocity `omega = A omega'`, rad/s.
     pub fn omega(&self) -> Vec3 {
         self.a * self.omega_body

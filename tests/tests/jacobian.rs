@@ -12,18 +12,28 @@ use std::sync::Arc;
 mod matrix_check;
 use matrix_check::compare;
 
+/// Bound on the matrix error (see [`compare`]) where every block is analytic: the residual
+/// differences' own error on these models is 2.3e-10 (slider-crank), 2.8e-9 (crank train)
+/// and 2.5e-10 (spinning beam), so a wrong or missing term of 1e-7 of its row still fails.
+const ANALYTIC_BOUND: f64 = 1e-7;
+
+/// Bound for the fallback, forward differences with steps `3e-8 (1 + |x|)`: their truncation
+/// `h f''/2` reaches 4e-6 of the row's scale (measured on the spinning beam while its blocks
+/// were differenced: 3.7e-6; its axial stiffness is 1.3e9 N/m).
+const FORWARD_BOUND: f64 = 1e-5;
+
 #[test]
 fn sparse_jacobian_matches_finite_differences_on_the_slider_crank() {
     let (model, _) = SliderCrank::default().build(Drive::Free).unwrap();
     let (worst, missing, nnz) = compare(&model, 0.013, 2.0e4, None);
     println!("slider-crank: {nnz} nonzeros, worst relative difference {worst:.2e}");
     assert_eq!(missing, 0);
-    assert!(worst < 1e-5, "{worst}");
+    assert!(worst < ANALYTIC_BOUND, "{worst}");
     let (model, _) = SliderCrank::default().build(Drive::ConstantSpeed).unwrap();
     let (worst, missing, nnz) = compare(&model, 0.013, 2.0e4, None);
     println!("driven slider-crank: {nnz} nonzeros, worst relative difference {worst:.2e}");
     assert_eq!(missing, 0);
-    assert!(worst < 1e-5, "driven: {worst}");
+    assert!(worst < ANALYTIC_BOUND, "driven: {worst}");
 }
 
 #[test]
@@ -41,7 +51,7 @@ fn sparse_jacobian_matches_finite_differences_on_the_crank_train() {
         100.0 * nnz as f64 / (n * n) as f64
     );
     assert_eq!(missing, 0);
-    assert!(worst < 1e-5, "{worst}");
+    assert!(worst < ANALYTIC_BOUND, "{worst}");
 }
 
 /// A stiff steel beam between two spinning, vibrating bodies (the elastic crankpin's
@@ -84,7 +94,7 @@ fn sparse_jacobian_matches_finite_differences_on_a_spinning_beam() {
     let (worst, missing, nnz) = compare(&model, 0.003, 1.0e5, None);
     println!("spinning beam: {nnz} nonzeros, worst relative difference {worst:.2e}");
     assert_eq!(missing, 0);
-    assert!(worst < 1e-5, "{worst}");
+    assert!(worst < ANALYTIC_BOUND, "{worst}");
 }
 
 /// A joint without `Constraint::hessian`: the constraint's analytic `Φ_q`, nothing else.
@@ -175,7 +185,7 @@ fn sparse_jacobian_matches_finite_differences_without_second_derivatives() {
         "fallback (forward) double pendulum: {nnz} nonzeros, worst relative difference {worst:.2e}"
     );
     assert_eq!(missing, 0);
-    assert!(worst < 1e-5, "{worst}");
+    assert!(worst < FORWARD_BOUND, "{worst}");
     let (worst, missing, nnz) = compare(&fallback_pendulum(true), 0.05, 2.0e4, None);
     println!(
         "fallback (numeric) double pendulum: {nnz} nonzeros, worst relative difference {worst:.2e}"

@@ -113,8 +113,8 @@ pub trait Constraint: Send + Sync {
     /// mixed ones (`H_lk = H_klᵀ`).
     ///
     /// Return false (the default) when not provided: the core then differences
-    /// [`Constraint::jacobian`] instead. The answer must not depend on the state (the matrix
-    /// pattern is recorded from one assembly).
+    /// [`Constraint::jacobian`] instead. Both paths write the same matrix entries, so the answer
+    /// may even change with the state.
     fn hessian(&self, _kin: &Kinematics, _h: &mut HessianBlocks) -> bool {
         false
     }
@@ -147,12 +147,22 @@ impl<'a> HessianBlocks<'a> {
     }
 
     fn block_start(&self, row: usize, k: usize, l: usize) -> usize {
-        debug_assert!(row < self.n_equations && k < self.n_slots && l < self.n_slots);
+        assert!(
+            row < self.n_equations && k < self.n_slots && l < self.n_slots,
+            "HessianBlocks: row {row}, slots ({k}, {l}) outside {} rows and {} slots",
+            self.n_equations,
+            self.n_slots
+        );
         ((row * self.n_slots + k) * self.n_slots + l) * 36
     }
 
     fn gradient_start(&self, row: usize, l: usize) -> usize {
-        debug_assert!(row < self.n_equations && l < self.n_slots);
+        assert!(
+            row < self.n_equations && l < self.n_slots,
+            "HessianBlocks: row {row}, slot {l} outside {} rows and {} slots",
+            self.n_equations,
+            self.n_slots
+        );
         self.n_equations * self.n_slots * self.n_slots * 36 + (row * self.n_slots + l) * 6
     }
 

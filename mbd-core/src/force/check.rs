@@ -54,7 +54,10 @@ impl fmt::Display for JacobianCheck {
 /// whose truncation error `~h⁴ f⁽⁵⁾` stays below 1e-8 of the row scale even for a load
 /// varying on the scale of 20 µm (a contact's penetration), ~1e-20 for one varying on the
 /// scale of 1 m or 1 rad; the round-off is `~2 ε |f| / h`, 4e-10 of `|f|` per unit
-/// coordinate. `None` when the element provides no Jacobian.
+/// coordinate.
+///
+/// `None` when the element provides no Jacobian, when all its markers are on ground (there is
+/// nothing to compare), and when `bodies` holds fewer kinematics than `model` has bodies.
 pub fn check_jacobian_at(
     element: &dyn ForceElement,
     model: &Model,
@@ -68,6 +71,9 @@ pub fn check_jacobian_at(
         .collect();
     unique.sort_unstable();
     unique.dedup();
+    if unique.is_empty() || bodies.len() < model.bodies().len() {
+        return None;
+    }
     let n = unique.len();
     let ground = BodyKin::ground();
     let kin = Kinematics::new(t, model, bodies, &ground);
@@ -96,12 +102,7 @@ pub fn check_jacobian_at(
         let (q, u) = (k0.coordinates(), k0.velocities());
         for c in 0..12 {
             let x = if c < 6 { q[c] } else { u[c - 6] };
-            let mag = if (3..6).contains(&c) {
-                x.abs().min(std::f64::consts::PI)
-            } else {
-                x.abs()
-            };
-            let h = 1e-6 * (1.0 + mag);
+            let h = 1e-6 * (1.0 + BodyKin::step_magnitude(c, x));
             // Central differences at h and h/2, extrapolated (Richardson): (4 D(h/2) − D(h))/3.
             let mut central = |h: f64| {
                 let (kp, km) = (k0.perturbed(c, h), k0.perturbed(c, -h));
@@ -161,6 +162,38 @@ pub fn check_jacobian_at(
         }
     }
     Some(worst)
+}
+
+/// An element with the load of one element and the Jacobian of another: the failing control
+/// of a Jacobian test, showing that [`check_jacobian`] catches a wrong Jacobian (the
+/// Jacobian of the same element without one of its terms, say).
+pub struct MixedJacobian<'a> {
+    /// The element whose name, markers and load are used.
+    pub load: &'a dyn ForceElement,
+    /// The element whose Jacobian is used.
+    pub jacobian: &'a dyn ForceElement,
+}
+
+impl<'a> MixedJacobian<'a> {
+    /// The load of `load` with the Jacobian of `jacobian`.
+    pub fn new(load: &'a dyn ForceElement, jacobian: &'a dyn ForceElement) -> Self {
+        MixedJacobian { load, jacobian }
+    }
+}
+
+impl ForceElement for MixedJacobian<'_> {
+    fn name(&self) -> &str {
+        self.load.name()
+    }
+    fn markers(&self) -> &[crate::body::MarkerId] {
+        self.load.markers()
+    }
+    fn load(&self, kin: &Kinematics, sink: &mut ForceSink) {
+        self.load.load(kin, sink)
+    }
+    fn jacobian(&self, kin: &Kinematics, jac: &mut ForceJacobian) -> bool {
+        self.jacobian.jacobian(kin, jac)
+    }
 }
 
 /// [`check_jacobian_at`] at time 0.
@@ -265,5 +298,26 @@ mod tests {
             (3..6).contains(&wrong.row) && (3..6).contains(&wrong.col),
             "{wrong}"
         );
+    }
+
+    /// An element on ground only, and fewer kinematics than bodies: `None`, not a panic.
+    #[test]
+    fn nothing_to_check_is_none() {
+        let mut mb = ModelBuilder::new();
+        let b = mb.add_body(Body::new("b", 1.0, cuboid_inertia(1.0, 0.1, 0.1, 0.1)));
+        let on_ground = mb.add_marker("g.m", BodyRef::Ground, Frame::at(Vec3::zeros()));
+        let on_body = mb.add_marker("b.m", BodyRef::Body(b), Frame::at(Vec3::zeros()));
+        let model = mb.build().unwrap();
+        let body = BodyKin::ground();
+        let grounded = Anchor {
+            m: [on_ground],
+            wrong: false,
+        };
+        assert_eq!(check_jacobian(&grounded, &model, &[body]), None);
+        let anchored = Anchor {
+            m: [on_body],
+            wrong: false,
+        };
+        assert_eq!(check_jacobian(&anchored, &model, &[]), None);
     }
 }

@@ -4,15 +4,122 @@
 use crate::body::BodyRef;
 use crate::kinematics::BodyKin;
 use crate::math::{Mat3, Vec3, skew};
+use nalgebra::{RowVector3, SMatrix};
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
 /// The derivative of a global 3-vector with respect to one body's rigid variation
 /// `(δr, δπ, δv, δω)` (columns 0..3, 3..6, 6..9, 9..12; [`ForceJacobian`] docs). Units: `[v]/m`,
-/// `[v]/rad`, `[v]/(m/s)`, `[v]/(rad/s)`.
-pub type TwistJacobian = nalgebra::SMatrix<f64, 3, 12>;
+/// `[v]/rad`, `[v]/(m/s)`, `[v]/(rad/s)`. A distinct type from [`CoordinateJacobian`] (same
+/// shape, other columns): convert with [`coordinate_jacobian`]; one is not taken for the
+/// other:
+///
+/// ```compile_fail
+/// use mbd_core::force::{CoordinateJacobian, TwistJacobian};
+/// let wrong: CoordinateJacobian = TwistJacobian::zeros();
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TwistJacobian(pub SMatrix<f64, 3, 12>);
+
+/// The derivative of a scalar with respect to one body's rigid variation (a row of a
+/// [`TwistJacobian`]): `vᵀ X` of a direction `v` and a twist derivative `X`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TwistGradient(pub SMatrix<f64, 1, 12>);
 
 /// The derivative of a global 3-vector with respect to one body's coordinates and
 /// velocities `(q, u) = (x, y, z, ψ, θ, φ, vx, vy, vz, ψ', θ', φ')`.
-pub type CoordinateJacobian = nalgebra::SMatrix<f64, 3, 12>;
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoordinateJacobian(pub SMatrix<f64, 3, 12>);
+
+/// The linear-space operations of a derivative newtype (sum, difference, negation, scaling).
+macro_rules! linear_ops {
+    ($t:ident, $rows:literal) => {
+        impl $t {
+            /// All zero.
+            pub fn zeros() -> Self {
+                $t(SMatrix::zeros())
+            }
+            /// Entry `(r, c)` from `f(r, c)`.
+            pub fn from_fn(f: impl FnMut(usize, usize) -> f64) -> Self {
+                $t(SMatrix::<f64, $rows, 12>::from_fn(f))
+            }
+        }
+        impl Add for $t {
+            type Output = $t;
+            fn add(self, o: $t) -> $t {
+                $t(self.0 + o.0)
+            }
+        }
+        impl Sub for $t {
+            type Output = $t;
+            fn sub(self, o: $t) -> $t {
+                $t(self.0 - o.0)
+            }
+        }
+        impl AddAssign for $t {
+            fn add_assign(&mut self, o: $t) {
+                self.0 += o.0;
+            }
+        }
+        impl SubAssign for $t {
+            fn sub_assign(&mut self, o: $t) {
+                self.0 -= o.0;
+            }
+        }
+        impl Neg for $t {
+            type Output = $t;
+            fn neg(self) -> $t {
+                $t(-self.0)
+            }
+        }
+        impl Mul<f64> for $t {
+            type Output = $t;
+            fn mul(self, k: f64) -> $t {
+                $t(self.0 * k)
+            }
+        }
+        impl Div<f64> for $t {
+            type Output = $t;
+            fn div(self, k: f64) -> $t {
+                $t(self.0 / k)
+            }
+        }
+    };
+}
+
+linear_ops!(TwistJacobian, 3);
+linear_ops!(TwistGradient, 1);
+linear_ops!(CoordinateJacobian, 3);
+
+/// `M X`: a linear map (a rotation, a projection) of the differentiated vector.
+macro_rules! mapped_by_mat3 {
+    ($t:ident) => {
+        impl Mul<$t> for Mat3 {
+            type Output = $t;
+            fn mul(self, x: $t) -> $t {
+                $t(self * x.0)
+            }
+        }
+    };
+}
+
+mapped_by_mat3!(TwistJacobian);
+mapped_by_mat3!(CoordinateJacobian);
+
+/// `vᵀ X`: the derivative of `v·x` with `v` held.
+impl Mul<TwistJacobian> for RowVector3<f64> {
+    type Output = TwistGradient;
+    fn mul(self, x: TwistJacobian) -> TwistGradient {
+        TwistGradient(self * x.0)
+    }
+}
+
+/// `v g`: the derivative of `v s` with the direction `v` held and the scalar's gradient `g`.
+impl Mul<TwistGradient> for Vec3 {
+    type Output = TwistJacobian;
+    fn mul(self, g: TwistGradient) -> TwistJacobian {
+        TwistJacobian(self * g.0)
+    }
+}
 
 /// Entries of one (output body, input body) block: 6 rows (`F`, `n`) × 12 columns (`q`, `u`),
 /// row-major.
@@ -20,6 +127,11 @@ pub(crate) const BLOCK: usize = 72;
 
 /// Collects `∂(F_b, n_b)/∂(q_c, u_c)` of one force element, one 6×12 block per pair of
 /// the element's bodies; blocks on ground are dropped.
+///
+/// **Only the element's bodies.** The blocks exist for the bodies of the element's
+/// [`markers`](super::ForceElement::markers) only. A write naming another body is a bug in the
+/// element: debug builds (the tests, and so [`check_jacobian`](super::check_jacobian)) panic
+/// on it; release builds drop it, leaving the matrix without that derivative.
 ///
 /// **The contract.** [`ForceElement::jacobian`](super::ForceElement::jacobian) adds, for every
 /// pair `(b, c)` of bodies the element reads, the 6×12 block
@@ -112,6 +224,8 @@ impl<'a> ForceJacobian<'a> {
         }
     }
 
+    /// The block index of body `b`: `None` for ground, and for a body the element did not
+    /// list (a debug assertion; dropped in release builds: see the type's docs).
     fn slot(&self, b: BodyRef) -> Option<usize> {
         let id = b.id()?.0;
         let s = self.bodies.iter().position(|&x| x == id);
@@ -145,10 +259,29 @@ impl<'a> ForceJacobian<'a> {
         let block = &mut self.blocks[(o * n + i) * BLOCK..][..BLOCK];
         for r in 0..3 {
             for c in 0..12 {
-                block[12 * r + c] += d_force[(r, c)];
-                block[12 * (r + 3) + c] += d_torque[(r, c)];
+                block[12 * r + c] += d_force.0[(r, c)];
+                block[12 * (r + 3) + c] += d_torque.0[(r, c)];
             }
         }
+    }
+
+    /// Add the derivative `d_f` (with respect to the coordinates of `inp`) of the magnitude
+    /// of a force `f` applied to body `on` at the arm `arm_on` (m) whose reaction `−f` acts at
+    /// the same point on body `reaction` (arm `arm_reaction` about its centre of mass), the
+    /// arms held: `∂F_on = d_f`, `∂n_on = [arm_on]ₓ d_f`, and the negatives with
+    /// `arm_reaction` on `reaction` (a gas force on the piston and the head, say; the arms'
+    /// own derivatives go through [`ForceJacobian::add_force_at`]).
+    pub fn add_reacted_force_coordinates(
+        &mut self,
+        on: BodyRef,
+        arm_on: &Vec3,
+        reaction: BodyRef,
+        arm_reaction: &Vec3,
+        inp: BodyRef,
+        d_f: &CoordinateJacobian,
+    ) {
+        self.add_coordinates(on, inp, d_f, &(skew(arm_on) * *d_f));
+        self.add_coordinates(reaction, inp, &-*d_f, &(-skew(arm_reaction) * *d_f));
     }
 
     /// Add the derivatives of `F_out` and `n_out` with respect to the rigid variation of body
@@ -184,7 +317,7 @@ impl<'a> ForceJacobian<'a> {
         d_f: &TwistJacobian,
         d_arm: &TwistJacobian,
     ) {
-        let d_n = skew(arm) * d_f - skew(f) * d_arm;
+        let d_n = skew(arm) * *d_f - skew(f) * *d_arm;
         self.add_twist(out, inp, inp_kin, d_f, &d_n);
     }
 
@@ -221,17 +354,18 @@ impl CoordinateMap {
     }
 
     fn apply(&self, x: &TwistJacobian) -> CoordinateJacobian {
+        let x = &x.0;
         let xr = x.fixed_view::<3, 3>(0, 0);
         let xp = x.fixed_view::<3, 3>(0, 3);
         let xv = x.fixed_view::<3, 3>(0, 6);
         let xw = x.fixed_view::<3, 3>(0, 9);
-        let mut out = CoordinateJacobian::zeros();
+        let mut out = SMatrix::<f64, 3, 12>::zeros();
         out.fixed_view_mut::<3, 3>(0, 0).copy_from(&xr);
         out.fixed_view_mut::<3, 3>(0, 3)
             .copy_from(&(xp * self.g + xw * self.w));
         out.fixed_view_mut::<3, 3>(0, 6).copy_from(&xv);
         out.fixed_view_mut::<3, 3>(0, 9).copy_from(&(xw * self.g));
-        out
+        CoordinateJacobian(out)
     }
 }
 
@@ -243,18 +377,25 @@ pub fn coordinate_jacobian(k: &BodyKin, x: &TwistJacobian) -> CoordinateJacobian
 
 /// A twist derivative from its four 3×3 parts `(∂/∂r, ∂/∂π, ∂/∂v, ∂/∂ω)`.
 pub fn twist_from(d_r: &Mat3, d_pi: &Mat3, d_v: &Mat3, d_omega: &Mat3) -> TwistJacobian {
-    let mut x = TwistJacobian::zeros();
+    let mut x = SMatrix::<f64, 3, 12>::zeros();
     x.fixed_view_mut::<3, 3>(0, 0).copy_from(d_r);
     x.fixed_view_mut::<3, 3>(0, 3).copy_from(d_pi);
     x.fixed_view_mut::<3, 3>(0, 6).copy_from(d_v);
     x.fixed_view_mut::<3, 3>(0, 9).copy_from(d_omega);
-    x
+    TwistJacobian(x)
 }
 
 /// `∂p` of a point `p = r + ρ` fixed to the body (`ρ` global, m): `r → I`, `π → −[ρ]ₓ`.
 pub fn point_twist(rho: &Vec3) -> TwistJacobian {
     let z = Mat3::zeros();
     twist_from(&Mat3::identity(), &-skew(rho), &z, &z)
+}
+
+/// `∂r` of the body's centre of mass: `r → I` (the point twist of a zero arm). Its negative
+/// is the derivative of an arm `p − r` about this body's centre with respect to this body
+/// when `p` is on another body.
+pub fn centre_twist() -> TwistJacobian {
+    point_twist(&Vec3::zeros())
 }
 
 /// `∂ρ` of the arm `ρ = p − r` of a point fixed to the body: `π → −[ρ]ₓ`.
@@ -273,6 +414,12 @@ pub fn axis_twist(a: &Vec3) -> TwistJacobian {
 pub fn point_velocity_twist(omega: &Vec3, rho: &Vec3) -> TwistJacobian {
     let s = skew(rho);
     twist_from(&Mat3::zeros(), &(-skew(omega) * s), &Mat3::identity(), &-s)
+}
+
+/// `∂ω` of the body's angular velocity: `ω → I`.
+pub fn angular_velocity_twist() -> TwistJacobian {
+    let z = Mat3::zeros();
+    twist_from(&z, &z, &z, &Mat3::identity())
 }
 
 #[cfg(test)]
@@ -300,22 +447,14 @@ mod tests {
             (point_velocity_twist(&omega, &rho), |k, s| {
                 k.v + k.a * k.omega_body.cross(s)
             }),
-            (
-                twist_from(
-                    &Mat3::zeros(),
-                    &Mat3::zeros(),
-                    &Mat3::zeros(),
-                    &Mat3::identity(),
-                ),
-                |k, _| k.omega(),
-            ),
+            (angular_velocity_twist(), |k, _| k.omega()),
         ];
         for (n, (tw, f)) in cases.iter().enumerate() {
             let an = coordinate_jacobian(&k, tw);
             for c in 0..12 {
                 let h = 1e-6;
                 let fd = (f(&k.perturbed(c, h), &s) - f(&k.perturbed(c, -h), &s)) / (2.0 * h);
-                let err = (fd - an.column(c)).norm();
+                let err = (fd - an.0.column(c)).norm();
                 assert!(err < 1e-8, "case {n}, column {c}: {err:e}");
             }
         }

@@ -15,10 +15,10 @@
 //! of `Φ_q` (forward from the state for an analytic `Φ_q`, central for a numeric one). Both
 //! paths visit the same entries in the same order.
 
-use super::{Sink, body_row, fd_magnitude};
+use super::{Sink, body_row};
 use crate::constraint::{HessianBlocks, JacobianBlocks};
 use crate::dae::Dae;
-use crate::kinematics::Kinematics;
+use crate::kinematics::{BodyKin, Kinematics};
 use crate::layout::Layout;
 
 impl Dae<'_> {
@@ -53,7 +53,7 @@ impl Dae<'_> {
             }
             // Curvature: ∂(Φ_qᵀλ)/∂q into the body rows, ∂(Φ_q u + Φ_t)/∂q into the μ rows.
             // From the constraint's own second derivatives if it gives them.
-            let frame = CurvatureFrame {
+            let target = CurvatureTarget {
                 bodies,
                 unique,
                 lambda,
@@ -70,9 +70,9 @@ impl Dae<'_> {
                 for &b_in in unique.iter() {
                     let columns = &mut s.columns[..6 * nplus];
                     columns.fill(0.0);
-                    frame.analytic_columns(&hess, b_in, columns);
+                    target.analytic_columns(&hess, b_in, columns);
                     for (col, out) in columns.chunks_exact(nplus).enumerate() {
-                        frame.emit(b_in, col, out, 1.0, sink);
+                        target.emit(b_in, col, out, 1.0, sink);
                     }
                 }
                 continue;
@@ -85,7 +85,7 @@ impl Dae<'_> {
             let outer = if central { 1e-4 } else { 3e-8 };
             if !central {
                 s.plus_base[..nplus].fill(0.0);
-                frame.accumulate(
+                target.accumulate(
                     &self.ws.blocks[start..start + nblk],
                     &self.ws.phi_t[rows.clone()],
                     1.0,
@@ -96,14 +96,14 @@ impl Dae<'_> {
             // `Kinematics::replacing`, which the constraint's own numeric Φ_q needs for the
             // body it perturbs in turn.
             if !copied {
-                s.bodies.copy_from_slice(&self.ws.bodies);
+                s.perturbed_bodies.copy_from_slice(&self.ws.bodies);
                 copied = true;
             }
             for &b_in in unique {
                 let k0 = self.ws.bodies[b_in];
                 let q0 = k0.coordinates();
                 for (col, &x) in q0.iter().enumerate() {
-                    let h = outer * (1.0 + fd_magnitude(col, x));
+                    let h = outer * (1.0 + BodyKin::step_magnitude(col, x));
                     s.plus[..nplus].fill(0.0);
                     let steps: &[(f64, f64)] = if central {
                         &[(1.0, 1.0), (-1.0, -1.0)]
@@ -111,13 +111,13 @@ impl Dae<'_> {
                         &[(1.0, 1.0)]
                     };
                     for &(sign, dir) in steps {
-                        s.bodies[b_in] = k0.perturbed(col, dir * h);
-                        let kin = Kinematics::new(t, model, &s.bodies, &self.ws.ground);
+                        s.perturbed_bodies[b_in] = k0.perturbed(col, dir * h);
+                        let kin = Kinematics::new(t, model, &s.perturbed_bodies, &self.ws.ground);
                         s.blocks[..nblk].fill(0.0);
                         c.jacobian(&kin, &mut JacobianBlocks::new(n, &mut s.blocks[..nblk]));
                         c.phi_t(&kin, &mut s.phi_t[..n]);
-                        s.bodies[b_in] = k0;
-                        frame.accumulate(
+                        s.perturbed_bodies[b_in] = k0;
+                        target.accumulate(
                             &s.blocks[..nblk],
                             &s.phi_t[..n],
                             sign,
@@ -130,7 +130,7 @@ impl Dae<'_> {
                             *p -= b;
                         }
                     }
-                    frame.emit(b_in, col, &s.plus[..nplus], 1.0 / width, sink);
+                    target.emit(b_in, col, &s.plus[..nplus], 1.0 / width, sink);
                 }
             }
         }
@@ -141,7 +141,7 @@ impl Dae<'_> {
 /// What the curvature terms of one constraint are written against: its marker bodies
 /// (`None` for ground), the distinct bodies (slots of the curvature column), `λ`, the state
 /// and the constraint's first row.
-struct CurvatureFrame<'a> {
+struct CurvatureTarget<'a> {
     bodies: &'a [Option<usize>],
     unique: &'a [usize],
     lambda: &'a [f64],
@@ -150,7 +150,7 @@ struct CurvatureFrame<'a> {
     row0: usize,
 }
 
-impl CurvatureFrame<'_> {
+impl CurvatureTarget<'_> {
     /// Adds to `columns` the six columns of the coordinates of body `b_in` (`columns[c]`,
     /// each of length `6 U + n`) from the analytic blocks: per distinct body,
     /// `Σ_r λ_r Σ_{k,l} H^r_kl[·][c]` (6 entries), then per row

@@ -14,7 +14,7 @@
 //! `n` itself: one evaluation of the element's load. Both paths visit the same entries in the
 //! same order (every row of every body of the element against every column of every body).
 
-use super::{Sink, fd_magnitude};
+use super::Sink;
 use crate::dae::Dae;
 use crate::force::{BLOCK, ForceJacobian, ForceSink};
 use crate::kinematics::{BodyKin, Kinematics};
@@ -42,16 +42,16 @@ impl Dae<'_> {
                 // Torque rows to Q_e rows, in place: BᵀAᵀ ∂n, plus the derivative of BᵀAᵀ.
                 let n = unique.len();
                 for (co, &b_out) in unique.iter().enumerate() {
-                    let k = &self.ws.bodies[b_out];
-                    let m = k.b.transpose() * k.a.transpose();
-                    let dm = [0, 1, 2].map(|a| map_derivative(k, a, &s.torque[b_out]));
+                    let out_kin = &self.ws.bodies[b_out];
+                    let bt_at = out_kin.b.transpose() * out_kin.a.transpose();
+                    let d_bt_at_n = [0, 1, 2].map(|a| map_derivative(out_kin, a, &s.torque[b_out]));
                     for (ci, &b_in) in unique.iter().enumerate() {
                         let block = &mut s.fjac[(co * n + ci) * BLOCK..][..BLOCK];
                         for col in 0..12 {
                             let d_n = Vec3::new(block[36 + col], block[48 + col], block[60 + col]);
-                            let mut dqe = m * d_n;
+                            let mut dqe = bt_at * d_n;
                             if b_in == b_out && (3..6).contains(&col) {
-                                dqe += dm[col - 3];
+                                dqe += d_bt_at_n[col - 3];
                             }
                             for i in 0..3 {
                                 block[36 + 12 * i + col] = dqe[i];
@@ -94,7 +94,7 @@ impl Dae<'_> {
                 let (q0, u0) = (k0.coordinates(), k0.velocities());
                 for col in 0..12 {
                     let x = if col < 6 { q0[col] } else { u0[col - 6] };
-                    let h = 3e-8 * (1.0 + fd_magnitude(col, x));
+                    let h = 3e-8 * (1.0 + BodyKin::step_magnitude(col, x));
                     let kp = k0.perturbed(col, h);
                     let kin = Kinematics::new(t, model, &self.ws.bodies, &self.ws.ground)
                         .replacing(b_in, &kp);
@@ -220,7 +220,8 @@ mod tests {
         }
     }
 
-    fn matrix(analytic: bool) -> Vec<f64> {
+    /// The iteration matrix of the tethered body, and the row of each of its entries.
+    fn matrix(analytic: bool) -> (Vec<f64>, Vec<usize>) {
         let mut mb = ModelBuilder::new();
         let body = mb.add_body(
             Body::new("b", 2.0, cuboid_inertia(2.0, 0.1, 0.2, 0.3))
@@ -239,28 +240,33 @@ mod tests {
         let nnz = dae.jacobian_pattern().nnz();
         let mut vals = vec![0.0; nnz];
         assert_eq!(dae.jacobian_values(0.0, &y, 1e4, &mut vals), 0);
-        vals
+        (vals, dae.jacobian_pattern().row_idx().to_vec())
     }
 
     /// The analytic path (element blocks mapped to `Q_e`, with the derivative of `BᵀAᵀ`)
-    /// against the difference path on a turned, spinning body: the same pattern, entries
-    /// within the forward differences' truncation `h f''/2` (`h` = 3e-8 (1 + |x|), f'' of the
-    /// scale of f' here: ~1e-7 of the largest entry, bound 1e-6). Without the `BᵀAᵀ`
-    /// derivative the angle columns of the `Γ` rows would be off by `|n| ~ 1e2` N m.
+    /// against the difference path on a turned, spinning body: the same pattern, and entries
+    /// within the forward differences' truncation relative to the largest entry of their row
+    /// (or 1, each row having its own unit). The truncation is `h f''/2` with
+    /// `h = 3e-8 (1 + |x|)`: the load is linear in `r` and `v` and varies on the scale of
+    /// 1 rad in the angles (`f'' ~ f'`), so at most ~3e-8 of the row (measured: 1.4e-9);
+    /// bound 1e-6. Without the `BᵀAᵀ` derivative the angle columns of the
+    /// `Γ` rows would be off by `|n| ~ 1e2` N m against row scales ~1e3 N m/rad, i.e. 1e-1.
     #[test]
     fn analytic_path_matches_the_difference_path() {
-        let (an, fd) = (matrix(true), matrix(false));
-        assert_eq!(an.len(), fd.len());
-        let scale = fd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let worst = an
+        let ((an, rows), (fd, fd_rows)) = (matrix(true), matrix(false));
+        assert_eq!(rows, fd_rows);
+        let n = rows.iter().max().map_or(0, |r| r + 1);
+        let (mut scale, mut diff) = (vec![1.0f64; n], vec![0.0f64; n]);
+        for ((a, f), &r) in an.iter().zip(&fd).zip(&rows) {
+            scale[r] = scale[r].max(f.abs());
+            diff[r] = diff[r].max((a - f).abs());
+        }
+        let worst = diff
             .iter()
-            .zip(&fd)
-            .map(|(a, f)| (a - f).abs())
+            .zip(&scale)
+            .map(|(d, s)| d / s)
             .fold(0.0, f64::max);
-        println!(
-            "analytic vs difference path: {:.1e} of {scale:.1e}",
-            worst / scale
-        );
-        assert!(worst < 1e-6 * scale, "{worst:e} of {scale:e}");
+        println!("analytic vs difference path: {worst:.1e} of the row");
+        assert!(worst < 1e-6, "{worst:e} of the row");
     }
 }

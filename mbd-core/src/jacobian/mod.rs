@@ -147,17 +147,6 @@ fn body_row(l: &crate::layout::Layout, b: usize, k: usize) -> usize {
     }
 }
 
-/// The magnitude a finite-difference step of state component `k` (0..12, see
-/// [`crate::kinematics::BodyKin::perturbed`]) is scaled with: `|x|`, but at most π for an angle, whose size
-/// beyond a turn says nothing about the scale of the functions of it.
-fn fd_magnitude(k: usize, x: f64) -> f64 {
-    if (3..6).contains(&k) {
-        x.abs().min(std::f64::consts::PI)
-    } else {
-        x.abs()
-    }
-}
-
 impl Dae<'_> {
     /// The pattern of the iteration matrix (built on first use, then fixed).
     pub fn jacobian_pattern(&mut self) -> &JacobianPattern {
@@ -330,7 +319,7 @@ impl Dae<'_> {
         JacobianScratch {
             hessian: vec![0.0; max_hessian],
             columns: vec![0.0; 6 * (6 * max_bodies + max_rows)],
-            bodies: vec![crate::kinematics::BodyKin::ground(); nb],
+            perturbed_bodies: vec![crate::kinematics::BodyKin::ground(); nb],
             constraint_bodies,
             force_bodies,
             blocks: vec![0.0; max_markers * max_rows * 6],
@@ -372,5 +361,5 @@ pub(crate) struct JacobianScratch {
     /// A copy of the body kinematics with one body perturbed in place, for the curvature
     /// differences of a constraint without second derivatives (its own numeric `Φ_q` may
     /// perturb another body through `Kinematics::replacing`, which holds one replacement).
-    bodies: Vec<crate::kinematics::BodyKin>,
+    perturbed_bodies: Vec<crate::kinematics::BodyKin>,
 }

@@ -5,17 +5,12 @@ use mbd_core::dae::Dae;
 use mbd_core::ida::DaeProblem;
 use mbd_core::{Model, Simulation, SimulationOptions};
 
-/// Largest difference between the assembled matrix and central differences of the residual,
-/// at the state the model reaches after `t` seconds (integrated at rtol 1e-8 and BDF order at
-/// most `max_order`), relative to the largest entry of its
-/// row, or to 1 if that is smaller (each residual row has its own unit). The built-in
-/// constraints' curvature blocks and the built-in force elements' blocks are analytic
-/// (measured: 2.3e-10 on the slider-crank, 2.8e-9 on the crank train, 2.5e-10 on the spinning
-/// beam: the residual differences' own error). The fallback for elements without analytic
-/// derivatives, forward differences with steps `h = 3e-8 (1 + |x|)`, has a truncation error
-/// `h f''/2` of up to 4e-6 of the row's scale (measured before the beam was analytic: 3.7e-6 on
-/// the spinning beam, whose axial stiffness is 1.3e9 N/m), so the bound is 1e-5: an entry
-/// missing, or wrong by a unit term, in a row of scale 1e5 still fails it.
+/// Largest difference between the assembled matrix and central differences of the residual
+/// (step `1e-7 (1 + |y|)`), at the state the model reaches after `t` seconds (integrated at
+/// rtol 1e-8 and BDF order at most `max_order`), relative to the largest entry of its row, or
+/// to 1 if that is smaller (each residual row has its own unit). Returns that difference, the
+/// number of contributions that fell outside the pattern, and the pattern's entries. The
+/// callers state their bounds.
 pub fn compare(model: &Model, t: f64, c_j: f64, max_order: Option<usize>) -> (f64, usize, usize) {
     let mut sim = Simulation::new(
         model,
