@@ -38,15 +38,6 @@ pub struct Tolerances {
     pub ggl_multiplier: f64,
 }
 
-/// Newton iterations per step allowed by default on the sparse path with the Newton watch
-/// (IDA's own default is 4, for solvers whose factorization is cheap against a solve's
-/// residual evaluation). The watch stops an iteration as soon as it cannot converge within
-/// them, so more of them only admit slowly converging iterations, which with the
-/// refactorizing LU cost less than a new matrix. Measured (`mbd-bench`, 4 → 6): rigid
-/// four-cylinder 0.161 → 0.140 s, chain-100 0.67 → 0.60 s, chain-1000 6.0 → 5.3 s; the
-/// engines within 2 %; 7 gains little more and loses on the elastic crank train.
-pub const WATCHED_NEWTON_ITERATIONS: usize = 6;
-
 /// Fraction of their scale to which the multipliers are converged (see [`Tolerances::for_state`]).
 const MULTIPLIER_FRACTION: f64 = 1e-4;
 
@@ -154,9 +145,10 @@ pub struct SimulationOptions {
     pub init_step: Option<f64>,
     /// Largest BDF order (1-5; 2 is the largest A-stable one).
     pub max_order: Option<usize>,
-    /// Newton iterations per step before IDA declares a convergence failure. `None`:
-    /// [`WATCHED_NEWTON_ITERATIONS`] on the sparse path with the Newton watch, IDA's default
-    /// of 4 otherwise.
+    /// Newton iterations per step before IDA declares a convergence failure (`None`: IDA's
+    /// default, 4). More let the watch accept slowly converging iterations instead of forming
+    /// a new matrix: measured with 6, the rigid crank train and the chains run 10 % faster, but
+    /// the flywheel-whirl run from rest takes 24 728 steps instead of 15 227 (5.3 s, not 1.7 s).
     pub max_nonlinear_iterations: Option<usize>,
     /// Internal steps allowed between two outputs.
     pub max_steps_per_output: usize,
@@ -299,10 +291,7 @@ impl<'m> Simulation<'m> {
             max_step: options.max_step,
             init_step: options.init_step,
             max_order: options.max_order,
-            max_nonlinear_iterations: options.max_nonlinear_iterations.or((options.linear_solver
-                == LinearSolver::Sparse
-                && options.watch_newton)
-                .then_some(WATCHED_NEWTON_ITERATIONS)),
+            max_nonlinear_iterations: options.max_nonlinear_iterations,
             max_num_steps: Some(options.max_steps_per_output),
             suppress_algebraic_error_test: true,
             stop_time: None,

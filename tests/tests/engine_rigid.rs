@@ -21,7 +21,7 @@ fn rigid_four_cylinder_matches_the_benchmark_reference() {
     let mut sim = Simulation::new(
         &model,
         &SimulationOptions {
-            rtol: 2e-7,
+            rtol: 1e-7,
             ..Default::default()
         },
     )
@@ -63,8 +63,8 @@ fn rigid_four_cylinder_matches_the_benchmark_reference() {
             .fold(0.0f64, |m, v| m.max(*v)),
         sim.statistics()
     );
-    // The reference figures carry three significant digits. rtol 2e-7 (as `mbd-bench`) holds
-    // the crank speed to 7e-4 of the mean against rtol 1e-9 (measured there). At 1e-6 the
+    // The reference figures carry three significant digits. rtol 1e-7 (as `mbd-bench`) holds
+    // the crank speed to 6e-4 of the mean against rtol 1e-9 (measured there). At 1e-6 the
     // error is about 1e-3 of the mean, 3.6 rpm, which the peak-to-peak reads directly: it
     // moved from 136.8 to 140.4 rpm, across the 2 % bound, with a change of the matrix's
     // finite-difference scheme alone.

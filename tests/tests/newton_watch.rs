@@ -20,9 +20,6 @@ fn run(watch_newton: bool, rtol: f64) -> (Vec<f64>, mbd_core::ida::Statistics) {
     let options = SimulationOptions {
         rtol,
         watch_newton,
-        // The same iteration limit with and without the watch (without it the default
-        // would be IDA's 4).
-        max_nonlinear_iterations: Some(mbd_core::simulation::WATCHED_NEWTON_ITERATIONS),
         ..Default::default()
     };
     let mut sim = Simulation::new(&model, &options).unwrap();

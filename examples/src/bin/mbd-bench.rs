@@ -127,12 +127,15 @@ fn crank_speed_spectrum(
     Ok(order_spectrum(angles, speeds, 4.0 * PI, 10, 8.0)?)
 }
 
-/// Relative tolerance of the timed rigid four-cylinder run: the loosest that meets the
-/// crank-speed accuracy target. Measured, the largest speed error over the run against rtol
-/// 1e-9, relative to the mean: 1.1e-3 at 1e-6, 6.3e-4 at 4e-7, 6.7e-4 at 2e-7 (0.205 s),
-/// 1.3e-4 at 1e-7 (0.236 s). It is a slow drift of the mean speed (about 2 rpm by 0.25 s at
-/// 1e-6), which the crank angle integrates (0.05 rad by 0.5 s).
-const RIGID_FOUR_RTOL: f64 = 2e-7;
+/// Relative tolerance of the timed rigid four-cylinder run, chosen where the crank-speed
+/// accuracy target holds with margin for every tolerance nearby. Measured, the largest speed
+/// error over the run against rtol 1e-9, relative to the mean (the reference itself is within
+/// 4e-6 of rtol 1e-10): 5.5e-5 at 5e-8, 5.7e-5 at 8e-8, 1.3e-4 at 9e-8, 5.9e-4 at 1e-7
+/// (0.160 s), 4.1e-4 at 1.1e-7, 3.8e-4 at 1.2e-7, 4.2e-4 at 1.3e-7; but 1.1e-3 at 1.5e-7,
+/// 6.0e-4 at 2e-7, 1.2e-3 at 2.2e-7 and 1.4e-3 at 3e-7: above 1e-7 the error does not fall
+/// steadily with the tolerance. It enters in jumps at firing TDCs and is then carried as a
+/// slow drift of the mean speed, which the crank angle integrates.
+const RIGID_FOUR_RTOL: f64 = 1e-7;
 
 fn rigid_four(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
     let mut mb = ModelBuilder::new();
