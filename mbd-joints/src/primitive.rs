@@ -13,8 +13,8 @@
 //! Gradients follow from `∂(A s')/∂e = −A [s']ₓ B` (see `mbd_core::kinematics`), and every
 //! `γ` from the second derivative of `Φ`, e.g. for a product `a·b`:
 //! `(a·b)'' = a''·b + 2 a'·b' + a·b''`, the `q''`-free part of `a''` being its bias.
-//! The Hessians (for the iteration matrix) apply the product rule of [`crate::curvature`]
-//! to the same products: `a_i·b_j` for a perpendicularity, `a_i·p_j − a_i·p_i` for a
+//! The Hessians (for the iteration matrix) apply the product rule of the crate's `curvature`
+//! module to the same products: `a_i·b_j` for a perpendicularity, `a_i·p_j − a_i·p_i` for a
 //! separation, `±e_r·p` for a coincident point.
 
 use crate::curvature::{self, MarkerVectors, PairHessian};
