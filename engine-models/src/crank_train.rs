@@ -11,7 +11,7 @@
 //! end in-line (the conrod's small end on the gudgeon-pin axis: two lateral translations), piston
 //! translational along the cylinder axis. The crankshaft turns in one revolute main bearing.
 
-use crate::gas::{GasForce, PressureTrace};
+use crate::gas::{GasForce, GaussianPressure, PressureTrace};
 use mbd_core::body::{Body, BodyRef};
 use mbd_core::force::{Applied, Direction};
 use mbd_core::math::{Frame, Mat3, Rot3, Vec3};
@@ -352,6 +352,25 @@ impl CrankTrain {
         parts.cylinders.push((skirt, cylinder));
         parts.pistons.push(piston);
         parts.conrods.push(conrod);
+    }
+
+    /// Add the rigid four-cylinder benchmark model of `shared/BENCHMARKS.md` to `mb`:
+    /// [`CrankTrain::benchmark_four_cylinder`] with the benchmark's Gaussian gas pressure.
+    pub fn add_benchmark_rigid(mb: &mut ModelBuilder) -> Result<CrankTrainParts, String> {
+        Self::benchmark_four_cylinder().add_rigid(mb, Arc::new(GaussianPressure::benchmark()))
+    }
+
+    /// Add the elastic four-cylinder benchmark model of `shared/BENCHMARKS.md` to `mb`: the
+    /// rigid one's shaft in nine segments joined by [`ShaftElasticity::benchmark`] elements,
+    /// every journal (x = 0, 0.09, ..., 0.36 m) in its own main bearing.
+    pub fn add_benchmark_elastic(mb: &mut ModelBuilder) -> Result<CrankTrainParts, String> {
+        let journals: Vec<f64> = (0..5).map(|k| 0.09 * k as f64).collect();
+        Self::benchmark_four_cylinder().add_elastic(
+            mb,
+            Arc::new(GaussianPressure::benchmark()),
+            &journals,
+            &ShaftElasticity::benchmark(),
+        )
     }
 
     /// Add the crank train with a rigid crankshaft (one body, flywheel included) to `mb`, with

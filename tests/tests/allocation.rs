@@ -2,11 +2,9 @@
 //! and solve, counted with a counting global allocator after a warm-up call of each.
 
 use engine_models::crank_train::CrankTrain;
-use engine_models::gas::GaussianPressure;
 use mbd_core::ModelBuilder;
 use mbd_core::dae::Dae;
 use mbd_core::ida::{DaeProblem, NewtonIterate};
-use std::sync::Arc;
 
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;
@@ -17,9 +15,7 @@ use counting_alloc::count;
 #[test]
 fn residual_jacobian_and_solve_allocate_nothing() {
     let mut mb = ModelBuilder::new();
-    CrankTrain::benchmark_four_cylinder()
-        .add_rigid(&mut mb, Arc::new(GaussianPressure::benchmark()))
-        .unwrap();
+    CrankTrain::add_benchmark_rigid(&mut mb).unwrap();
     let model = mb.build().unwrap();
     let mut dae = Dae::new(&model, 0.5);
     let (y, yp) = dae.consistent_initial_state(0.0).unwrap();

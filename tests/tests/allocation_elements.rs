@@ -3,12 +3,10 @@
 //! with a counting global allocator after a warm-up call (a binary of its own: the counter
 //! is global, and tests in one binary run in parallel).
 
-use engine_models::crank_train::{CrankTrain, ShaftElasticity};
-use engine_models::gas::GaussianPressure;
+use engine_models::crank_train::CrankTrain;
 use mbd_core::ModelBuilder;
 use mbd_core::dae::Dae;
 use mbd_core::ida::DaeProblem;
-use std::sync::Arc;
 
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;
@@ -20,15 +18,7 @@ use counting_alloc::count;
 #[test]
 fn analytic_force_jacobians_allocate_nothing() {
     let mut mb = ModelBuilder::new();
-    let journals: Vec<f64> = (0..5).map(|k| 0.09 * k as f64).collect();
-    let parts = CrankTrain::benchmark_four_cylinder()
-        .add_elastic(
-            &mut mb,
-            Arc::new(GaussianPressure::benchmark()),
-            &journals,
-            &ShaftElasticity::benchmark(),
-        )
-        .unwrap();
+    let parts = CrankTrain::add_benchmark_elastic(&mut mb).unwrap();
     let (a, b) = parts.elastic[0];
     let i = mb.add_marker(
         "beam.i",

@@ -14,9 +14,8 @@
 //! clutch-whoop model; the elastic models' stiff elements ring at kilohertz). A sparse path
 //! that solved a different DAE, or scaled its corrections wrongly, would be off by far more.
 
-use engine_models::crank_train::{CrankTrain, ShaftElasticity};
+use engine_models::crank_train::CrankTrain;
 use engine_models::engine::{Combustion, Crankshaft, EngineSpec};
-use engine_models::gas::GaussianPressure;
 use examples::chain::{ChainJoint, pendulum_chain};
 use examples::slider_crank::{Drive, SliderCrank};
 use examples::whirl::build_engine;
@@ -24,7 +23,6 @@ use mbd_core::math::Vec3;
 use mbd_core::simulation::LinearSolver;
 use mbd_core::{Model, ModelBuilder, Simulation, SimulationOptions};
 use std::f64::consts::PI;
-use std::sync::Arc;
 
 /// Every body's position, orientation, velocity and angular velocity at `samples` equally
 /// spaced times up to `t_end`.
@@ -130,20 +128,10 @@ fn pendulum_chain_dense_and_sparse_agree() {
 #[test]
 fn crank_trains_dense_and_sparse_agree() {
     let mut mb = ModelBuilder::new();
-    CrankTrain::benchmark_four_cylinder()
-        .add_rigid(&mut mb, Arc::new(GaussianPressure::benchmark()))
-        .unwrap();
+    CrankTrain::add_benchmark_rigid(&mut mb).unwrap();
     compare("rigid crank train", &mb.build().unwrap(), 0.01);
     let mut mb = ModelBuilder::new();
-    let journals: Vec<f64> = (0..5).map(|k| 0.09 * k as f64).collect();
-    CrankTrain::benchmark_four_cylinder()
-        .add_elastic(
-            &mut mb,
-            Arc::new(GaussianPressure::benchmark()),
-            &journals,
-            &ShaftElasticity::benchmark(),
-        )
-        .unwrap();
+    CrankTrain::add_benchmark_elastic(&mut mb).unwrap();
     compare("elastic crank train", &mb.build().unwrap(), 0.005);
 }
 

@@ -64,15 +64,7 @@ fn elastic_crank_train_speed_orders_and_twist() {
     use mbd_core::math::Vec3;
     use std::f64::consts::PI;
     let mut mb = ModelBuilder::new();
-    let journals: Vec<f64> = (0..5).map(|k| 0.09 * k as f64).collect();
-    let parts = CrankTrain::benchmark_four_cylinder()
-        .add_elastic(
-            &mut mb,
-            Arc::new(GaussianPressure::benchmark()),
-            &journals,
-            &ShaftElasticity::benchmark(),
-        )
-        .unwrap();
+    let parts = CrankTrain::add_benchmark_elastic(&mut mb).unwrap();
     let model = mb.build().unwrap();
     // BDF order 2 (A-stable): the elastic elements put lightly damped modes far above the
     // orders of interest (DESIGN.md §6).

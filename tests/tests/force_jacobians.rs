@@ -3,8 +3,7 @@
 //! central differences of the whole residual, and a shaft of beams whose matrix is the same
 //! whether the beams' blocks are analytic or differenced.
 
-use engine_models::crank_train::{CrankTrain, ShaftElasticity};
-use engine_models::gas::GaussianPressure;
+use engine_models::crank_train::CrankTrain;
 use mbd_beams::{Beam, BeamSection};
 use mbd_core::body::{Body, BodyRef, cuboid_inertia};
 use mbd_core::dae::Dae;
@@ -12,7 +11,6 @@ use mbd_core::force::{ForceElement, ForceJacobian, ForceSink};
 use mbd_core::kinematics::Kinematics;
 use mbd_core::math::{Frame, Vec3};
 use mbd_core::{MarkerId, Model, ModelBuilder};
-use std::sync::Arc;
 
 #[path = "support/matrix_check.rs"]
 mod matrix_check;
@@ -26,15 +24,7 @@ use matrix_check::compare;
 #[test]
 fn elastic_crank_train_matrix_matches_differences_of_the_residual() {
     let mut mb = ModelBuilder::new();
-    let journals: Vec<f64> = (0..5).map(|k| 0.09 * k as f64).collect();
-    CrankTrain::benchmark_four_cylinder()
-        .add_elastic(
-            &mut mb,
-            Arc::new(GaussianPressure::benchmark()),
-            &journals,
-            &ShaftElasticity::benchmark(),
-        )
-        .unwrap();
+    CrankTrain::add_benchmark_elastic(&mut mb).unwrap();
     let model = mb.build().unwrap();
     let (worst, missing, _) = compare(&model, 0.002, 5.0e4, Some(2));
     println!("elastic crank train: worst relative difference {worst:.2e}");

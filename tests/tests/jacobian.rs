@@ -3,10 +3,8 @@
 //! couplers, gas forces, state-dependent torques, free bodies).
 
 use engine_models::crank_train::CrankTrain;
-use engine_models::gas::GaussianPressure;
 use examples::slider_crank::{Drive, SliderCrank};
 use mbd_core::{Model, ModelBuilder};
-use std::sync::Arc;
 
 #[path = "support/matrix_check.rs"]
 mod matrix_check;
@@ -39,9 +37,7 @@ fn sparse_jacobian_matches_finite_differences_on_the_slider_crank() {
 #[test]
 fn sparse_jacobian_matches_finite_differences_on_the_crank_train() {
     let mut mb = ModelBuilder::new();
-    CrankTrain::benchmark_four_cylinder()
-        .add_rigid(&mut mb, Arc::new(GaussianPressure::benchmark()))
-        .unwrap();
+    CrankTrain::add_benchmark_rigid(&mut mb).unwrap();
     let model = mb.build().unwrap();
     // 2 ms after firing TDC: cylinder 1's gas force is near its peak.
     let (worst, missing, nnz) = compare(&model, 0.002, 5.0e4, None);

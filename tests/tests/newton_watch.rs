@@ -5,17 +5,13 @@
 //! course to fail, so the restart comes earlier and nothing else changes.
 
 use engine_models::crank_train::CrankTrain;
-use engine_models::gas::GaussianPressure;
 use mbd_core::{ModelBuilder, Simulation, SimulationOptions};
-use std::sync::Arc;
 
 /// Crank speeds (rad/s) every 1 ms over 40 ms of the rigid benchmark crank train, fired, at
 /// relative tolerance `rtol`, and the run's statistics.
 fn run(watch_newton: bool, rtol: f64) -> (Vec<f64>, mbd_core::ida::Statistics) {
     let mut mb = ModelBuilder::new();
-    let parts = CrankTrain::benchmark_four_cylinder()
-        .add_rigid(&mut mb, Arc::new(GaussianPressure::benchmark()))
-        .unwrap();
+    let parts = CrankTrain::add_benchmark_rigid(&mut mb).unwrap();
     let model = mb.build().unwrap();
     let options = SimulationOptions {
         rtol,

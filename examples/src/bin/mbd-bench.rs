@@ -4,9 +4,8 @@
 //! `cargo run --release --bin mbd-bench -- [--case NAME] [--json FILE] [--linear dense|sparse]`
 
 use clap::{Parser, ValueEnum};
-use engine_models::crank_train::{CrankTrain, ShaftElasticity};
+use engine_models::crank_train::CrankTrain;
 use engine_models::engine::{Combustion, Crankshaft, EngineSpec};
-use engine_models::gas::GaussianPressure;
 use engine_models::orders::order_spectrum;
 use examples::chain::{ChainJoint, pendulum_chain};
 use examples::slider_crank::{Drive, SliderCrank, crank_angle};
@@ -17,7 +16,6 @@ use mbd_core::math::Vec3;
 use mbd_core::simulation::LinearSolver;
 use mbd_core::{Model, ModelBuilder, Simulation, SimulationOptions};
 use std::f64::consts::PI;
-use std::sync::Arc;
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum Linear {
@@ -139,9 +137,7 @@ const RIGID_FOUR_RTOL: f64 = 1e-7;
 
 fn rigid_four(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
     let mut mb = ModelBuilder::new();
-    let parts = CrankTrain::benchmark_four_cylinder()
-        .add_rigid(&mut mb, Arc::new(GaussianPressure::benchmark()))
-        .map_err(anyhow::Error::msg)?;
+    let parts = CrankTrain::add_benchmark_rigid(&mut mb).map_err(anyhow::Error::msg)?;
     let model = mb.build()?;
     let run = |rtol: f64| {
         let options = SimulationOptions {
@@ -186,15 +182,7 @@ fn rigid_four(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
 
 fn elastic_four(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
     let mut mb = ModelBuilder::new();
-    let journals: Vec<f64> = (0..5).map(|k| 0.09 * k as f64).collect();
-    let parts = CrankTrain::benchmark_four_cylinder()
-        .add_elastic(
-            &mut mb,
-            Arc::new(GaussianPressure::benchmark()),
-            &journals,
-            &ShaftElasticity::benchmark(),
-        )
-        .map_err(anyhow::Error::msg)?;
+    let parts = CrankTrain::add_benchmark_elastic(&mut mb).map_err(anyhow::Error::msg)?;
     let model = mb.build()?;
     let options = SimulationOptions {
         rtol: 1e-6,
