@@ -49,6 +49,17 @@ pub enum JointKind {
 }
 
 impl JointKind {
+    /// Every kind, in declaration order.
+    pub const ALL: [JointKind; 7] = [
+        JointKind::Spherical,
+        JointKind::Universal,
+        JointKind::Revolute,
+        JointKind::Cylindrical,
+        JointKind::Translational,
+        JointKind::Planar,
+        JointKind::Fixed,
+    ];
+
     /// The primitives that make up the joint.
     pub fn primitives(self) -> Vec<Primitive> {
         use Axis::*;

@@ -55,16 +55,7 @@ fn motions() -> Vec<BodyMotion> {
 
 #[test]
 fn joint_jacobians_match_finite_differences() {
-    use JointKind::*;
-    for kind in [
-        Spherical,
-        Universal,
-        Revolute,
-        Cylindrical,
-        Translational,
-        Planar,
-        Fixed,
-    ] {
+    for kind in JointKind::ALL {
         for ground_i in [false, true] {
             let model = fixture(ground_i, |mb, i, j| {
                 mb.add_constraint(Joint::new("joint", kind, i, j));
@@ -286,16 +277,7 @@ fn primitive_and_joint_hessians_match_differences_of_the_jacobian() {
             primitives.push(vec![Primitive::Perpendicular(a, b)]);
         }
     }
-    let joints = [
-        Spherical,
-        Universal,
-        Revolute,
-        Cylindrical,
-        Translational,
-        Planar,
-        Fixed,
-    ]
-    .map(|k| k.primitives());
+    let joints = JointKind::ALL.map(|k| k.primitives());
     let mut overall: f64 = 0.0;
     for list in primitives.iter().chain(&joints) {
         for ground_i in [false, true] {

@@ -422,16 +422,7 @@ fn primitive(p: PrimitiveSpec) -> Primitive {
 /// The joint kind that labels a primitive list (`Joint::kind` is only a label).
 fn kind_of(list: &[Primitive]) -> JointKind {
     use JointKind::*;
-    let kinds = [
-        Spherical,
-        Universal,
-        Revolute,
-        Cylindrical,
-        Translational,
-        Planar,
-        Fixed,
-    ];
-    if let Some(k) = kinds.into_iter().find(|k| k.primitives() == list) {
+    if let Some(k) = JointKind::ALL.into_iter().find(|k| k.primitives() == list) {
         return k;
     }
     match list.first() {
