@@ -79,6 +79,15 @@ pub fn build_engine(
     Ok((model, parts))
 }
 
+/// The engine of the RON file `path` (`engine-models/models/engine_1_8l.ron` is the seed's),
+/// or the seed engine when `None`.
+pub fn engine_spec(path: Option<&Path>) -> anyhow::Result<EngineSpec> {
+    match path {
+        Some(p) => EngineSpec::from_file(p).map_err(|e| anyhow::anyhow!("{e}")),
+        None => Ok(EngineSpec::seed()),
+    }
+}
+
 /// Integrate `model` to `t_end`, sampling every `output_step`; write every sample (with the
 /// model channels whose names start with one of `channel_prefixes`) to `csv`, and call
 /// `progress(t)` after each. A solver failure ends the run early with what it had.

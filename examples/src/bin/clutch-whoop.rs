@@ -197,10 +197,7 @@ fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let spec = match &args.engine {
-        Some(p) => EngineSpec::from_file(p).map_err(|e| anyhow::anyhow!("{e}"))?,
-        None => EngineSpec::seed(),
-    };
+    let spec = examples::whirl::engine_spec(args.engine.as_deref())?;
     if let Some(sweep) = &args.sweep {
         return run_sweep(&args, &spec, &parse_sweep(sweep)?);
     }

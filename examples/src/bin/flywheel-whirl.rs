@@ -6,7 +6,7 @@
 
 use anyhow::Context;
 use clap::Parser;
-use engine_models::engine::{Combustion, Crankshaft, EngineSpec};
+use engine_models::engine::{Combustion, Crankshaft};
 use engine_models::orders::OrderSpectrum;
 use examples::plot::{Series, line_plot, spectrum_plot};
 use examples::report::SolverReport;
@@ -106,10 +106,7 @@ fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let spec = match &args.engine {
-        Some(p) => EngineSpec::from_file(p).map_err(|e| anyhow::anyhow!("{e}"))?,
-        None => EngineSpec::seed(),
-    };
+    let spec = examples::whirl::engine_spec(args.engine.as_deref())?;
     let shaft = if args.rigid {
         Crankshaft::Rigid
     } else {

@@ -238,23 +238,21 @@ impl Dae<'_> {
             let jw = [j * w[0], j * w[1]];
             let b_i = [k.b_theta, k.b_phi];
             let b_ik = [[b_tt, b_tp], [b_tp, b_pp]];
-            let mut d_q = [[0.0; 2]; 3];
-            let mut d_u = [[0.0; 3]; 3];
+            // Rows: the components (ψ, θ, φ) of ∂T/∂e (ψ's is zero); columns: e or ė.
+            let (mut d_e, mut d_e_dot) = (Mat3::zeros(), Mat3::zeros());
             for i in 0..2 {
                 for kk in 0..2 {
-                    d_q[i + 1][kk] = w[kk].dot(&jw[i]) + h.dot(&(b_ik[i][kk] * k.e_dot));
+                    d_e[(i + 1, kk + 1)] = w[kk].dot(&jw[i]) + h.dot(&(b_ik[i][kk] * k.e_dot));
                 }
                 let row = k.b.transpose() * jw[i] + b_i[i].transpose() * h;
-                for c in 0..3 {
-                    d_u[i + 1][c] = row[c];
-                }
+                d_e_dot.set_row(i + 1, &row.transpose());
             }
             for (col, d) in [
-                (q.start + 4, [d_q[0][0], d_q[1][0], d_q[2][0]]),
-                (q.start + 5, [d_q[0][1], d_q[1][1], d_q[2][1]]),
-                (u.start + 3, [d_u[0][0], d_u[1][0], d_u[2][0]]),
-                (u.start + 4, [d_u[0][1], d_u[1][1], d_u[2][1]]),
-                (u.start + 5, [d_u[0][2], d_u[1][2], d_u[2][2]]),
+                (q.start + 4, d_e.column(1)),
+                (q.start + 5, d_e.column(2)),
+                (u.start + 3, d_e_dot.column(0)),
+                (u.start + 4, d_e_dot.column(1)),
+                (u.start + 5, d_e_dot.column(2)),
             ] {
                 for (i, di) in d.iter().enumerate() {
                     sink.add(g.start + i, col, -di);
