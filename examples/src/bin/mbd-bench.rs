@@ -26,7 +26,7 @@ enum Linear {
 #[derive(Parser)]
 #[command(about = "Benchmark suite: shared/BENCHMARKS.md models, timed and checked")]
 struct Args {
-    /// Run only the cases whose name contains this.
+    /// Run only the case of this name, or else the cases whose names contain this.
     #[arg(long)]
     case: Option<String>,
     /// Write the results as JSON here.
@@ -38,6 +38,21 @@ struct Args {
     /// Newton iterations per step before a convergence failure (IDA's default: 4).
     #[arg(long)]
     newton_iterations: Option<usize>,
+    /// Relative tolerance of every timed run instead of each case's own, for tolerance
+    /// studies (every check still applies).
+    #[arg(long)]
+    rtol: Option<f64>,
+    /// Largest BDF order of every run (IDA's default: 5).
+    #[arg(long)]
+    max_order: Option<usize>,
+}
+
+/// `--rtol`, when given.
+static RTOL_OVERRIDE: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+
+/// The relative tolerance of a timed run: the case's own, or `--rtol`.
+fn case_rtol(own: f64) -> f64 {
+    RTOL_OVERRIDE.get().copied().unwrap_or(own)
 }
 
 #[derive(serde::Serialize)]
@@ -97,7 +112,7 @@ fn slider_crank(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
     let (model, ids) = SliderCrank::default().build(Drive::Free)?;
     // rtol 1e-10: 1e-9 leaves 2e-4 rad at 1 s (measured), over the 1e-4 target.
     let options = SimulationOptions {
-        rtol: 1e-10,
+        rtol: case_rtol(1e-10),
         ..base.clone()
     };
     let mut angle = AngleUnwrap::default();
@@ -155,7 +170,7 @@ fn rigid_four(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
     // The accuracy target (crank speed to 1e-3 relative) against a reference run at rtol
     // 1e-9, not timed.
     let (_, _, _, reference) = run(1e-9)?;
-    let (wall, stats, angles, speeds) = run(RIGID_FOUR_RTOL)?;
+    let (wall, stats, angles, speeds) = run(case_rtol(RIGID_FOUR_RTOL))?;
     let s = crank_speed_spectrum(&angles, &speeds)?;
     let error = speeds
         .iter()
@@ -185,7 +200,7 @@ fn elastic_four(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
     let parts = CrankTrain::add_benchmark_elastic(&mut mb).map_err(anyhow::Error::msg)?;
     let model = mb.build()?;
     let options = SimulationOptions {
-        rtol: 1e-6,
+        rtol: case_rtol(1e-6),
         max_order: Some(2),
         ..base.clone()
     };
@@ -230,7 +245,7 @@ fn seed_engine(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
         |_, _| Ok(()),
     )?;
     let options = SimulationOptions {
-        rtol: 1e-6,
+        rtol: case_rtol(1e-6),
         ..base.clone()
     };
     let (mut angles, mut speeds, mut unwrap) = (vec![], vec![], AngleUnwrap::default());
@@ -269,7 +284,7 @@ fn clutch_whoop(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
     let (lever, _) = clutch_modes(&case.clutch(), &spec)?;
     let built = build_whoop(&spec, case)?;
     let options = SimulationOptions {
-        rtol: examples::whoop::WHOOP_RTOL,
+        rtol: case_rtol(examples::whoop::WHOOP_RTOL),
         ..base.clone()
     };
     let run = simulate_whoop(&built, 5e-5, &options, None, |_| {})?;
@@ -297,7 +312,7 @@ fn clutch_whoop(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
 fn chain(n: usize, base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
     let model = pendulum_chain(n, ChainJoint::Revolute)?;
     let options = SimulationOptions {
-        rtol: 1e-6,
+        rtol: case_rtol(1e-6),
         ..base.clone()
     };
     let mut e0 = None;
@@ -322,6 +337,9 @@ fn chain(n: usize, base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)>
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
+    if let Some(rtol) = args.rtol {
+        RTOL_OVERRIDE.set(rtol).expect("set once, here");
+    }
     let base = SimulationOptions {
         linear_solver: if args.linear == Linear::Sparse {
             LinearSolver::Sparse
@@ -329,6 +347,7 @@ fn main() -> anyhow::Result<()> {
             LinearSolver::Dense
         },
         max_nonlinear_iterations: args.newton_iterations,
+        max_order: args.max_order,
         ..Default::default()
     };
     let cases = [
@@ -382,10 +401,16 @@ fn main() -> anyhow::Result<()> {
         "RTF"
     );
     let mut results = Vec::new();
+    // A case's full name selects it alone (`chain-10` is not `chain-100`).
+    let exact = |n: &str| cases.iter().any(|c| c.name == n);
     for case in cases.iter().filter(|c| {
-        args.case
-            .as_ref()
-            .is_none_or(|n| c.name.contains(n.as_str()))
+        args.case.as_ref().is_none_or(|n| {
+            if exact(n) {
+                c.name == n.as_str()
+            } else {
+                c.name.contains(n.as_str())
+            }
+        })
     }) {
         let (model, o) = (case.run)(&base)?;
         let mut dae = mbd_core::dae::Dae::new(&model, 0.5);
