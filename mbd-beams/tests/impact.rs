@@ -60,6 +60,8 @@ struct Bounce {
     damping_work: f64,
     /// `T + V` in free flight after the bounce, J.
     e_after: f64,
+    /// Times the iteration matrix's pattern grew (the contact's entries, left out while open).
+    pattern_growths: usize,
 }
 
 /// How a drop is run.
@@ -122,6 +124,7 @@ fn drop(props: ImpactProperties, run: &Run) -> Bounce {
         in_contact: 0,
         damping_work: 0.0,
         e_after: 0.0,
+        pattern_growths: 0,
     };
     let mut last_power = 0.0;
     sim.advance_to(run.window).unwrap();
@@ -154,6 +157,7 @@ fn drop(props: ImpactProperties, run: &Run) -> Bounce {
     out.rebound = s.position.z + s.velocity.z.powi(2) / (2.0 * G);
     out.e_after = sim.kinetic_energy() + sim.potential_energy();
     out.max_energy_error = out.max_energy_error.max((energy(&sim) / e0 - 1.0).abs());
+    out.pattern_growths = sim.pattern_growths();
     out
 }
 
@@ -187,6 +191,8 @@ fn undamped_bounce_conserves_energy() {
     );
     assert!(b.min_force >= 0.0);
     assert!(b.e0 > 0.0);
+    // The contact opens the run with its stiffness out of the sparse pattern.
+    assert!(b.pattern_growths >= 1, "{} growths", b.pattern_growths);
 }
 
 /// Damped: the coefficient of restitution `v_out/v_in` is below 1 (clearly: by more than

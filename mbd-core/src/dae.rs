@@ -68,6 +68,12 @@ pub struct Dae<'m> {
     pub(crate) jac_scratch: Option<crate::jacobian::JacobianScratch>,
     /// Scatter plan of the Jacobian assembly: `(row, col, value index)` in visiting order.
     pub(crate) jac_plan: Vec<(usize, usize, usize)>,
+    /// Entries outside the pattern with a nonzero value at the last assembly.
+    pub(crate) jac_missed: Vec<(usize, usize, f64)>,
+    /// Scratch: the largest entry of each row (for the missing entries' scale).
+    pub(crate) jac_row_max: Vec<f64>,
+    /// Times the sparse solver grew the pattern.
+    pub(crate) pattern_growths: usize,
 }
 
 /// The faer sparse LU of the iteration matrix and its value buffer.
@@ -110,6 +116,9 @@ impl<'m> Dae<'m> {
             kkt: None,
             jac_scratch: None,
             jac_plan: Vec::new(),
+            jac_missed: Vec::new(),
+            jac_row_max: Vec::new(),
+            pattern_growths: 0,
             ws: Workspace {
                 bodies: vec![BodyKin::ground(); nb],
                 ground: BodyKin::ground(),
@@ -151,6 +160,12 @@ impl<'m> Dae<'m> {
         Ok(())
     }
 
+    /// Times the sparse solver grew the iteration matrix's pattern by entries found nonzero
+    /// during the run (see [`crate::jacobian`]).
+    pub fn pattern_growths(&self) -> usize {
+        self.pattern_growths
+    }
+
     /// Form and factor the iteration matrix at `(t, y)` and `c_j` into `sys`.
     fn factor(
         &mut self,
@@ -159,7 +174,19 @@ impl<'m> Dae<'m> {
         c_j: f64,
         y: &[f64],
     ) -> Result<(), CallbackError> {
-        self.jacobian_values(t, y, c_j, &mut sys.vals);
+        if self.jacobian_values(t, y, c_j, &mut sys.vals) > 0 {
+            // Entries outside the pattern (module docs of `jacobian`): grow it, plan the LU
+            // afresh and assemble again (until no entry is missing: at most a few rounds).
+            while self.grow_jacobian_pattern() > 0 {
+                self.pattern_growths += 1;
+                let pattern = self.jacobian_pattern();
+                sys.lu = crate::sparse_lu::SystemLu::new(pattern).map_err(CallbackError::Fatal)?;
+                sys.vals = vec![0.0; pattern.nnz()];
+                if self.jacobian_values(t, y, c_j, &mut sys.vals) == 0 {
+                    break;
+                }
+            }
+        }
         sys.c_j = c_j;
         // A singular matrix at this step size: IDA retries with a smaller one.
         sys.lu

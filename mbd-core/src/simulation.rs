@@ -360,6 +360,12 @@ impl<'m> Simulation<'m> {
         }
     }
 
+    /// Times the sparse solver grew the iteration matrix's pattern by entries that became
+    /// nonzero during the run (see [`crate::jacobian`]); 0 with the dense solver.
+    pub fn pattern_growths(&self) -> usize {
+        self.ida.problem().pattern_growths()
+    }
+
     /// Re-basings done so far.
     pub fn rebasings(&self) -> usize {
         self.rebasings

@@ -189,3 +189,38 @@ fn sparse_jacobian_matches_finite_differences_without_second_derivatives() {
     assert_eq!(missing, 0);
     assert!(worst < 3e-4, "{worst}");
 }
+
+/// A ball 5 cm above a one-sided contact (ADAMS IMPACT, 1e8 N/m^1.5, 20 N s/m). At the
+/// initial guess and the generic states near it the contact is open, so its entries are left
+/// out of the pattern; 0.5 ms after landing (0.101 s) they are missing, the pattern grows by
+/// them as in the sparse solver, and the matrix then matches differences of the residual to
+/// the analytic bound. A pattern that could not grow would miss the contact stiffness, of
+/// the size of its row.
+#[test]
+fn pattern_grows_when_a_contact_closes() {
+    use mbd_beams::{Impact, ImpactProperties};
+    use mbd_core::body::{Body, BodyRef};
+    use mbd_core::math::{Frame, Mat3, Vec3};
+    let mut mb = ModelBuilder::new();
+    mb.gravity(Vec3::new(0.0, 0.0, -9.81));
+    let ball = mb
+        .add_body(Body::new("ball", 0.2, Mat3::identity() * 3.2e-5).at(Vec3::new(0.0, 0.0, 0.05)));
+    let plane = mb.add_marker("ground.plane", BodyRef::Ground, Frame::identity());
+    let centre = mb.add_marker("ball.centre", BodyRef::Body(ball), Frame::identity());
+    let properties = ImpactProperties {
+        stiffness: 1e8,
+        exponent: 1.5,
+        damping: 20.0,
+        penetration: 1e-4,
+        trigger: 0.0,
+    };
+    mb.add_force(Impact::new("floor", centre, plane, properties).unwrap());
+    let model = mb.build().unwrap();
+    let (worst, missing, nnz) = compare(&model, 0.1015, 1.0e4, None);
+    println!("ball in contact: {missing} entries missing, {nnz} after growth, worst {worst:.2e}");
+    assert!(
+        missing > 0,
+        "the contact's entries were in the pattern already"
+    );
+    assert!(worst < ANALYTIC_BOUND, "{worst}");
+}

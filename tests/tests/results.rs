@@ -61,13 +61,16 @@ fn failed_run_keeps_its_csv_and_says_when() {
     let SimulationError::Integration { t, .. } = err else {
         panic!("expected an integration error, got {err}")
     };
-    assert!((0.25..0.27).contains(&t), "failed at t = {t}");
+    // The time IDA got to: the start of the step that crosses 0.25 s, at most a step before.
+    assert!((0.24..0.27).contains(&t), "failed at t = {t}");
     assert!(err.to_string().contains(&format!("t = {t}")), "{err}");
     let text = std::fs::read_to_string(&path).unwrap();
     std::fs::remove_file(&path).ok();
     let rows: Vec<&str> = text.lines().collect();
     assert!(rows[0].starts_with("time,rod.x"));
-    // Rows at t = 0, 0.01, ..., 0.25: 26 of them, the last at or before the failure.
+    // A row for every output time 0, 0.01, ... that IDA reached (26 if it got to 0.25 s, 25
+    // if its last step ended a round-off short of it), the last at or before the failure.
+    let reached = (0..=100).filter(|&k| k as f64 * 0.01 <= t).count();
     let last_t: f64 = rows
         .last()
         .unwrap()
@@ -76,9 +79,10 @@ fn failed_run_keeps_its_csv_and_says_when() {
         .unwrap()
         .parse()
         .unwrap();
+    assert!(reached >= 25);
     assert_eq!(
         rows.len() - 1,
-        26,
+        reached,
         "{} rows, last at {last_t}",
         rows.len() - 1
     );

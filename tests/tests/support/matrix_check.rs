@@ -9,8 +9,9 @@ use mbd_core::{Model, Simulation, SimulationOptions};
 /// (step `1e-7 (1 + |y|)`), at the state the model reaches after `t` seconds (integrated at
 /// rtol 1e-8 and BDF order at most `max_order`), relative to the largest entry of its row, or
 /// to 1 if that is smaller (each residual row has its own unit). Returns that difference, the
-/// number of contributions that fell outside the pattern, and the pattern's entries. The
-/// callers state their bounds.
+/// number of contributions that fell outside the pattern (which then grows by them, as in the
+/// sparse solver, before the comparison), and the pattern's entries. The callers state their
+/// bounds.
 pub fn compare(model: &Model, t: f64, c_j: f64, max_order: Option<usize>) -> (f64, usize, usize) {
     let mut sim = Simulation::new(
         model,
@@ -27,10 +28,16 @@ pub fn compare(model: &Model, t: f64, c_j: f64, max_order: Option<usize>) -> (f6
     dae.set_references(&op.reference);
     let y = op.y.clone();
     let n = y.len();
+    let mut vals = vec![0.0; dae.jacobian_pattern().nnz()];
+    let missing = dae.jacobian_values(op.t, &y, c_j, &mut vals);
+    if missing > 0 {
+        // As the sparse solver does: grow the pattern by the missing entries, assemble again.
+        dae.grow_jacobian_pattern();
+        vals = vec![0.0; dae.jacobian_pattern().nnz()];
+        assert_eq!(dae.jacobian_values(op.t, &y, c_j, &mut vals), 0);
+    }
     let nnz = dae.jacobian_pattern().nnz();
     let pattern = dae.jacobian_pattern().clone();
-    let mut vals = vec![0.0; nnz];
-    let missing = dae.jacobian_values(op.t, &y, c_j, &mut vals);
     // yp consistent with y is irrelevant for J (F is affine in y'); use zeros.
     let yp = vec![0.0; n];
     let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
