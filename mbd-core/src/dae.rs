@@ -67,7 +67,7 @@ pub struct Dae<'m> {
     /// Buffers of the sparse Jacobian assembly, built on first use.
     pub(crate) jac_scratch: Option<crate::jacobian::JacobianScratch>,
     /// Scatter plan of the Jacobian assembly: `(row, col, value index)` in visiting order.
-    pub(crate) jac_plan: Vec<(usize, usize, usize)>,
+    pub(crate) jac_plan: Vec<crate::jacobian::PlanEntry>,
     /// Entries outside the pattern with a nonzero value at the last assembly.
     pub(crate) jac_missed: Vec<(usize, usize, f64)>,
     /// Scratch: the largest entry of each row (for the missing entries' scale).

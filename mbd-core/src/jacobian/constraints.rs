@@ -22,7 +22,7 @@ use crate::kinematics::{BodyKin, Kinematics};
 use crate::layout::Layout;
 
 impl Dae<'_> {
-    pub(super) fn assemble_constraints(&mut self, t: f64, y: &[f64], sink: &mut dyn Sink) {
+    pub(super) fn assemble_constraints<S: Sink>(&mut self, t: f64, y: &[f64], sink: &mut S) {
         let l = self.layout;
         let model = self.model;
         let lambda = &y[l.lambda()];
@@ -188,7 +188,7 @@ impl CurvatureTarget<'_> {
 
     /// Writes `scale · out` (one of `analytic_columns` or as filled by `accumulate`) as
     /// column `col` of body `b_in`: the body rows of every distinct body, then the `μ` rows.
-    fn emit(&self, b_in: usize, col: usize, out: &[f64], scale: f64, sink: &mut dyn Sink) {
+    fn emit<S: Sink>(&self, b_in: usize, col: usize, out: &[f64], scale: f64, sink: &mut S) {
         let l = self.l;
         let qcol = l.q(b_in).start + col;
         for (slot, &b_out) in self.unique.iter().enumerate() {

@@ -21,7 +21,7 @@ use crate::kinematics::{BodyKin, Kinematics};
 use crate::math::{Mat3, Vec3};
 
 impl Dae<'_> {
-    pub(super) fn assemble_forces(&mut self, t: f64, sink: &mut dyn Sink) {
+    pub(super) fn assemble_forces<S: Sink>(&mut self, t: f64, sink: &mut S) {
         let l = self.layout;
         let model = self.model;
         let mut s = self.jac_scratch.take().unwrap_or_else(|| self.scratch());

@@ -126,7 +126,11 @@ impl Sink for Collect {
 pub const GENERIC_STATES: usize = 2;
 
 /// Plan entry of a visited entry that is not in the pattern.
-const DROPPED: usize = usize::MAX;
+const DROPPED: u32 = u32::MAX;
+
+/// One visit of the assembly: row, column and value index (or [`DROPPED`]), 32-bit (the
+/// plan is streamed at every assembly; `SystemLu` limits the unknowns to 32-bit indices).
+pub(crate) type PlanEntry = [u32; 3];
 
 /// Adds values into the pattern's value array. The assembly visits the same entries in the
 /// same order every time, so the value positions are taken from a plan recorded once; an
@@ -134,7 +138,7 @@ const DROPPED: usize = usize::MAX;
 /// for an entry outside the pattern is counted as missing, and the first few are kept.
 struct Fill<'a> {
     pattern: &'a JacobianPattern,
-    plan: &'a [(usize, usize, usize)],
+    plan: &'a [PlanEntry],
     cursor: usize,
     vals: &'a mut [f64],
     missing: usize,
@@ -154,14 +158,14 @@ impl Sink for Fill<'_> {
         let planned = self
             .plan
             .get(self.cursor)
-            .filter(|p| p.0 == row && p.1 == col);
+            .filter(|p| p[0] as usize == row && p[1] as usize == col);
         self.cursor += 1;
         let k = match planned {
-            Some(p) => p.2,
-            None => self.pattern.index(row, col).unwrap_or(DROPPED),
+            Some(p) => p[2],
+            None => self.pattern.index(row, col).map_or(DROPPED, |k| k as u32),
         };
         if k != DROPPED {
-            self.vals[k] += v;
+            self.vals[k as usize] += v;
         } else if v != 0.0 {
             self.missing += 1;
             if self.missed.len() < MISSED_KEPT {
@@ -194,10 +198,13 @@ fn plan_for(
     n: usize,
     set: &BTreeSet<(usize, usize)>,
     sequence: impl Iterator<Item = (usize, usize)>,
-) -> (JacobianPattern, Vec<(usize, usize, usize)>) {
+) -> (JacobianPattern, Vec<PlanEntry>) {
     let pattern = JacobianPattern::from_entries(n, set);
     let plan = sequence
-        .map(|(r, c)| (r, c, pattern.index(r, c).unwrap_or(DROPPED)))
+        .map(|(r, c)| {
+            let k = pattern.index(r, c).map_or(DROPPED, |k| k as u32);
+            [r as u32, c as u32, k]
+        })
         .collect();
     (pattern, plan)
 }
@@ -285,7 +292,8 @@ impl Dae<'_> {
         set.extend(self.jac_missed.drain(..).map(|(r, c, _)| (c, r)));
         let added = set.len() - before;
         let plan = std::mem::take(&mut self.jac_plan);
-        let (pattern, plan) = plan_for(pattern.n(), &set, plan.into_iter().map(|(r, c, _)| (r, c)));
+        let visits = plan.into_iter().map(|[r, c, _]| (r as usize, c as usize));
+        let (pattern, plan) = plan_for(pattern.n(), &set, visits);
         self.pattern = Some(pattern);
         self.jac_plan = plan;
         added
@@ -332,7 +340,7 @@ impl Dae<'_> {
         missing
     }
 
-    fn assemble(&mut self, t: f64, y: &[f64], c_j: f64, sink: &mut dyn Sink) {
+    fn assemble<S: Sink>(&mut self, t: f64, y: &[f64], c_j: f64, sink: &mut S) {
         let l = self.layout;
         self.update_kinematics(y);
         self.update_constraints(t, false);
