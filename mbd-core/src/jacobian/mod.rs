@@ -148,10 +148,12 @@ struct Fill<'a> {
 /// Missing entries kept per assembly (the rest are found at the next one).
 const MISSED_KEPT: usize = 4096;
 
-/// A missing entry below this fraction of its row's largest entry is left out: round-off of
-/// terms that cancel exactly at the generic states (an axisymmetric body's `J_1 − J_2`), whose
-/// effect on a Newton correction is of this relative size.
-pub const NEGLIGIBLE_ENTRY: f64 = 1e-10;
+/// A missing entry below this fraction of its row's largest entry is left out: the round-off
+/// of terms that cancel exactly at the generic states (an axisymmetric body's `J_1 − J_2`).
+/// Measured on the benchmark models: such round-off stays below 1e-14 of its row, and without
+/// this filter it grew the patterns 6 to 16 times per run. The comparison is blind to the
+/// columns' units, so the fraction is kept far below any ratio of unknowns' scales.
+pub const NEGLIGIBLE_ENTRY: f64 = 1e-14;
 
 impl Sink for Fill<'_> {
     fn add(&mut self, row: usize, col: usize, v: f64) {
