@@ -208,11 +208,16 @@ pub fn simulate_whoop(
     let (case, model, parts, cp) = (w.case, &w.model, &w.parts, &w.clutch_parts);
     let start = std::time::Instant::now();
     let mut sim = Simulation::new(model, options).context("starting the whoop run")?;
-    let names = model.force_channel_names();
+    // The contact force: element and channel (only that element's channels are read).
     let contact_name = format!("{}.force", cp.contact);
-    let contact = names
+    let (contact_element, contact) = model
+        .forces()
         .iter()
-        .position(|n| *n == contact_name)
+        .enumerate()
+        .find_map(|(i, f)| {
+            let k = f.channel_names().iter().position(|n| *n == contact_name)?;
+            Some((i, k))
+        })
         .with_context(|| format!("no channel {contact_name}"))?;
     let mut sink = match csv {
         Some(p) => {
@@ -256,7 +261,7 @@ pub fn simulate_whoop(
         let tip = sim.body(cp.fingers).position.x;
         let nod = probe_reading(parts, &f.position, &f.orientation);
         let (f0, n0, b0, p0) = *origin.get_or_insert((face, nod, b.position.x, tip));
-        sim.force_channel_values(&mut row);
+        sim.force_element_channel_values(contact_element, &mut row);
         sig.t.push(sim.t());
         sig.crank_angle
             .push(unwrap.update(shaft_angle(&j.orientation)));

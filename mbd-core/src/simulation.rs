@@ -644,6 +644,17 @@ impl<'m> Simulation<'m> {
     /// [`Model::force_channel_names`]): the tail of [`Simulation::channel_values`], without
     /// the reactions and so without re-solving the multipliers.
     pub fn force_channel_values(&mut self, row: &mut Vec<f64>) {
+        self.force_channels(None, row);
+    }
+
+    /// Values of the channels of force element `force` alone (an index into
+    /// [`Model::forces`], channels named by its `channel_names`) at the current time, into
+    /// `row`; empty for an index past the last element.
+    pub fn force_element_channel_values(&mut self, force: usize, row: &mut Vec<f64>) {
+        self.force_channels(Some(force), row);
+    }
+
+    fn force_channels(&mut self, only: Option<usize>, row: &mut Vec<f64>) {
         row.clear();
         let t = self.ida.t();
         let (y, _) = &mut self.scratch;
@@ -651,8 +662,10 @@ impl<'m> Simulation<'m> {
         let dae = self.ida.problem_mut();
         dae.update_kinematics(y);
         let kin = Kinematics::new(t, dae.model(), &dae.ws.bodies, &dae.ws.ground);
-        for f in dae.model().forces() {
-            f.channel_values(&kin, row);
+        for (i, f) in dae.model().forces().iter().enumerate() {
+            if only.is_none_or(|k| k == i) {
+                f.channel_values(&kin, row);
+            }
         }
     }
 

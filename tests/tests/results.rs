@@ -149,4 +149,12 @@ fn force_element_channels_are_written() {
     // Settled under its weight: the bushing pushes up with m g (damped, 1 s ≫ 0.2 s decay).
     let last = *fz.last().unwrap();
     assert!((last - 2.0 * 9.81).abs() < 1e-3, "mount.fz = {last}");
+    // One element's channels alone: the same values as in the whole row.
+    let (mut all, mut one) = (Vec::new(), Vec::new());
+    sim.force_channel_values(&mut all);
+    sim.force_element_channel_values(0, &mut one);
+    assert_eq!(one, all);
+    assert_eq!(one.len(), model.forces()[0].channel_names().len());
+    sim.force_element_channel_values(1, &mut one);
+    assert!(one.is_empty());
 }
