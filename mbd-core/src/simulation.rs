@@ -28,8 +28,7 @@ pub struct Tolerances {
     pub angle: f64,
     /// Velocities, m/s.
     pub velocity: f64,
-    /// Euler rates of the model's largest-inertia body, rad/s; a body of inertia `J_b` gets
-    /// `J_max / J_b` times this (see [`Tolerances::for_state`]).
+    /// Euler rates, rad/s.
     pub angle_rate: f64,
     /// Momenta `Γ`, N m s.
     pub momentum: f64,
@@ -49,17 +48,6 @@ impl Tolerances {
     /// `|ω| L`, `sqrt((g + a) L)` (the speed gained over a distance `L`) and 1e-3 m/s; force
     /// the largest of the initial `|λ|` and `M (g + a + V²/L)` with `M` the total mass;
     /// momenta from the largest inertia; each absolute tolerance is `rtol` times its scale.
-    ///
-    /// The Euler rates `e'` are algebraic (fixed by the momenta, `Γ = BᵀJB e'`), so only the
-    /// Newton test weighs them, and a correction `δe'` of body `b` moves its momenta by about
-    /// `J_b δe'` (`J_b` its largest principal inertia). One rate tolerance for all would converge a
-    /// light body's momenta `J_max / J_b` times tighter than the heaviest body's, far beyond
-    /// what the error test asks of either. So body `b`'s rates get `J_max / J_b` times
-    /// `angle_rate`: every body's momenta are converged alike, to `J_max` times the rate
-    /// tolerance, which is within the momentum tolerance. Measured (`mbd-bench`): the seed
-    /// engine's light crankshaft journals (`J_max / J_b` ≈ 100-300) had forced the iteration
-    /// with an old matrix to stop early in 1 333 of 7 088 steps, now 1 131; the engine with the
-    /// clutch 1.09 → 0.97 s, the rigid crank train's speed error 5.9e-4 → 1.0e-4 at equal cost.
     /// (Scaling by the accelerations too matters for a model started at rest without gravity
     /// and driven by a torque: measured, a disc on an oblique revolute joint then cannot take
     /// its first step at rtol 1e-8 with velocity-only scales.)
@@ -117,16 +105,12 @@ impl Tolerances {
     fn vector(&self, dae: &Dae) -> Vec<f64> {
         let l = dae.layout();
         let mut atol = vec![0.0; l.len()];
-        let inertia = |b: &crate::body::Body| b.inertia.abs().max();
-        let j_max = dae.model().bodies().iter().map(inertia).fold(0.0, f64::max);
-        for (b, body) in dae.model().bodies().iter().enumerate() {
-            // Mass properties are checked positive when the model is built.
-            let rate_factor = (j_max / inertia(body)).max(1.0);
+        for b in 0..l.n_bodies {
             let (q, u, g) = (l.q(b), l.u(b), l.gamma(b));
             atol[q.start..q.start + 3].fill(self.position);
             atol[q.start + 3..q.end].fill(self.angle);
             atol[u.start..u.start + 3].fill(self.velocity);
-            atol[u.start + 3..u.end].fill(self.angle_rate * rate_factor);
+            atol[u.start + 3..u.end].fill(self.angle_rate);
             atol[g].fill(self.momentum);
         }
         atol[l.lambda()].fill(self.multiplier);
