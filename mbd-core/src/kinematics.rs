@@ -184,6 +184,12 @@ impl BodyKin {
         -self.a * skew(s_body) * self.b
     }
 
+    /// `(∂(A s')/∂e)ᵀ c = Bᵀ (s' × Aᵀc)`: the gradient of `c · A s'` with respect to the
+    /// angles, without forming [`BodyKin::d_rotated_d_angles`] (24 products instead of 63).
+    pub fn rotated_gradient(&self, s_body: &Vec3, c: &Vec3) -> Vec3 {
+        self.b.tr_mul(&s_body.cross(&self.a.tr_mul(c)))
+    }
+
     /// Second derivatives of a rotated body vector with respect to the angles, rad⁻²:
     /// `W[k][l] = ∂²(A s')/∂e_k∂e_l = A (B_l × (B_k × s') + (∂B_k/∂e_l) × s')`, from
     /// `∂(A s')/∂e_k = A (B_k × s')` and `∂A/∂e_l = A [B_l]ₓ`, with `B_k` column `k` of `B`
@@ -260,7 +266,7 @@ impl MarkerKin<'_> {
     /// Gradient of `c · origin` with respect to the body coordinates `(r, e)`, for a constant
     /// global vector `c`: `[c; (∂p/∂e)^T c]`.
     pub fn origin_gradient(&self, c: &Vec3) -> [f64; 6] {
-        let g = self.body.d_rotated_d_angles(&self.s_body).transpose() * c;
+        let g = self.body.rotated_gradient(&self.s_body, c);
         [c.x, c.y, c.z, g.x, g.y, g.z]
     }
 
@@ -309,7 +315,7 @@ impl MarkerKin<'_> {
     /// Gradient of `c · axis(k)` with respect to the body coordinates `(r, e)`.
     pub fn axis_gradient(&self, k: usize, c: &Vec3) -> [f64; 6] {
         let a = self.axes_body.column(k).into_owned();
-        let g = self.body.d_rotated_d_angles(&a).transpose() * c;
+        let g = self.body.rotated_gradient(&a, c);
         [0.0, 0.0, 0.0, g.x, g.y, g.z]
     }
 }
@@ -429,6 +435,20 @@ mod tests {
         assert!(worst < 1e-9, "{worst}");
         // Each term matters: the entries are of order one.
         assert!(w[1][1].norm() > 0.1 && w[2][1].norm() > 0.1);
+    }
+
+    /// `rotated_gradient` is `(∂(A s')/∂e)ᵀ c` (the transposed first derivative applied to
+    /// `c`), to round-off, at a general orientation; a swapped factor fails by ~1.
+    #[test]
+    fn rotated_gradient_is_the_transposed_derivative() {
+        let r_ref = Euler313::new(0.3, 1.1, -0.4).matrix();
+        let q = [0.1, -0.2, 0.3, 2.7, 1.2, -3.4];
+        let kin = BodyKin::new(&r_ref, &q, &[0.0; 3], &[0.0; 3]);
+        let (s, c) = (Vec3::new(0.3, -0.5, 0.8), Vec3::new(-1.2, 0.4, 2.0));
+        let expected = kin.d_rotated_d_angles(&s).transpose() * c;
+        let error = (kin.rotated_gradient(&s, &c) - expected).norm();
+        assert!(error < 1e-14 * expected.norm(), "{error:e}");
+        assert!(expected.norm() > 0.5);
     }
 
     /// `perturbed` recomputes only what a component changes; every field must still equal

@@ -34,6 +34,13 @@ pub(crate) struct MarkerVector {
 }
 
 impl MarkerVector {
+    /// A vector no primitive reads (left unevaluated).
+    const UNUSED: MarkerVector = MarkerVector {
+        value: Vec3::new(0.0, 0.0, 0.0),
+        d: [Vec3::new(0.0, 0.0, 0.0); 6],
+        dd: [[Vec3::new(0.0, 0.0, 0.0); 3]; 3],
+    };
+
     /// The origin `p = r + A s'` of marker `m`.
     pub fn origin(m: &MarkerKin) -> Self {
         MarkerVector {
@@ -67,9 +74,18 @@ pub(crate) struct MarkerVectors {
 impl MarkerVectors {
     /// The vectors of marker `m`.
     pub fn new(m: &MarkerKin) -> Self {
+        Self::used(m, [true; 4])
+    }
+
+    /// The vectors of marker `m` that `used` (origin, x, y, z) marks; the others are zero
+    /// and must not be read.
+    pub fn used(m: &MarkerKin, used: [bool; 4]) -> Self {
+        let pick = |k: usize, f: &dyn Fn() -> MarkerVector| {
+            if used[k] { f() } else { MarkerVector::UNUSED }
+        };
         MarkerVectors {
-            origin: MarkerVector::origin(m),
-            axes: std::array::from_fn(|k| MarkerVector::axis(m, k)),
+            origin: pick(0, &|| MarkerVector::origin(m)),
+            axes: std::array::from_fn(|k| pick(k + 1, &|| MarkerVector::axis(m, k))),
         }
     }
 }

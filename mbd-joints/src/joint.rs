@@ -195,8 +195,17 @@ impl Constraint for Joint {
     /// The primitives' Hessians; `Φ_t = 0`, so its gradient is zero.
     fn hessian(&self, kin: &Kinematics, h: &mut HessianBlocks) -> bool {
         use crate::curvature::{MarkerVectors, add_pair};
-        let i = MarkerVectors::new(&kin.marker(self.markers[0]));
-        let j = MarkerVectors::new(&kin.marker(self.markers[1]));
+        // Only the vectors the primitives read (a revolute joint reads 2 of I's 4, 2 of J's).
+        let (mut used_i, mut used_j) = ([false; 4], [false; 4]);
+        for (p, _) in self.rows() {
+            let (ui, uj) = p.vectors_used();
+            for k in 0..4 {
+                used_i[k] |= ui[k];
+                used_j[k] |= uj[k];
+            }
+        }
+        let i = MarkerVectors::used(&kin.marker(self.markers[0]), used_i);
+        let j = MarkerVectors::used(&kin.marker(self.markers[1]), used_j);
         for (p, r) in self.rows() {
             for k in 0..p.n_equations() {
                 add_pair(h, r + k, [0, 1], &p.hessian(&i, &j, k), 1.0);

@@ -112,6 +112,26 @@ impl Primitive {
         }
     }
 
+    /// The marker vectors (origin, x, y, z) of I and of J that the primitive reads.
+    pub(crate) fn vectors_used(self) -> ([bool; 4], [bool; 4]) {
+        match self {
+            Primitive::AtPoint => ([true, false, false, false], [true, false, false, false]),
+            Primitive::InLine | Primitive::InPlane => {
+                let mut i = [true, false, false, false];
+                for &k in self.separation_axes() {
+                    i[k + 1] = true;
+                }
+                (i, [true, false, false, false])
+            }
+            Primitive::Perpendicular(a, b) => {
+                let (mut i, mut j) = ([false; 4], [false; 4]);
+                i[a as usize + 1] = true;
+                j[b as usize + 1] = true;
+                (i, j)
+            }
+        }
+    }
+
     /// Second derivatives of equation `row` with respect to the coordinates of the bodies
     /// of I (slot 0) and J (slot 1), from the vectors of the two markers.
     pub(crate) fn hessian(self, i: &MarkerVectors, j: &MarkerVectors, row: usize) -> PairHessian {
