@@ -238,6 +238,7 @@ impl Dae<'_> {
             // Those nonzero at the initial guess or at a generic state near it.
             self.pattern = Some(visited);
             self.jac_plan = plan;
+            self.jac_row_max = vec![0.0; n];
             let mut vals = vec![0.0; sink.set.len()];
             let mut nonzero = vec![false; vals.len()];
             for s in 0..=GENERIC_STATES {
@@ -267,7 +268,6 @@ impl Dae<'_> {
             self.pattern = Some(pattern);
             self.jac_plan = plan;
             self.jac_missed.clear();
-            self.jac_row_max = vec![0.0; n];
         }
         self.pattern.as_ref().expect("just built")
     }
@@ -290,7 +290,6 @@ impl Dae<'_> {
             }
         }
         let before = set.len();
-
         set.extend(self.jac_missed.drain(..).map(|(r, c, _)| (c, r)));
         let added = set.len() - before;
         let plan = std::mem::take(&mut self.jac_plan);
