@@ -166,6 +166,14 @@ impl<'m> Dae<'m> {
         self.pattern_growths
     }
 
+    /// A new LU plan and value buffer for the current pattern.
+    fn replan(&mut self, sys: &mut SparseSystem) -> Result<(), CallbackError> {
+        let pattern = self.jacobian_pattern();
+        sys.lu = crate::sparse_lu::SystemLu::new(pattern).map_err(CallbackError::Fatal)?;
+        sys.vals = vec![0.0; pattern.nnz()];
+        Ok(())
+    }
+
     /// Form and factor the iteration matrix at `(t, y)` and `c_j` into `sys`.
     fn factor(
         &mut self,
@@ -174,18 +182,25 @@ impl<'m> Dae<'m> {
         c_j: f64,
         y: &[f64],
     ) -> Result<(), CallbackError> {
-        if self.jacobian_values(t, y, c_j, &mut sys.vals) > 0 {
-            // Entries outside the pattern (module docs of `jacobian`): grow it, plan the LU
-            // afresh and assemble again (until no entry is missing: at most a few rounds).
-            while self.grow_jacobian_pattern() > 0 {
-                self.pattern_growths += 1;
-                let pattern = self.jacobian_pattern();
-                sys.lu = crate::sparse_lu::SystemLu::new(pattern).map_err(CallbackError::Fatal)?;
-                sys.vals = vec![0.0; pattern.nnz()];
-                if self.jacobian_values(t, y, c_j, &mut sys.vals) == 0 {
-                    break;
-                }
+        if sys.vals.len() != self.jacobian_pattern().nnz() {
+            // The pattern grew outside this solver (`Dae::grow_jacobian_pattern` is public).
+            self.replan(sys)?;
+        }
+        while self.jacobian_values(t, y, c_j, &mut sys.vals) > 0 {
+            // A matrix that is not finite is refused as it is (IDA retries with a smaller
+            // step), not grown into the pattern.
+            if self
+                .missing_jacobian_entries()
+                .iter()
+                .any(|e| !e.2.is_finite())
+            {
+                return Err(CallbackError::Recoverable);
             }
+            // Entries outside the pattern (module docs of `jacobian`): grow it, plan the LU
+            // afresh and assemble again.
+            self.grow_jacobian_pattern();
+            self.pattern_growths += 1;
+            self.replan(sys)?;
         }
         sys.c_j = c_j;
         // A singular matrix at this step size: IDA retries with a smaller one.

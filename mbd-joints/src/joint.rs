@@ -195,7 +195,8 @@ impl Constraint for Joint {
     /// The primitives' Hessians; `Φ_t = 0`, so its gradient is zero.
     fn hessian(&self, kin: &Kinematics, h: &mut HessianBlocks) -> bool {
         use crate::curvature::{MarkerVectors, add_pair};
-        // Only the vectors the primitives read (a revolute joint: 3 of I's 4, 2 of J's).
+        // Only the vectors the primitives read (a revolute joint: I's origin and z, J's
+        // origin, x and y).
         let (mut used_i, mut used_j) = ([false; 4], [false; 4]);
         for (p, _) in self.rows() {
             let (ui, uj) = p.vectors_used();

@@ -59,6 +59,7 @@ fn case_rtol(own: f64) -> f64 {
 struct CaseResult {
     name: String,
     unknowns: usize,
+    /// Entries of the iteration matrix's pattern at the start (before any growth).
     nonzeros: usize,
     simulated_s: f64,
     wall_s: f64,

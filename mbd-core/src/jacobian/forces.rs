@@ -221,7 +221,7 @@ mod tests {
     }
 
     /// The iteration matrix of the tethered body, and the row of each of its entries.
-    fn matrix(analytic: bool) -> (Vec<f64>, Vec<usize>) {
+    fn matrix(analytic: bool) -> std::collections::BTreeMap<(usize, usize), f64> {
         let mut mb = ModelBuilder::new();
         let body = mb.add_body(
             Body::new("b", 2.0, cuboid_inertia(2.0, 0.1, 0.2, 0.3))
@@ -240,12 +240,22 @@ mod tests {
         let nnz = dae.jacobian_pattern().nnz();
         let mut vals = vec![0.0; nnz];
         assert_eq!(dae.jacobian_values(0.0, &y, 1e4, &mut vals), 0);
-        (vals, dae.jacobian_pattern().row_idx().to_vec())
+        let p = dae.jacobian_pattern();
+        let mut entries = std::collections::BTreeMap::new();
+        for c in 0..p.n() {
+            let span = p.col_ptr()[c]..p.col_ptr()[c + 1];
+            for (&r, &v) in p.row_idx()[span.clone()].iter().zip(&vals[span]) {
+                entries.insert((r, c), v);
+            }
+        }
+        entries
     }
 
     /// The analytic path (element blocks mapped to `Q_e`, with the derivative of `BᵀAᵀ`)
-    /// against the difference path on a turned, spinning body: the same pattern, and entries
-    /// within the forward differences' truncation relative to the largest entry of their row
+    /// against the difference path on a turned, spinning body: the entries of both patterns
+    /// (each keeps what is nonzero at its samples, and the differences' round-off can differ
+    /// from the closed forms' exact zeros; an entry absent from one is 0 there) within the
+    /// forward differences' truncation relative to the largest entry of their row
     /// (or 1, each row having its own unit). The truncation is `h f''/2` with
     /// `h = 3e-8 (1 + |x|)`: the load is linear in `r` and `v` and varies on the scale of
     /// 1 rad in the angles (`f'' ~ f'`), so at most ~3e-8 of the row (measured: 1.4e-9);
@@ -253,11 +263,17 @@ mod tests {
     /// `Γ` rows would be off by `|n| ~ 1e2` N m against row scales ~1e3 N m/rad, i.e. 1e-1.
     #[test]
     fn analytic_path_matches_the_difference_path() {
-        let ((an, rows), (fd, fd_rows)) = (matrix(true), matrix(false));
-        assert_eq!(rows, fd_rows);
-        let n = rows.iter().max().map_or(0, |r| r + 1);
+        let (an, fd) = (matrix(true), matrix(false));
+        let n = an
+            .keys()
+            .chain(fd.keys())
+            .map(|e| e.0 + 1)
+            .max()
+            .unwrap_or(0);
         let (mut scale, mut diff) = (vec![1.0f64; n], vec![0.0f64; n]);
-        for ((a, f), &r) in an.iter().zip(&fd).zip(&rows) {
+        for &(r, c) in an.keys().chain(fd.keys()) {
+            let (a, f) = (an.get(&(r, c)).copied(), fd.get(&(r, c)).copied());
+            let (a, f) = (a.unwrap_or(0.0), f.unwrap_or(0.0));
             scale[r] = scale[r].max(f.abs());
             diff[r] = diff[r].max((a - f).abs());
         }

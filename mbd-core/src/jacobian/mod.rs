@@ -1,5 +1,5 @@
 //! The sparse iteration matrix `J = ∂F/∂y + c_j ∂F/∂y'` of the DAE (see [`crate::dae`]),
-//! assembled element by element into a pattern fixed by the model's topology.
+//! assembled element by element into a sparse pattern (see "Pattern" below).
 //!
 //! Contributions, per body `b` (rows of its equation groups, columns of its unknowns):
 //!
@@ -27,8 +27,9 @@
 //! `|x|` at most π for an angle: forward differences' truncation error `h f''/2` against
 //! round-off `ε f/h`, measured within 4e-6 of each row's scale on a stiff beam. A numeric
 //! `Φ_q` (a user constraint without analytic derivatives) is differenced centrally with a
-//! step of 1e-4. Both paths visit the same entries in the same order, so the pattern and the
-//! scatter plan do not depend on which is used.
+//! step of 1e-4. Both paths visit the same entries in the same order, so the visited entries
+//! and the scatter plan do not depend on which is used (the pattern kept from them can: the
+//! differences' round-off is not zero where a closed form is).
 //!
 //! **Pattern.** The assembly visits every entry its element blocks can hold: each constraint
 //! row writes all six columns of every marker's body, each force element its bodies' full
@@ -53,7 +54,7 @@ use crate::dae::Dae;
 use crate::math::{Mat3, Vec3};
 use std::collections::BTreeSet;
 
-/// A fixed sparsity pattern in compressed-column form (rows sorted within each column).
+/// A sparsity pattern in compressed-column form (rows sorted within each column).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct JacobianPattern {
     n: usize,
@@ -135,18 +136,15 @@ pub(crate) type PlanEntry = [u32; 3];
 /// Adds values into the pattern's value array. The assembly visits the same entries in the
 /// same order every time, so the value positions are taken from a plan recorded once; an
 /// entry that does not match the plan is looked up in the pattern instead. A nonzero value
-/// for an entry outside the pattern is counted as missing, and the first few are kept.
+/// for an entry outside the pattern is recorded as missing (the list keeps its capacity, so
+/// it allocates only when more entries are missing than ever before).
 struct Fill<'a> {
     pattern: &'a JacobianPattern,
     plan: &'a [PlanEntry],
     cursor: usize,
     vals: &'a mut [f64],
-    missing: usize,
     missed: &'a mut Vec<(usize, usize, f64)>,
 }
-
-/// Missing entries kept per assembly (the rest are found at the next one).
-const MISSED_KEPT: usize = 4096;
 
 /// A missing entry below this fraction of its row's largest entry is left out: the round-off
 /// of terms that cancel exactly at the generic states (an axisymmetric body's `J_1 − J_2`).
@@ -169,10 +167,7 @@ impl Sink for Fill<'_> {
         if k != DROPPED {
             self.vals[k as usize] += v;
         } else if v != 0.0 {
-            self.missing += 1;
-            if self.missed.len() < MISSED_KEPT {
-                self.missed.push((row, col, v));
-            }
+            self.missed.push((row, col, v));
         }
     }
 }
@@ -202,6 +197,8 @@ fn plan_for(
     sequence: impl Iterator<Item = (usize, usize)>,
 ) -> (JacobianPattern, Vec<PlanEntry>) {
     let pattern = JacobianPattern::from_entries(n, set);
+    // 32-bit plan entries (`SystemLu` refuses more than 32-bit unknowns in any case).
+    debug_assert!(n < DROPPED as usize && pattern.nnz() < DROPPED as usize);
     let plan = sequence
         .map(|(r, c)| {
             let k = pattern.index(r, c).map_or(DROPPED, |k| k as u32);
@@ -273,15 +270,19 @@ impl Dae<'_> {
     }
 
     /// The entries (row, column, value) outside the pattern that the last
-    /// [`Dae::jacobian_values`] reported (at most the first 4096).
+    /// [`Dae::jacobian_values`] reported.
     pub fn missing_jacobian_entries(&self) -> &[(usize, usize, f64)] {
         &self.jac_missed
     }
 
     /// Add the entries that the last [`Dae::jacobian_values`] reported missing to the pattern
-    /// (the plan follows). Returns the number of entries added.
+    /// (the plan follows). Returns the number of entries added. A value buffer or an LU of
+    /// the old pattern must be rebuilt after it (the sparse solver does so).
     pub fn grow_jacobian_pattern(&mut self) -> usize {
         self.jacobian_pattern();
+        if self.jac_missed.is_empty() {
+            return 0;
+        }
         let pattern = self.pattern.take().expect("built above");
         let mut set = BTreeSet::new();
         for c in 0..pattern.n() {
@@ -316,12 +317,10 @@ impl Dae<'_> {
             plan: &plan,
             cursor: 0,
             vals,
-            missing: 0,
             missed: &mut missed,
         };
         self.assemble(t, y, c_j, &mut sink);
-        let mut missing = sink.missing;
-        if missing > 0 {
+        if !missed.is_empty() {
             // Row scales: the largest entry of each row, among the kept and the missing ones.
             let row_max = &mut self.jac_row_max;
             row_max.fill(0.0);
@@ -331,10 +330,9 @@ impl Dae<'_> {
             for &(r, _, v) in missed.iter() {
                 row_max[r] = row_max[r].max(v.abs());
             }
-            let kept = missed.len();
             missed.retain(|&(r, _, v)| !v.is_finite() || v.abs() > NEGLIGIBLE_ENTRY * row_max[r]);
-            missing -= kept - missed.len();
         }
+        let missing = missed.len();
         self.pattern = Some(pattern);
         self.jac_plan = plan;
         self.jac_missed = missed;
