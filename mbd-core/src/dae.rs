@@ -166,6 +166,15 @@ impl<'m> Dae<'m> {
         self.pattern_growths
     }
 
+    /// Entries of the sparse solver's last LU factors (`L` and `U`), or `None` before its
+    /// first factorization or without it.
+    pub fn factor_nnz(&self) -> Option<usize> {
+        self.linear
+            .as_ref()
+            .filter(|sys| sys.c_j.is_finite())
+            .map(|sys| sys.lu.factor_nnz())
+    }
+
     /// A new LU plan and value buffer for the current pattern.
     fn replan(&mut self, sys: &mut SparseSystem) -> Result<(), CallbackError> {
         let pattern = self.jacobian_pattern();

@@ -25,7 +25,15 @@ fn residual_jacobian_and_solve_allocate_nothing() {
     let mut b = vec![1.0; n];
     // Warm-up: first uses size the buffers and the LU factors.
     dae.residual(0.0, &y, &yp, &mut r).unwrap();
+    assert_eq!(dae.factor_nnz(), None, "no factors before the first setup");
     dae.setup_linear(0.0, 1e4, &y, &yp, &r).unwrap();
+    // Every entry of the (permuted) matrix is an entry of L or U.
+    let nnz = dae.jacobian_pattern().nnz();
+    assert!(
+        dae.factor_nnz().is_some_and(|f| f >= nnz),
+        "{:?} < {nnz}",
+        dae.factor_nnz()
+    );
     let at = NewtonIterate {
         t: 0.0,
         c_j: 1.2e4,

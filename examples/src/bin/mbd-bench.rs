@@ -61,6 +61,9 @@ struct CaseResult {
     unknowns: usize,
     /// Entries of the iteration matrix's pattern at the start (before any growth).
     nonzeros: usize,
+    /// Entries of its LU factors at the consistent initial state (`c_j` = 1e4), if that
+    /// factorization succeeds.
+    factor_nonzeros: Option<usize>,
     simulated_s: f64,
     wall_s: f64,
     steps: u64,
@@ -336,6 +339,17 @@ fn chain(n: usize, base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)>
     ))
 }
 
+/// Entries of the LU factors of `dae`'s iteration matrix at its consistent initial state.
+fn factor_size(dae: &mut mbd_core::dae::Dae) -> Option<usize> {
+    use mbd_core::ida::DaeProblem;
+    let (y, yp) = dae.consistent_initial_state(0.0).ok()?;
+    dae.use_sparse_solver().ok()?;
+    let mut r = vec![0.0; y.len()];
+    dae.residual(0.0, &y, &yp, &mut r).ok()?;
+    dae.setup_linear(0.0, 1e4, &y, &yp, &r).ok()?;
+    dae.factor_nnz()
+}
+
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     if let Some(rtol) = args.rtol {
@@ -386,10 +400,11 @@ fn main() -> anyhow::Result<()> {
         },
     ];
     println!(
-        "{:<24} {:>8} {:>8} {:>7} {:>9} {:>7} {:>9} {:>7} {:>7} {:>8} {:>6} {:>6} {:>7}  check",
+        "{:<24} {:>8} {:>8} {:>8} {:>7} {:>9} {:>7} {:>9} {:>7} {:>7} {:>8} {:>6} {:>6} {:>7}  check",
         "case",
         "unknowns",
         "nonzeros",
+        "factor",
         "sim s",
         "wall s",
         "steps",
@@ -417,10 +432,12 @@ fn main() -> anyhow::Result<()> {
         let mut dae = mbd_core::dae::Dae::new(&model, 0.5);
         let unknowns = mbd_core::ida::DaeProblem::len(&dae);
         let nonzeros = dae.jacobian_pattern().nnz();
+        let factor_nonzeros = factor_size(&mut dae);
         let r = CaseResult {
             name: case.name.into(),
             unknowns,
             nonzeros,
+            factor_nonzeros,
             simulated_s: o.simulated,
             wall_s: o.wall,
             steps: o.stats.steps,
@@ -435,10 +452,11 @@ fn main() -> anyhow::Result<()> {
             passed: o.passed,
         };
         println!(
-            "{:<24} {:>8} {:>8} {:>7.2} {:>9.3} {:>7} {:>9} {:>7} {:>7} {:>8} {:>6} {:>6} {:>7.3}  {} {}",
+            "{:<24} {:>8} {:>8} {:>8} {:>7.2} {:>9.3} {:>7} {:>9} {:>7} {:>7} {:>8} {:>6} {:>6} {:>7.3}  {} {}",
             r.name,
             r.unknowns,
             r.nonzeros,
+            r.factor_nonzeros.map_or("-".to_string(), |n| n.to_string()),
             r.simulated_s,
             r.wall_s,
             r.steps,
