@@ -80,12 +80,19 @@ impl MarkerVectors {
     /// The vectors of marker `m` that `used` (origin, x, y, z) marks; the others are zero
     /// and must not be read.
     pub fn used(m: &MarkerKin, used: [bool; 4]) -> Self {
-        let pick = |k: usize, f: &dyn Fn() -> MarkerVector| {
-            if used[k] { f() } else { MarkerVector::UNUSED }
-        };
         MarkerVectors {
-            origin: pick(0, &|| MarkerVector::origin(m)),
-            axes: std::array::from_fn(|k| pick(k + 1, &|| MarkerVector::axis(m, k))),
+            origin: if used[0] {
+                MarkerVector::origin(m)
+            } else {
+                MarkerVector::UNUSED
+            },
+            axes: std::array::from_fn(|k| {
+                if used[k + 1] {
+                    MarkerVector::axis(m, k)
+                } else {
+                    MarkerVector::UNUSED
+                }
+            }),
         }
     }
 }

@@ -61,8 +61,9 @@ fn failed_run_keeps_its_csv_and_says_when() {
     let SimulationError::Integration { t, .. } = err else {
         panic!("expected an integration error, got {err}")
     };
-    // The time IDA got to: the start of the step that crosses 0.25 s, at most a step before.
-    assert!((0.24..0.27).contains(&t), "failed at t = {t}");
+    // The time IDA got to: steps ending past 0.25 s fail and shrink, so it closes in on
+    // 0.25 s, ending at it or a round-off short of it (0.24999999999999997 measured).
+    assert!((0.25 - 1e-9..0.27).contains(&t), "failed at t = {t}");
     assert!(err.to_string().contains(&format!("t = {t}")), "{err}");
     let text = std::fs::read_to_string(&path).unwrap();
     std::fs::remove_file(&path).ok();
