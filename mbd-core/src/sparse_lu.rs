@@ -243,23 +243,23 @@ impl SystemLu {
             }
             let pivot = x[j];
             x[j] = 0.0;
-            let below = &self.l_idx[self.l_ptr[j]..self.l_ptr[j + 1]];
-            let largest = below
-                .iter()
-                .fold(0.0f64, |m, &i| m.max(x[i as usize].abs()));
+            self.u_diag[j] = pivot;
+            // One pass: scale the column and find its largest entry below the diagonal.
+            let inverse = 1.0 / pivot;
+            let mut largest = 0.0f64;
+            let span = self.l_ptr[j]..self.l_ptr[j + 1];
+            for (&i, l) in self.l_idx[span.clone()].iter().zip(&mut self.l_val[span]) {
+                let xi = x[i as usize];
+                largest = largest.max(xi.abs());
+                *l = xi * inverse;
+                x[i as usize] = 0.0;
+            }
             let acceptable =
                 pivot.is_finite() && pivot != 0.0 && pivot.abs() >= PIVOT_TOLERANCE * largest;
             if !acceptable {
-                // Entries of this column below the diagonal are still in the work vector.
+                // The factors are unusable; the work vector must be zero between uses.
                 x.fill(0.0);
                 return false;
-            }
-            self.u_diag[j] = pivot;
-            let inverse = 1.0 / pivot;
-            for q in self.l_ptr[j]..self.l_ptr[j + 1] {
-                let i = self.l_idx[q] as usize;
-                self.l_val[q] = x[i] * inverse;
-                x[i] = 0.0;
             }
         }
         true
