@@ -27,4 +27,6 @@ pub mod sparse_lu;
 
 pub use body::{Body, BodyId, BodyRef, Marker, MarkerId};
 pub use model::{Model, ModelBuilder, ModelError};
-pub use simulation::{Simulation, SimulationError, SimulationOptions, Tolerances};
+pub use simulation::{
+    RotationTolerance, Simulation, SimulationError, SimulationOptions, Tolerances,
+};

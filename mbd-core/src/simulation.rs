@@ -102,21 +102,96 @@ impl Tolerances {
         }
     }
 
-    fn vector(&self, dae: &Dae) -> Vec<f64> {
+    /// The absolute tolerance of every unknown of `dae`, the angles and Euler rates of each
+    /// body scaled by its factor of [`RotationTolerance`].
+    pub fn vector(&self, dae: &Dae, rotation: RotationTolerance) -> Vec<f64> {
         let l = dae.layout();
+        let scale = rotation.factors(dae.model());
         let mut atol = vec![0.0; l.len()];
-        for b in 0..l.n_bodies {
+        for (b, f) in scale.iter().enumerate() {
             let (q, u, g) = (l.q(b), l.u(b), l.gamma(b));
             atol[q.start..q.start + 3].fill(self.position);
-            atol[q.start + 3..q.end].fill(self.angle);
+            atol[q.start + 3..q.end].fill(self.angle * f);
             atol[u.start..u.start + 3].fill(self.velocity);
-            atol[u.start + 3..u.end].fill(self.angle_rate);
+            atol[u.start + 3..u.end].fill(self.angle_rate * f);
             atol[g].fill(self.momentum);
         }
         atol[l.lambda()].fill(self.multiplier);
         atol[l.mu()].fill(self.ggl_multiplier);
         atol
     }
+}
+
+/// How the absolute tolerances of a body's Euler angles and Euler rates are set.
+///
+/// [`Tolerances`] give one angle tolerance `rtol` (rad) and one rate tolerance
+/// `rtol V/L` (rad/s) for every body, `L` the model's length scale and `V` its speed scale.
+/// An angle error `δe` moves the points of a body of size `ℓ` by about `ℓ δe`, so for a body
+/// much smaller than the model that is far tighter than the position tolerance `rtol L`
+/// asks of its points. In a chain of a thousand 0.1 m links (`L` = 100 m) the links' angles
+/// were converged 2000 times tighter than their positions, and IDA's Newton test was led by
+/// the links' Euler rates: it failed with a one-step-old matrix at almost every other step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RotationTolerance {
+    /// The same angle and rate tolerances for every body (the default).
+    #[default]
+    Model,
+    /// Body `b`'s angle and rate tolerances multiplied by `max(1, L/ℓ_b)`, `ℓ_b` the body's
+    /// size: the largest distance of its markers from its centre of mass, at least its
+    /// largest radius of gyration. Its points then move by the position tolerance when its
+    /// angles err by their own.
+    ///
+    /// Measured (`mbd-bench --rotation-tolerance body-size`): the pendulum chain of 1000 links
+    /// runs 1 s in 102 steps instead of 760 (0.53 s, not 4.7 s; its links then end within
+    /// 1.3e-3 m of a run at rtol 1e-8, against 6e-6 m, and within 2e-4 m at rtol 1e-7 in
+    /// 1.4 s), the clutch model 14 % and the elastic four-cylinder 6 % faster, the seed
+    /// engine 6 % slower. Not the default:
+    /// the elastic engine started from rest (`flywheel-whirl`) then falls, at t ≈ 0.13 s,
+    /// into a run of order-1 steps each failing its error test once (crankpin velocities
+    /// lead it), and takes 27 087 steps instead of 15 186. The default tolerances fall into
+    /// the same state at rtol 3e-6; see the notes of issue 5.
+    BodySize,
+}
+
+impl RotationTolerance {
+    /// Per body, the factor on its angle and rate tolerances.
+    pub fn factors(self, model: &Model) -> Vec<f64> {
+        let n = model.bodies().len();
+        match self {
+            RotationTolerance::Model => vec![1.0; n],
+            RotationTolerance::BodySize => {
+                let l = model.length_scale();
+                body_sizes(model)
+                    .iter()
+                    .map(|&size| if size > 0.0 { (l / size).max(1.0) } else { 1.0 })
+                    .collect()
+            }
+        }
+    }
+}
+
+/// Per body, its size `ℓ_b`, m: the largest distance of its markers from its centre of mass,
+/// at least its largest radius of gyration `sqrt(J_max/m)` (0 for a body of no mass and no
+/// markers).
+pub fn body_sizes(model: &Model) -> Vec<f64> {
+    let mut size: Vec<f64> = model
+        .bodies()
+        .iter()
+        .map(|b| {
+            let j = b.inertia.abs().max();
+            if b.mass > 0.0 {
+                (j / b.mass).sqrt()
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    for m in model.markers() {
+        if let crate::body::BodyRef::Body(id) = m.body {
+            size[id.0] = size[id.0].max(m.frame.origin.norm());
+        }
+    }
+    size
 }
 
 /// How IDA's linear systems are solved.
@@ -139,6 +214,8 @@ pub struct SimulationOptions {
     pub rtol: f64,
     /// Explicit tolerances; `None` = [`Tolerances::for_state`] with `rtol`.
     pub tolerances: Option<Tolerances>,
+    /// Per-body scaling of the angle and rate tolerances (explicit or derived).
+    pub rotation_tolerance: RotationTolerance,
     /// Largest step, s.
     pub max_step: Option<f64>,
     /// First step, s (`None`: IDA's own estimate).
@@ -167,6 +244,7 @@ impl Default for SimulationOptions {
             t_start: 0.0,
             rtol: 1e-6,
             tolerances: None,
+            rotation_tolerance: RotationTolerance::Model,
             max_step: None,
             init_step: None,
             max_order: None,
@@ -287,7 +365,7 @@ impl<'m> Simulation<'m> {
             .unwrap_or_else(|| Tolerances::for_state(model, &y, &yp, options.rtol));
         let ida_options = IdaOptions {
             rtol: tol.rtol,
-            atol: tol.vector(&dae),
+            atol: tol.vector(&dae, options.rotation_tolerance),
             max_step: options.max_step,
             init_step: options.init_step,
             max_order: options.max_order,

@@ -13,7 +13,7 @@ use mbd_core::constraint::Constraint;
 use mbd_core::force::{Applied, Direction};
 use mbd_core::function::ScalarFunction;
 use mbd_core::math::{Euler313, Frame, Mat3, Rot3, Vec3};
-use mbd_core::{MarkerId, Model, ModelBuilder, ModelError, SimulationOptions};
+use mbd_core::{MarkerId, Model, ModelBuilder, ModelError, RotationTolerance, SimulationOptions};
 use mbd_joints::{AngleMotion, Axis, DisplacementMotion, Joint, JointKind, Primitive};
 use std::collections::HashMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -671,6 +671,10 @@ pub(crate) fn compile(spec: &ModelSpec, registry: &Registry) -> Result<Compiled>
         rtol,
         max_step,
         max_order: s.max_order,
+        rotation_tolerance: match s.rotation_tolerance {
+            None | Some(RotationToleranceSpec::Model) => RotationTolerance::Model,
+            Some(RotationToleranceSpec::BodySize) => RotationTolerance::BodySize,
+        },
         ..SimulationOptions::default()
     };
 

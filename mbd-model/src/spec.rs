@@ -772,6 +772,18 @@ pub struct SolverSpec {
     /// Largest BDF order, 1 to 5; 5 if omitted.
     #[serde(default)]
     pub max_order: Option<usize>,
+    /// Angle and Euler-rate tolerances of the bodies; `Model` if omitted.
+    #[serde(default)]
+    pub rotation_tolerance: Option<RotationToleranceSpec>,
+}
+
+/// `solver.rotation_tolerance` (see `mbd_core::RotationTolerance`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RotationToleranceSpec {
+    /// The same angle and rate tolerances for every body.
+    Model,
+    /// Each body's scaled by the model's size over the body's.
+    BodySize,
 }
 
 /// What to write.

@@ -14,13 +14,20 @@ use examples::whirl::{build_engine, shaft_angle};
 use examples::whoop::{WhoopCase, build_whoop, clutch_modes, simulate_whoop, whoop_frequency};
 use mbd_core::math::Vec3;
 use mbd_core::simulation::LinearSolver;
-use mbd_core::{Model, ModelBuilder, Simulation, SimulationOptions};
+use mbd_core::{Model, ModelBuilder, RotationTolerance, Simulation, SimulationOptions};
 use std::f64::consts::PI;
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
 enum Linear {
     Dense,
     Sparse,
+}
+
+/// `--rotation-tolerance`: see `mbd_core::RotationTolerance`.
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+enum Rotation {
+    Model,
+    BodySize,
 }
 
 #[derive(Parser)]
@@ -45,6 +52,10 @@ struct Args {
     /// Largest BDF order of every run (IDA's default: 5).
     #[arg(long)]
     max_order: Option<usize>,
+    /// Angle and Euler-rate tolerances: the same for every body (`model`), or scaled per
+    /// body by the model's size over the body's (`body-size`).
+    #[arg(long, value_enum, default_value_t = Rotation::Model)]
+    rotation_tolerance: Rotation,
 }
 
 /// `--rtol`, when given.
@@ -363,6 +374,10 @@ fn main() -> anyhow::Result<()> {
         },
         max_nonlinear_iterations: args.newton_iterations,
         max_order: args.max_order,
+        rotation_tolerance: match args.rotation_tolerance {
+            Rotation::Model => RotationTolerance::Model,
+            Rotation::BodySize => RotationTolerance::BodySize,
+        },
         ..Default::default()
     };
     let cases = [
