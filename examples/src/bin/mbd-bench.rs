@@ -324,19 +324,71 @@ fn clutch_whoop(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
     ))
 }
 
-fn chain(n: usize, base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
+/// Positions (x, y) of links 1, 5, 10, 50 and 100 (those the chain has) at t = 1 s, m, from
+/// runs with the model tolerances at rtol 1e-10 (N = 10, 100) and 1e-8 (N = 1000; within
+/// 1.1e-5 m of a body-size run at 1e-8).
+fn chain_reference(n: usize) -> &'static [(f64, f64)] {
+    match n {
+        10 => &[
+            (-0.0395817, -0.0305498),
+            (-0.4041308, -0.0000482),
+            (-0.8589970, -0.1125952),
+        ],
+        100 => &[
+            (0.0226536, -0.0445737),
+            (0.2060587, -0.4000450),
+            (0.4421499, -0.8407873),
+            (2.7341249, -4.1026915),
+            (7.4840877, -4.9050000),
+        ],
+        1000 => &[
+            (0.0433084, -0.0249876),
+            (0.3905182, -0.2235941),
+            (0.8266257, -0.4681513),
+            (4.4000522, -2.2629127),
+            (9.0801576, -4.0116022),
+        ],
+        _ => &[],
+    }
+}
+
+/// The links of [`chain_reference`].
+const CHAIN_PROBES: [usize; 5] = [0, 4, 9, 49, 99];
+
+/// Largest distance of a probed link from its reference position allowed, m. Measured: 6.4e-5
+/// m at most with the model tolerances at rtol 1e-6, 2.5e-4 m with the body-size ones at
+/// 1e-7 (chain-1000; 1.7e-5 m for chain-100).
+const CHAIN_POSITION_LIMIT: f64 = 5e-4;
+
+/// The pendulum chain of `n` links for 1 s, at `rtol` with the given rotation tolerances:
+/// checked by its energy and by the positions of some links against a tight reference.
+fn chain(
+    n: usize,
+    rtol: f64,
+    rotation: RotationTolerance,
+    base: &SimulationOptions,
+) -> anyhow::Result<(Model, Outcome)> {
     let model = pendulum_chain(n, ChainJoint::Revolute)?;
     let options = SimulationOptions {
-        rtol: case_rtol(1e-6),
+        rtol: case_rtol(rtol),
+        rotation_tolerance: rotation,
         ..base.clone()
     };
     let mut e0 = None;
     let mut drift: f64 = 0.0;
     let scale = 0.1 * n as f64 * 9.81 * 0.05 * n as f64; // m g times the chain's half length
+    let reference = chain_reference(n);
+    let mut deviation: f64 = 0.0;
     let (wall, stats) = timed(&model, &options, 1.0, 1e-2, |sim| {
         let e = sim.kinetic_energy() + sim.potential_energy();
         let e0 = *e0.get_or_insert(e);
         drift = drift.max((e - e0).abs() / scale);
+        if sim.t() >= 1.0 - 1e-12 {
+            for (&b, &(x, y)) in CHAIN_PROBES.iter().zip(reference) {
+                let p = sim.body(mbd_core::BodyId(b)).position;
+                deviation = deviation.max((p.x - x).hypot(p.y - y));
+            }
+        }
     })?;
     Ok((
         model,
@@ -344,8 +396,10 @@ fn chain(n: usize, base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)>
             simulated: 1.0,
             wall,
             stats,
-            check: format!("energy drift {drift:.1e} of m g L/2 (< 1e-3)"),
-            passed: drift < 1e-3,
+            check: format!(
+                "energy drift {drift:.1e} of m g L/2 (< 1e-3); links within {deviation:.1e} m of the reference (< {CHAIN_POSITION_LIMIT:.0e})"
+            ),
+            passed: drift < 1e-3 && deviation < CHAIN_POSITION_LIMIT,
         },
     ))
 }
@@ -403,15 +457,25 @@ fn main() -> anyhow::Result<()> {
         },
         Case {
             name: "chain-10",
-            run: |o| chain(10, o),
+            run: |o| chain(10, 1e-6, o.rotation_tolerance, o),
         },
         Case {
             name: "chain-100",
-            run: |o| chain(100, o),
+            run: |o| chain(100, 1e-6, o.rotation_tolerance, o),
         },
         Case {
             name: "chain-1000",
-            run: |o| chain(1000, o),
+            run: |o| chain(1000, 1e-6, o.rotation_tolerance, o),
+        },
+        // The tolerances a chain of small links calls for (`RotationTolerance::BodySize`), at
+        // the rtol that keeps the links within the reference's limit.
+        Case {
+            name: "chain-100-body-size",
+            run: |o| chain(100, 1e-7, RotationTolerance::BodySize, o),
+        },
+        Case {
+            name: "chain-1000-body-size",
+            run: |o| chain(1000, 1e-7, RotationTolerance::BodySize, o),
         },
     ];
     println!(
