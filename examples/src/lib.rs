@@ -8,6 +8,7 @@ pub mod fixed_distance;
 pub mod plot;
 pub mod report;
 pub mod slider_crank;
+pub mod tolerance;
 pub mod unwrap;
 pub mod whirl;
 pub mod whoop;

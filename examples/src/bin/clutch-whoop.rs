@@ -12,6 +12,7 @@ use clap::Parser;
 use engine_models::engine::EngineSpec;
 use examples::plot::{Series, SpectrumOptions, line_plot, spectrum_plot_with};
 use examples::report::SolverReport;
+use examples::tolerance::RotationArg;
 use examples::whoop::{
     WHOOP_BAND, WhoopCase, WhoopEstimate, WhoopRun, clutch_modes, orders_near, run_whoop,
     whoop_frequency,
@@ -48,6 +49,9 @@ struct Args {
     /// Relative tolerance (see `examples::whoop::WHOOP_RTOL` for the choice).
     #[arg(long, default_value_t = examples::whoop::WHOOP_RTOL)]
     rtol: f64,
+    /// Angle and Euler-rate tolerances of the bodies (see `mbd_core::RotationTolerance`).
+    #[arg(long, value_enum, default_value_t = RotationArg::Model)]
+    rotation_tolerance: RotationArg,
 }
 
 #[derive(serde::Serialize)]
@@ -78,6 +82,7 @@ struct Summary {
 fn options(args: &Args) -> SimulationOptions {
     SimulationOptions {
         rtol: args.rtol,
+        rotation_tolerance: args.rotation_tolerance.into(),
         ..Default::default()
     }
 }

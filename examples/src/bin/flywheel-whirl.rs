@@ -10,6 +10,7 @@ use engine_models::engine::{Combustion, Crankshaft};
 use engine_models::orders::OrderSpectrum;
 use examples::plot::{Series, line_plot, spectrum_plot};
 use examples::report::SolverReport;
+use examples::tolerance::RotationArg;
 use examples::whirl::{build_engine, orders_of, run_engine, steady_state};
 use mbd_core::SimulationOptions;
 use std::f64::consts::PI;
@@ -42,6 +43,9 @@ struct Args {
     /// Pressure scale of cylinder 1 (1 = like the others; 0.8 = a weak cylinder).
     #[arg(long, default_value_t = 1.0)]
     weak_cylinder_scale: f64,
+    /// Angle and Euler-rate tolerances of the bodies (see `mbd_core::RotationTolerance`).
+    #[arg(long, value_enum, default_value_t = RotationArg::Model)]
+    rotation_tolerance: RotationArg,
 }
 
 #[derive(serde::Serialize)]
@@ -117,6 +121,7 @@ fn main() -> anyhow::Result<()> {
     let (model, parts) = build_engine(&spec, shaft, &combustion, 0.0, |_, _| Ok(()))?;
     let options = SimulationOptions {
         rtol: args.rtol,
+        rotation_tolerance: args.rotation_tolerance.into(),
         ..Default::default()
     };
     let bar = indicatif::ProgressBar::new((args.t_end * 1000.0).round() as u64);

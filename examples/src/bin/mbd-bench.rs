@@ -9,6 +9,7 @@ use engine_models::engine::{Combustion, Crankshaft, EngineSpec};
 use engine_models::orders::order_spectrum;
 use examples::chain::{ChainJoint, pendulum_chain};
 use examples::slider_crank::{Drive, SliderCrank, crank_angle};
+use examples::tolerance::RotationArg;
 use examples::unwrap::AngleUnwrap;
 use examples::whirl::{build_engine, shaft_angle};
 use examples::whoop::{WhoopCase, build_whoop, clutch_modes, simulate_whoop, whoop_frequency};
@@ -21,13 +22,6 @@ use std::f64::consts::PI;
 enum Linear {
     Dense,
     Sparse,
-}
-
-/// `--rotation-tolerance`: see `mbd_core::RotationTolerance`.
-#[derive(Clone, Copy, ValueEnum, PartialEq)]
-enum Rotation {
-    Model,
-    BodySize,
 }
 
 #[derive(Parser)]
@@ -54,8 +48,8 @@ struct Args {
     max_order: Option<usize>,
     /// Angle and Euler-rate tolerances: the same for every body (`model`), or scaled per
     /// body by the model's size over the body's (`body-size`).
-    #[arg(long, value_enum, default_value_t = Rotation::Model)]
-    rotation_tolerance: Rotation,
+    #[arg(long, value_enum, default_value_t = RotationArg::Model)]
+    rotation_tolerance: RotationArg,
 }
 
 /// `--rtol`, when given.
@@ -428,10 +422,7 @@ fn main() -> anyhow::Result<()> {
         },
         max_nonlinear_iterations: args.newton_iterations,
         max_order: args.max_order,
-        rotation_tolerance: match args.rotation_tolerance {
-            Rotation::Model => RotationTolerance::Model,
-            Rotation::BodySize => RotationTolerance::BodySize,
-        },
+        rotation_tolerance: args.rotation_tolerance.into(),
         ..Default::default()
     };
     let cases = [
