@@ -28,5 +28,6 @@ pub mod sparse_lu;
 pub use body::{Body, BodyId, BodyRef, Marker, MarkerId};
 pub use model::{Model, ModelBuilder, ModelError};
 pub use simulation::{
-    RotationTolerance, Simulation, SimulationError, SimulationOptions, Tolerances,
+    MAX_ROTATION_FACTOR, RotationTolerance, Simulation, SimulationError, SimulationOptions,
+    Tolerances,
 };

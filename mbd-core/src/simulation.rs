@@ -136,22 +136,30 @@ pub enum RotationTolerance {
     /// The same angle and rate tolerances for every body (the default).
     #[default]
     Model,
-    /// Body `b`'s angle and rate tolerances multiplied by `max(1, L/ℓ_b)`, `ℓ_b` the body's
-    /// size: the largest distance of its markers from its centre of mass, at least its
-    /// largest radius of gyration. Its points then move by the position tolerance when its
-    /// angles err by their own.
+    /// Body `b`'s angle and rate tolerances multiplied by `L/ℓ_b`, kept within
+    /// 1..=[`MAX_ROTATION_FACTOR`], `ℓ_b` the body's size: the largest distance of its
+    /// markers from its centre of mass, at least its largest radius of gyration. Its points
+    /// then move by the position tolerance when its angles err by their own.
     ///
     /// Measured (`mbd-bench --rotation-tolerance body-size`): the pendulum chain of 1000 links
-    /// runs 1 s in 102 steps instead of 760 (0.53 s, not 4.7 s; its links then end within
-    /// 1.3e-3 m of a run at rtol 1e-8, against 6e-6 m, and within 2e-4 m at rtol 1e-7 in
-    /// 1.4 s), the clutch model 14 % and the elastic four-cylinder 6 % faster, the seed
-    /// engine 6 % slower. Not the default:
+    /// runs 1 s at rtol 1e-6 in 102 steps instead of 760 (0.53 s, not 4.7 s), but its links
+    /// end 1.5e-3 m from the reference (the model tolerances: 1.3e-5 m), over the check's
+    /// 5e-4 m; at rtol 1e-7 (case `chain-1000-body-size`) 2.5e-4 m in 1.3 s. The clutch model
+    /// runs 14 % and the elastic four-cylinder 6 % faster, the seed engine 6 % slower; the
+    /// clutch whoop's sweep 1500-4500 rpm then errs by up to −1.4 % (−0.6 % with the model
+    /// tolerances). Not the default:
     /// the elastic engine started from rest (`flywheel-whirl`) then falls, at t ≈ 0.13 s,
     /// into a run of order-1 steps each failing its error test once (crankpin velocities
     /// lead it), and takes 27 087 steps instead of 15 186. The default tolerances fall into
     /// the same state at rtol 3e-6; see the notes of issue 5.
     BodySize,
 }
+
+/// Largest factor [`RotationTolerance::BodySize`] puts on a body's angle and rate
+/// tolerances, so that the rotation of a body far smaller than the model stays
+/// error-controlled (at rtol 1e-6, to 1e-2 rad at least). The chain of 1000 0.1 m links
+/// needs 2000.
+pub const MAX_ROTATION_FACTOR: f64 = 1e4;
 
 impl RotationTolerance {
     /// Per body, the factor on its angle and rate tolerances.
@@ -163,7 +171,13 @@ impl RotationTolerance {
                 let l = model.length_scale();
                 body_sizes(model)
                     .iter()
-                    .map(|&size| if size > 0.0 { (l / size).max(1.0) } else { 1.0 })
+                    .map(|&size| {
+                        if size > 0.0 {
+                            (l / size).clamp(1.0, MAX_ROTATION_FACTOR)
+                        } else {
+                            1.0
+                        }
+                    })
                     .collect()
             }
         }
@@ -171,14 +185,18 @@ impl RotationTolerance {
 }
 
 /// Per body, its size `ℓ_b`, m: the largest distance of its markers from its centre of mass,
-/// at least its largest radius of gyration `sqrt(J_max/m)` (0 for a body of no mass and no
-/// markers).
+/// at least its largest radius of gyration `sqrt(J_max/m)` (`J_max` its largest principal
+/// moment; 0 for a body of no mass and no markers, whose factor is then 1).
 pub fn body_sizes(model: &Model) -> Vec<f64> {
     let mut size: Vec<f64> = model
         .bodies()
         .iter()
         .map(|b| {
-            let j = b.inertia.abs().max();
+            let j = b
+                .inertia
+                .symmetric_eigenvalues()
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()));
             if b.mass > 0.0 {
                 (j / b.mass).sqrt()
             } else {

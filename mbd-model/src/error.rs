@@ -515,6 +515,7 @@ fn variant_word(outer: &str) -> Option<&'static str> {
         "CoordinateSpec" => "joint coordinate",
         "ElementSpec" => "element type",
         "SectionSpec" => "section form",
+        "RotationToleranceSpec" => "rotation tolerance",
         _ => return None,
     })
 }

@@ -8,17 +8,26 @@ use mbd_core::dae::Dae;
 use mbd_core::math::{Frame, Vec3};
 use mbd_core::simulation::body_sizes;
 use mbd_core::{
-    BodyId, ModelBuilder, RotationTolerance, Simulation, SimulationOptions, Tolerances,
+    BodyId, MAX_ROTATION_FACTOR, ModelBuilder, RotationTolerance, Simulation, SimulationOptions,
+    Tolerances,
 };
+use mbd_joints::Joint;
 
-/// A 0.1 m link with markers at its ends, and far from it a markerless cuboid: the link's
-/// size is its half length, the cuboid's its largest radius of gyration, and their angle
-/// and rate tolerances grow by the model's length scale over that.
+/// A 0.1 m link on a revolute joint to ground (markers at its ends), a markerless cuboid far
+/// from it, and a bead far smaller than the model: the link's size is its half length, the
+/// cuboid's its largest radius of gyration, the bead's factor stops at
+/// `MAX_ROTATION_FACTOR`; only the bodies' angle and Euler-rate tolerances change, each by
+/// its body's factor.
 #[test]
 fn body_size_factors_follow_the_bodies() {
     let mut mb = ModelBuilder::new();
     let link = mb.add_body(Body::new("link", 0.1, cuboid_inertia(0.1, 0.1, 0.01, 0.01)));
-    mb.add_marker(
+    let pivot = mb.add_marker(
+        "ground.pivot",
+        BodyRef::Ground,
+        Frame::at(Vec3::new(-0.05, 0.0, 0.0)),
+    );
+    let a = mb.add_marker(
         "link.a",
         BodyRef::Body(link),
         Frame::at(Vec3::new(-0.05, 0.0, 0.0)),
@@ -28,8 +37,13 @@ fn body_size_factors_follow_the_bodies() {
         BodyRef::Body(link),
         Frame::at(Vec3::new(0.05, 0.0, 0.0)),
     );
+    mb.add_constraint(Joint::revolute("pivot", pivot, a));
     let block = mb.add_body(
         Body::new("block", 2.0, cuboid_inertia(2.0, 0.3, 0.2, 0.1)).at(Vec3::new(2.0, 0.0, 0.0)),
+    );
+    let bead = mb.add_body(
+        Body::new("bead", 1e-3, cuboid_inertia(1e-3, 3e-5, 3e-5, 3e-5))
+            .at(Vec3::new(0.0, 1.0, 0.0)),
     );
     let model = mb.build().unwrap();
     let sizes = body_sizes(&model);
@@ -49,32 +63,29 @@ fn body_size_factors_follow_the_bodies() {
         (factors[block.0] - l / gyration).abs() < 1e-9 * l,
         "{factors:?}"
     );
-    assert_eq!(RotationTolerance::Model.factors(&model), vec![1.0; 2]);
+    assert!(l / sizes[bead.0] > MAX_ROTATION_FACTOR, "{sizes:?}");
+    assert_eq!(factors[bead.0], MAX_ROTATION_FACTOR);
+    assert_eq!(RotationTolerance::Model.factors(&model), vec![1.0; 3]);
 
-    // The absolute tolerances: only the angles and the Euler rates change, by the factor.
     let mut dae = Dae::new(&model, 0.5);
     let (y, yp) = dae.consistent_initial_state(0.0).unwrap();
     let tol = Tolerances::for_state(&model, &y, &yp, 1e-6);
     let same = tol.vector(&dae, RotationTolerance::Model);
     let scaled = tol.vector(&dae, RotationTolerance::BodySize);
     let layout = dae.layout();
+    assert!(!layout.lambda().is_empty() && !layout.mu().is_empty());
+    let mut expected = same.clone();
     for (b, f) in factors.iter().enumerate() {
         let (q, u) = (layout.q(b), layout.u(b));
-        for i in 0..scaled.len() {
-            let rotational = (q.start + 3..q.end).contains(&i) || (u.start + 3..u.end).contains(&i);
-            let expected = if rotational { same[i] * f } else { same[i] };
-            if q.contains(&i) || u.contains(&i) {
-                assert!(
-                    (scaled[i] - expected).abs() <= 1e-15 * expected,
-                    "unknown {i}"
-                );
-            }
+        for i in (q.start + 3..q.end).chain(u.start + 3..u.end) {
+            expected[i] *= f;
         }
     }
-    for i in layout.gamma(0).start..scaled.len() {
-        if !(layout.q(1).contains(&i) || layout.u(1).contains(&i)) {
-            assert_eq!(scaled[i], same[i], "unknown {i}");
-        }
+    for (i, (s, e)) in scaled.iter().zip(&expected).enumerate() {
+        assert!(
+            (s - e).abs() <= 1e-15 * e,
+            "unknown {i}: {s:e}, expected {e:e}"
+        );
     }
 }
 
@@ -91,8 +102,9 @@ fn chain_positions(options: &SimulationOptions) -> (Vec<Vec3>, mbd_core::ida::St
 /// `rtol L` = 2e-6 m). Against a reference at rtol 1e-9, measured: every link within
 /// 5.0e-5 m with the body-size tolerances, 2.75e-5 m with the model's. The bound, 1e-4 m
 /// (5e-5 of the chain's length), holds both with a factor of two; a body-size rule that
-/// loosened the positions too, or scaled the wrong way, leaves it. And the point of the
-/// rule: fewer iteration matrices (measured 44 against 75) and steps (250 against 354).
+/// loosened the positions too leaves it. And the point of the rule, which a rule scaled the
+/// wrong way (tighter) fails: fewer iteration matrices (measured 44 against 75) and steps
+/// (250 against 354).
 #[test]
 fn body_size_tolerances_keep_a_chain_on_its_reference() {
     let reference = chain_positions(&SimulationOptions {

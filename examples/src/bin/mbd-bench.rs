@@ -372,18 +372,28 @@ fn chain(
     let mut drift: f64 = 0.0;
     let scale = 0.1 * n as f64 * 9.81 * 0.05 * n as f64; // m g times the chain's half length
     let reference = chain_reference(n);
-    let mut deviation: f64 = 0.0;
+    let probes = CHAIN_PROBES.iter().filter(|&&b| b < n).count();
+    anyhow::ensure!(
+        reference.len() == probes,
+        "no reference positions for a chain of {n} links"
+    );
+    // None until the positions at 1 s are compared; NaN positions stay NaN (and fail).
+    let mut deviation: Option<f64> = None;
     let (wall, stats) = timed(&model, &options, 1.0, 1e-2, |sim| {
         let e = sim.kinetic_energy() + sim.potential_energy();
         let e0 = *e0.get_or_insert(e);
         drift = drift.max((e - e0).abs() / scale);
         if sim.t() >= 1.0 - 1e-12 {
+            let mut worst: f64 = 0.0;
             for (&b, &(x, y)) in CHAIN_PROBES.iter().zip(reference) {
                 let p = sim.body(mbd_core::BodyId(b)).position;
-                deviation = deviation.max((p.x - x).hypot(p.y - y));
+                let d = (p.x - x).hypot(p.y - y);
+                worst = if d.is_nan() { d } else { worst.max(d) };
             }
+            deviation = Some(worst);
         }
     })?;
+    let deviation = deviation.unwrap_or(f64::NAN);
     Ok((
         model,
         Outcome {
