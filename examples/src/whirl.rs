@@ -57,6 +57,8 @@ pub struct EngineRun {
     pub statistics: mbd_core::ida::Statistics,
     /// Wall time, s.
     pub wall_time_s: f64,
+    /// Restarts out of IDA's order-1 lock (`Simulation::order_one_restarts`).
+    pub order_one_restarts: usize,
     /// Why the run stopped early, if it did.
     pub failure: Option<String>,
 }
@@ -167,6 +169,7 @@ pub fn run_engine(
         signals: s,
         statistics: sim.statistics(),
         wall_time_s: start.elapsed().as_secs_f64(),
+        order_one_restarts: sim.order_one_restarts(),
         failure,
     })
 }

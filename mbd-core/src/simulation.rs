@@ -147,11 +147,11 @@ pub enum RotationTolerance {
     /// 5e-4 m; at rtol 1e-7 (case `chain-1000-body-size`) 2.5e-4 m in 1.3 s. The clutch model
     /// runs 14 % and the elastic four-cylinder 6 % faster, the seed engine 6 % slower; the
     /// clutch whoop's sweep 1500-4500 rpm then errs by up to −1.4 % (−0.6 % with the model
-    /// tolerances). Not the default:
-    /// the elastic engine started from rest (`flywheel-whirl`) then falls, at t ≈ 0.13 s,
-    /// into a run of order-1 steps each failing its error test once (crankpin velocities
-    /// lead it), and takes 27 087 steps instead of 15 186. The default tolerances fall into
-    /// the same state at rtol 3e-6; see the notes of issue 5.
+    /// tolerances). Not the default: the elastic engine started from rest (`flywheel-whirl`)
+    /// then falls, from t ≈ 0.13 s, into IDA's order-1 lock again and again (see
+    /// [`Simulation::order_one_restarts`]; the default tolerances do at rtol 3e-6): 22
+    /// restarts, 19 102 steps and 2.2 s instead of 15 186 steps and 1.4 s (27 087 steps and
+    /// 4.7 s without the restarts).
     BodySize,
 }
 
@@ -254,6 +254,9 @@ pub struct SimulationOptions {
     /// With the sparse path: restart IDA's modified Newton iteration with a new matrix as
     /// soon as it is on course to fail (see [`IdaOptions::watch_newton`]).
     pub watch_newton: bool,
+    /// Restart IDA from the current output state when it is caught in the order-1 lock
+    /// (see [`Simulation::order_one_restarts`]).
+    pub escape_order_one_lock: bool,
 }
 
 impl Default for SimulationOptions {
@@ -271,9 +274,17 @@ impl Default for SimulationOptions {
             rebase_threshold: 0.5,
             linear_solver: LinearSolver::default(),
             watch_newton: true,
+            escape_order_one_lock: true,
         }
     }
 }
+
+/// Internal steps over which [`Simulation::advance_to`] looks for the order-1 lock.
+pub const LOCK_WINDOW_STEPS: u64 = 100;
+
+/// Fraction of the window's steps that must have failed IDA's error test (all at order 1 at
+/// the end) for the window to count as the lock.
+pub const LOCK_FAILURE_FRACTION: f64 = 0.9;
 
 /// Why a run stopped early.
 #[derive(Debug, thiserror::Error)]
@@ -368,6 +379,11 @@ pub struct Simulation<'m> {
     /// Whether `output` is the current time's (it is recomputed on demand: most outputs
     /// need only positions and velocities).
     output_fresh: bool,
+    /// Whether to escape the order-1 lock, the (steps, error-test failures) at the start of
+    /// the window being watched, and the restarts so far.
+    lock_watch: bool,
+    lock_mark: (u64, u64),
+    lock_restarts: usize,
 }
 
 impl<'m> Simulation<'m> {
@@ -409,6 +425,9 @@ impl<'m> Simulation<'m> {
             scratch: (vec![0.0; n], vec![0.0; n]),
             output: y.clone(),
             output_fresh: true,
+            lock_watch: options.escape_order_one_lock,
+            lock_mark: (0, 0),
+            lock_restarts: 0,
         })
     }
 
@@ -498,7 +517,77 @@ impl<'m> Simulation<'m> {
             }
         }
         self.output_fresh = false;
+        if self.lock_watch && self.in_order_one_lock() {
+            match self.restart(self.ida.t()) {
+                Ok(()) => self.lock_restarts += 1,
+                // No consistent state to restart from (IDA is untouched): carry on locked
+                // rather than stop.
+                Err(SimulationError::Assembly { .. }) => {}
+                Err(e) => return Err(e),
+            }
+        }
         Ok(())
+    }
+
+    /// Whether the last window of at least [`LOCK_WINDOW_STEPS`] steps (checked at output
+    /// times) was the order-1 lock; starts a new window when one is complete.
+    fn in_order_one_lock(&mut self) -> bool {
+        let s = self.statistics();
+        let (steps, failures) = self.lock_mark;
+        let window = s.steps.saturating_sub(steps);
+        if window < LOCK_WINDOW_STEPS {
+            return false;
+        }
+        self.lock_mark = (s.steps, s.error_test_failures);
+        let failed = s.error_test_failures.saturating_sub(failures);
+        s.last_order == 1 && failed as f64 >= LOCK_FAILURE_FRACTION * window as f64
+    }
+
+    /// Restarts IDA caught in the order-1 lock so far (see
+    /// [`SimulationOptions::escape_order_one_lock`]).
+    ///
+    /// The lock: IDA at order 1, every step failing its error test once. A success at `h`
+    /// with a small error makes IDA double the step, the error at `2h` is many times more
+    /// than order 1 predicts (a stiff, lightly damped mode that steps this small resolve),
+    /// the step fails and is halved. The step size never stays the same for two steps, so
+    /// IDA never considers a higher order, and the state is absorbing. Measured on the seed
+    /// engine run up from rest (`flywheel-whirl`): at rtol 3e-6 it locked at t ≈ 0.13 s
+    /// (about 220 rad/s), ran at h ≈ 1.6e-5 s to the end and took 130 787 steps (36 s) for a
+    /// fluctuation of ±74.7 rpm (converged ±81.9). The crankpins' and a conrod's vertical
+    /// velocities led the failures.
+    ///
+    /// The escape: when [`LOCK_FAILURE_FRACTION`] of the last [`LOCK_WINDOW_STEPS`] steps
+    /// failed and the last was at order 1, IDA is restarted at the current output time from
+    /// the output state (the multipliers re-solved, as after a re-basing). Its start-up
+    /// raises the order and doubles the step until a step fails, past the mode. Measured
+    /// on the same run: 6 restarts, 12 329 steps, 1.5 s, ±81.1 rpm; at rtol 4e-6, 76
+    /// restarts and 4.5 s instead of 32 s. Runs that do not lock never restart.
+    pub fn order_one_restarts(&self) -> usize {
+        self.lock_restarts
+    }
+
+    /// Restart IDA at `t` from its state there, with the multipliers re-solved.
+    fn restart(&mut self, t: f64) -> Result<(), SimulationError> {
+        let (y, yp) = &mut self.scratch;
+        y.copy_from_slice(self.ida.y());
+        yp.copy_from_slice(self.ida.yp());
+        self.reinit_from_scratch(t)
+    }
+
+    /// Re-solve the multipliers and accelerations of the state in `scratch` and restart IDA
+    /// from it at `t`.
+    fn reinit_from_scratch(&mut self, t: f64) -> Result<(), SimulationError> {
+        let (y, yp) = &mut self.scratch;
+        self.ida
+            .problem_mut()
+            .solve_accelerations(t, y, yp)
+            .map_err(|source| SimulationError::Assembly { t, source })?;
+        // IDAReInit zeroes IDA's counters: keep the running totals.
+        self.previous = self.statistics();
+        let (y, yp) = &self.scratch;
+        self.ida
+            .reinit(t, y, yp)
+            .map_err(|source| SimulationError::Integration { t, source })
     }
 
     /// Recompute the multipliers of the output state if they are not the current time's.
@@ -533,14 +622,7 @@ impl<'m> Simulation<'m> {
                 self.rebasings += 1;
             }
         }
-        dae.solve_accelerations(t, y, yp)
-            .map_err(|source| SimulationError::Assembly { t, source })?;
-        // IDAReInit zeroes IDA's counters: keep the running totals.
-        self.previous = self.statistics();
-        let (y, yp) = &self.scratch;
-        self.ida
-            .reinit(t, y, yp)
-            .map_err(|source| SimulationError::Integration { t, source })
+        self.reinit_from_scratch(t)
     }
 
     fn body_kin(&self, b: usize) -> BodyKin {

@@ -94,6 +94,8 @@ pub struct RunSummary {
     pub max_constraint_residual: f64,
     /// Body re-basings done.
     pub rebasings: usize,
+    /// Restarts out of the order-1 lock (`Simulation::order_one_restarts`).
+    pub order_one_restarts: usize,
     /// IDA's counters.
     pub statistics: SolverStatistics,
     /// Every channel at the last output time (`time` included).
@@ -122,6 +124,7 @@ pub fn run(
         wall_time_s: 0.0,
         max_constraint_residual: 0.0,
         rebasings: 0,
+        order_one_restarts: 0,
         statistics: SolverStatistics::default(),
         final_state: ChannelValues::default(),
     };
@@ -179,6 +182,7 @@ pub fn run(
     summary.t_end_s = summary.final_state.get("time").unwrap_or(t0);
     summary.statistics = sim.statistics().into();
     summary.rebasings = sim.rebasings();
+    summary.order_one_restarts = sim.order_one_restarts();
     summary.wall_time_s = start.elapsed().as_secs_f64();
     match &failure {
         None => summary.status = "ok",

@@ -243,7 +243,7 @@ fn main() -> anyhow::Result<()> {
         serde_json::to_string_pretty(&summary)?,
     )?;
     println!(
-        "{}: mean {:.0} rpm, fluctuation ±{:.1} rpm, steady after {:.3} s, dominant order {}, nodding ±{:.4} mm; {:.2} s wall, {} steps; plots and CSV in {}",
+        "{}: mean {:.0} rpm, fluctuation ±{:.1} rpm, steady after {:.3} s, dominant order {}, nodding ±{:.4} mm; {:.2} s wall, {} steps, {} restarts out of the order-1 lock; plots and CSV in {}",
         summary.crankshaft,
         summary.mean_speed_rpm,
         summary.speed_fluctuation_rpm,
@@ -252,6 +252,7 @@ fn main() -> anyhow::Result<()> {
         summary.flywheel_nodding_amplitude_mm,
         summary.solver.wall_time_s,
         summary.solver.steps,
+        run.order_one_restarts,
         args.out.display()
     );
     Ok(())
