@@ -282,8 +282,8 @@ impl Default for SimulationOptions {
 /// Internal steps over which [`Simulation::advance_to`] looks for the order-1 lock.
 pub const LOCK_WINDOW_STEPS: u64 = 100;
 
-/// Fraction of the window's steps that must have failed IDA's error test (all at order 1 at
-/// the end) for the window to count as the lock.
+/// Error-test failures in a window, as a fraction of its steps, from which the window
+/// counts as the lock (when its last step was at order 1).
 pub const LOCK_FAILURE_FRACTION: f64 = 0.9;
 
 /// Why a run stopped early.
@@ -425,7 +425,8 @@ impl<'m> Simulation<'m> {
             scratch: (vec![0.0; n], vec![0.0; n]),
             output: y.clone(),
             output_fresh: true,
-            lock_watch: options.escape_order_one_lock,
+            // At a largest order of 1 a restart could not raise it.
+            lock_watch: options.escape_order_one_lock && options.max_order != Some(1),
             lock_mark: (0, 0),
             lock_restarts: 0,
         })
@@ -556,8 +557,9 @@ impl<'m> Simulation<'m> {
     /// fluctuation of ±74.7 rpm (converged ±81.9). The crankpins' and a conrod's vertical
     /// velocities led the failures.
     ///
-    /// The escape: when [`LOCK_FAILURE_FRACTION`] of the last [`LOCK_WINDOW_STEPS`] steps
-    /// failed and the last was at order 1, IDA is restarted at the current output time from
+    /// The escape: when the last [`LOCK_WINDOW_STEPS`] or more steps saw error-test failures
+    /// at least [`LOCK_FAILURE_FRACTION`] times their number and the last step was at order
+    /// 1 (and the largest order allowed is above 1), IDA is restarted at the output time from
     /// the output state (the multipliers re-solved, as after a re-basing). Its start-up
     /// raises the order and doubles the step until a step fails, past the mode. Measured
     /// on the same run: 6 restarts, 12 329 steps, 1.5 s, ±81.1 rpm; at rtol 4e-6, 76
@@ -582,12 +584,14 @@ impl<'m> Simulation<'m> {
             .problem_mut()
             .solve_accelerations(t, y, yp)
             .map_err(|source| SimulationError::Assembly { t, source })?;
-        // IDAReInit zeroes IDA's counters: keep the running totals.
-        self.previous = self.statistics();
+        // IDAReInit zeroes IDA's counters: keep the running totals (only once it succeeded).
+        let totals = self.statistics();
         let (y, yp) = &self.scratch;
         self.ida
             .reinit(t, y, yp)
-            .map_err(|source| SimulationError::Integration { t, source })
+            .map_err(|source| SimulationError::Integration { t, source })?;
+        self.previous = totals;
+        Ok(())
     }
 
     /// Recompute the multipliers of the output state if they are not the current time's.

@@ -95,6 +95,8 @@ struct Summary {
     seed: SeedFigures,
     #[serde(flatten)]
     solver: SolverReport,
+    /// Restarts out of IDA's order-1 lock (`Simulation::order_one_restarts`).
+    order_one_restarts: usize,
 }
 
 #[derive(serde::Serialize)]
@@ -237,6 +239,7 @@ fn main() -> anyhow::Result<()> {
             flywheel_nodding_amplitude_mm_measured: 0.12,
         },
         solver: SolverReport::new(&stats, run.wall_time_s),
+        order_one_restarts: run.order_one_restarts,
     };
     std::fs::write(
         args.out.join("summary.json"),
@@ -252,7 +255,7 @@ fn main() -> anyhow::Result<()> {
         summary.flywheel_nodding_amplitude_mm,
         summary.solver.wall_time_s,
         summary.solver.steps,
-        run.order_one_restarts,
+        summary.order_one_restarts,
         args.out.display()
     );
     Ok(())

@@ -409,6 +409,10 @@ pub struct Ida<P: DaeProblem> {
     ctx: ffi::Context,
     t: f64,
     root_info: Vec<i32>,
+    /// Re-initialized and not solved since: IDAReInit zeroes IDA's counters but the linear
+    /// solver interface's (Jacobian and difference-quotient residual evaluations) only at
+    /// the next solve, so until then those read as zero here too.
+    reinit_pending: bool,
 }
 
 fn check_len(expected: usize, found: usize) -> Result<(), IdaError> {
@@ -605,6 +609,7 @@ impl<P: DaeProblem> Ida<P> {
             ctx,
             t: t0,
             root_info: vec![0; n_roots],
+            reinit_pending: false,
         })
     }
 
@@ -616,6 +621,7 @@ impl<P: DaeProblem> Ida<P> {
     /// [`y`](Self::y), [`yp`](Self::yp) hold the returned solution; after an
     /// error they hold the solution at the time IDA got to.
     pub fn solve(&mut self, tout: f64) -> Result<StepOutcome, IdaError> {
+        self.reinit_pending = false;
         self.user.get_mut().failure = None;
         let _stale = self.ctx.take_message();
         let (flag, t) = self
@@ -703,6 +709,7 @@ impl<P: DaeProblem> Ida<P> {
         self.t = t0;
         self.root_info.fill(0);
         self.user.get_mut().newton.reset_counters();
+        self.reinit_pending = true;
         Ok(())
     }
 
@@ -736,11 +743,12 @@ impl<P: DaeProblem> Ida<P> {
     pub fn statistics(&self) -> Statistics {
         let s = self.mem.stats();
         let count = |c: c_long| u64::try_from(c).unwrap_or(0);
+        let linear = |c: c_long| if self.reinit_pending { 0 } else { count(c) };
         Statistics {
             steps: count(s.steps),
             residual_evals: count(s.residual_evals),
-            jacobian_evals: count(s.jacobian_evals),
-            linear_residual_evals: count(s.linear_residual_evals),
+            jacobian_evals: linear(s.jacobian_evals),
+            linear_residual_evals: linear(s.linear_residual_evals),
             linear_setups: count(s.linear_setups),
             linear_solves: count(s.newton_iterations),
             newton_iterations: count(s.newton_iterations),
