@@ -28,9 +28,9 @@ fn run_up(escape: bool, rtol: f64, t_end: f64) -> (u64, usize, f64) {
 }
 
 /// To 0.2 s at rtol 3e-6. Measured: without the escape, 9 379 steps, locked at order 1
-/// from 0.13 s; with it, 6 restarts and 3 260 steps (the bound: half the locked run's); the
-/// crank speeds agree to 2e-3 of the speed (bound 1e-2). At rtol 1e-6 the run does not
-/// lock and never restarts.
+/// from 0.13 s; with it, 6 restarts and 3 260 steps (the bound: half the locked run's). The
+/// crank speed with the escape is 2.2e-4 off a run at rtol 1e-7 (bound 1e-3; the locked run
+/// is 2.4e-3 off). At rtol 1e-6 the run does not lock and never restarts.
 /// If a change elsewhere moves the lock away from this tolerance, the first assertion says
 /// so: pick the tolerance anew (`flywheel-whirl --rtol R` shows the restarts).
 #[test]
@@ -46,10 +46,12 @@ fn the_engine_run_up_escapes_the_order_one_lock() {
         "the run did not lock: {locked_steps} against {steps} steps"
     );
     assert!(restarts >= 1);
-    assert!(
-        (speed - locked_speed).abs() < 1e-2 * speed,
-        "{speed} against {locked_speed} rad/s"
-    );
     let (_, normal_restarts, _) = run_up(true, 1e-6, 0.2);
     assert_eq!(normal_restarts, 0, "a run that does not lock restarted");
+    let (_, _, reference) = run_up(true, 1e-7, 0.2);
+    println!("reference (rtol 1e-7) {reference:.3} rad/s");
+    assert!(
+        (speed - reference).abs() < 1e-3 * reference,
+        "{speed} against {reference} rad/s"
+    );
 }
