@@ -257,7 +257,9 @@ impl SystemLu {
             let acceptable =
                 pivot.is_finite() && pivot != 0.0 && pivot.abs() >= PIVOT_TOLERANCE * largest;
             if !acceptable {
-                // The factors are unusable; the work vector must be zero between uses.
+                // The factors are unusable. The work vector is clear by construction (every
+                // entry of this column was zeroed above); cleared once more on this rare path
+                // so that a re-pivoting's solves can rely on it whatever the patterns hold.
                 x.fill(0.0);
                 return false;
             }

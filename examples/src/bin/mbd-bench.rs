@@ -354,18 +354,12 @@ const CHAIN_PROBES: [usize; 5] = [0, 4, 9, 49, 99];
 /// 1e-7 (chain-1000; 1.7e-5 m for chain-100).
 const CHAIN_POSITION_LIMIT: f64 = 5e-4;
 
-/// The pendulum chain of `n` links for 1 s, at `rtol` with the given rotation tolerances:
+/// The pendulum chain of `n` links for 1 s, at `rtol` with `base`'s other settings:
 /// checked by its energy and by the positions of some links against a tight reference.
-fn chain(
-    n: usize,
-    rtol: f64,
-    rotation: RotationTolerance,
-    base: &SimulationOptions,
-) -> anyhow::Result<(Model, Outcome)> {
+fn chain(n: usize, rtol: f64, base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
     let model = pendulum_chain(n, ChainJoint::Revolute)?;
     let options = SimulationOptions {
         rtol: case_rtol(rtol),
-        rotation_tolerance: rotation,
         ..base.clone()
     };
     let mut e0 = None;
@@ -406,6 +400,14 @@ fn chain(
             passed: drift < 1e-3 && deviation < CHAIN_POSITION_LIMIT,
         },
     ))
+}
+
+/// `base` with the per-body rotation tolerances.
+fn body_size(base: &SimulationOptions) -> SimulationOptions {
+    SimulationOptions {
+        rotation_tolerance: RotationTolerance::BodySize,
+        ..base.clone()
+    }
 }
 
 /// Entries of the LU factors of `dae`'s iteration matrix at its consistent initial state.
@@ -458,25 +460,25 @@ fn main() -> anyhow::Result<()> {
         },
         Case {
             name: "chain-10",
-            run: |o| chain(10, 1e-6, o.rotation_tolerance, o),
+            run: |o| chain(10, 1e-6, o),
         },
         Case {
             name: "chain-100",
-            run: |o| chain(100, 1e-6, o.rotation_tolerance, o),
+            run: |o| chain(100, 1e-6, o),
         },
         Case {
             name: "chain-1000",
-            run: |o| chain(1000, 1e-6, o.rotation_tolerance, o),
+            run: |o| chain(1000, 1e-6, o),
         },
         // The tolerances a chain of small links calls for (`RotationTolerance::BodySize`), at
         // the rtol that keeps the links within the reference's limit.
         Case {
             name: "chain-100-body-size",
-            run: |o| chain(100, 1e-7, RotationTolerance::BodySize, o),
+            run: |o| chain(100, 1e-7, &body_size(o)),
         },
         Case {
             name: "chain-1000-body-size",
-            run: |o| chain(1000, 1e-7, RotationTolerance::BodySize, o),
+            run: |o| chain(1000, 1e-7, &body_size(o)),
         },
     ];
     println!(
