@@ -59,6 +59,8 @@ pub struct EngineRun {
     pub wall_time_s: f64,
     /// Restarts out of IDA's order-1 lock (`Simulation::order_one_restarts`).
     pub order_one_restarts: usize,
+    /// Step caps out of IDA's order-1 lock (`Simulation::order_one_caps`).
+    pub order_one_caps: usize,
     /// Why the run stopped early, if it did.
     pub failure: Option<String>,
 }
@@ -170,6 +172,7 @@ pub fn run_engine(
         statistics: sim.statistics(),
         wall_time_s: start.elapsed().as_secs_f64(),
         order_one_restarts: sim.order_one_restarts(),
+        order_one_caps: sim.order_one_caps(),
         failure,
     })
 }

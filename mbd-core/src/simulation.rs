@@ -149,9 +149,9 @@ pub enum RotationTolerance {
     /// clutch whoop's sweep 1500-4500 rpm then errs by up to −1.4 % (−0.6 % with the model
     /// tolerances). Not the default: the elastic engine started from rest (`flywheel-whirl`)
     /// then falls, from t ≈ 0.13 s, into IDA's order-1 lock again and again (see
-    /// [`Simulation::order_one_restarts`]; the default tolerances do at rtol 3e-6): 22
-    /// restarts, 19 102 steps and 2.2 s instead of 15 186 steps and 1.4 s (27 087 steps and
-    /// 4.7 s without the restarts).
+    /// [`Simulation::order_one_restarts`]; the default tolerances do at rtol 3e-6): 4 step
+    /// caps and 3 restarts, 16 820 steps and 1.6 s instead of 15 186 steps and 1.4 s (27 087
+    /// steps and 4.7 s without the escape).
     BodySize,
 }
 
@@ -254,8 +254,8 @@ pub struct SimulationOptions {
     /// With the sparse path: restart IDA's modified Newton iteration with a new matrix as
     /// soon as it is on course to fail (see [`IdaOptions::watch_newton`]).
     pub watch_newton: bool,
-    /// Restart IDA from the current output state when it is caught in the order-1 lock
-    /// (see [`Simulation::order_one_restarts`]).
+    /// Cap IDA's step, then restart it from the current output state, when it is caught in
+    /// the order-1 lock (see [`Simulation::order_one_restarts`]).
     pub escape_order_one_lock: bool,
 }
 
@@ -380,10 +380,14 @@ pub struct Simulation<'m> {
     /// need only positions and velocities).
     output_fresh: bool,
     /// Whether to escape the order-1 lock, the (steps, error-test failures) at the start of
-    /// the window being watched, and the restarts so far.
+    /// the window being watched, the step cap in force (s) and the caps and restarts so far.
     lock_watch: bool,
     lock_mark: (u64, u64),
+    lock_cap: Option<f64>,
+    lock_caps: usize,
     lock_restarts: usize,
+    /// The largest step size of the options, s (0: unlimited), restored when a cap is lifted.
+    max_step: f64,
 }
 
 impl<'m> Simulation<'m> {
@@ -428,7 +432,10 @@ impl<'m> Simulation<'m> {
             // At a largest order of 1 a restart could not raise it.
             lock_watch: options.escape_order_one_lock && options.max_order != Some(1),
             lock_mark: (0, 0),
+            lock_cap: None,
+            lock_caps: 0,
             lock_restarts: 0,
+            max_step: options.max_step.unwrap_or(0.0),
         })
     }
 
@@ -518,30 +525,74 @@ impl<'m> Simulation<'m> {
             }
         }
         self.output_fresh = false;
-        if self.lock_watch && self.in_order_one_lock() {
-            match self.restart(self.ida.t()) {
-                Ok(()) => self.lock_restarts += 1,
-                // No consistent state to restart from (IDA is untouched): carry on locked
-                // rather than stop.
-                Err(SimulationError::Assembly { .. }) => {}
-                Err(e) => return Err(e),
+        if self.lock_watch {
+            self.watch_order_one_lock()?;
+        }
+        Ok(())
+    }
+
+    /// The escape from the order-1 lock, at an output time (see
+    /// [`Simulation::order_one_restarts`]): cap the step of a locked run, lift the cap once
+    /// the order has risen, restart IDA when the capped run stayed at order 1.
+    fn watch_order_one_lock(&mut self) -> Result<(), SimulationError> {
+        let Some((locked, last_order)) = self.completed_lock_window() else {
+            return Ok(());
+        };
+        match self.lock_cap {
+            None if locked => {
+                // The last successful step, at which order 1 passes its test.
+                let h = self.ida.statistics().last_step;
+                let h = if self.max_step > 0.0 {
+                    h.min(self.max_step)
+                } else {
+                    h
+                };
+                self.set_max_step(h)?;
+                self.lock_cap = Some(h);
+                self.lock_caps += 1;
+            }
+            None => {}
+            Some(_) => {
+                self.set_max_step(self.max_step)?;
+                self.lock_cap = None;
+                if last_order == 1 {
+                    match self.restart(self.ida.t()) {
+                        Ok(()) => self.lock_restarts += 1,
+                        // No consistent state to restart from (IDA is untouched): carry on
+                        // locked rather than stop.
+                        Err(SimulationError::Assembly { .. }) => {}
+                        Err(e) => return Err(e),
+                    }
+                }
             }
         }
         Ok(())
     }
 
-    /// Whether the last window of at least [`LOCK_WINDOW_STEPS`] steps (checked at output
-    /// times) was the order-1 lock; starts a new window when one is complete.
-    fn in_order_one_lock(&mut self) -> bool {
+    /// IDA's largest step size, s (0: unlimited).
+    fn set_max_step(&mut self, h: f64) -> Result<(), SimulationError> {
+        self.ida
+            .set_max_step(h)
+            .map_err(|source| SimulationError::Integration {
+                t: self.ida.t(),
+                source,
+            })
+    }
+
+    /// When the window of at least [`LOCK_WINDOW_STEPS`] steps since the last one (checked at
+    /// output times) is complete: whether it was the order-1 lock, and the order of its last
+    /// step. Starts the next window.
+    fn completed_lock_window(&mut self) -> Option<(bool, i32)> {
         let s = self.statistics();
         let (steps, failures) = self.lock_mark;
         let window = s.steps.saturating_sub(steps);
         if window < LOCK_WINDOW_STEPS {
-            return false;
+            return None;
         }
         self.lock_mark = (s.steps, s.error_test_failures);
         let failed = s.error_test_failures.saturating_sub(failures);
-        s.last_order == 1 && failed as f64 >= LOCK_FAILURE_FRACTION * window as f64
+        let locked = s.last_order == 1 && failed as f64 >= LOCK_FAILURE_FRACTION * window as f64;
+        Some((locked, s.last_order))
     }
 
     /// Restarts IDA caught in the order-1 lock so far (see
@@ -557,15 +608,29 @@ impl<'m> Simulation<'m> {
     /// fluctuation of ±74.7 rpm (converged ±81.9). The crankpins' and a conrod's vertical
     /// velocities led the failures.
     ///
-    /// The escape: when the last [`LOCK_WINDOW_STEPS`] or more steps saw error-test failures
-    /// at least [`LOCK_FAILURE_FRACTION`] times their number and the last step was at order
-    /// 1 (and the largest order allowed is above 1), IDA is restarted at the output time from
-    /// the output state (the multipliers re-solved, as after a re-basing). Its start-up
-    /// raises the order and doubles the step until a step fails, past the mode. Measured
-    /// on the same run: 6 restarts, 12 329 steps, 1.5 s, ±81.1 rpm; at rtol 4e-6, 76
-    /// restarts and 4.5 s instead of 32 s. Runs that do not lock never restart.
+    /// The escape, checked at output times over windows of [`LOCK_WINDOW_STEPS`] or more
+    /// steps (and only when the largest order allowed is above 1):
+    /// 1. A window whose error-test failures reach [`LOCK_FAILURE_FRACTION`] of its steps,
+    ///    its last step at order 1, is the lock: IDA's step is capped at its last successful
+    ///    one ([`Simulation::order_one_caps`]). The doubling that failed is then refused, the
+    ///    step stays the same for three steps, and IDA may raise the order.
+    /// 2. At the end of the next window the cap is lifted (the options' largest step is
+    ///    restored). If that window still ended at order 1, IDA is also restarted at the
+    ///    output time from the output state (the multipliers re-solved, as after a
+    ///    re-basing): its start-up raises the order and doubles the step until a step fails,
+    ///    past the mode.
+    ///
+    /// Measured, `flywheel-whirl --rtol R` (restarts alone, then caps first; converged
+    /// fluctuation ±81.9 rpm): at 3e-6 1.50 s and ±81.1 rpm, then 1.45 s and ±79.7 rpm; at
+    /// 4e-6 4.5 s, then 1.9 s; at 1e-5 16.5 s, then 5.8 s; with body-size tolerances at 1e-6
+    /// 2.2 s, then 1.6 s. Runs that do not lock are never capped nor restarted.
     pub fn order_one_restarts(&self) -> usize {
         self.lock_restarts
+    }
+
+    /// Step caps out of the order-1 lock so far (see [`Simulation::order_one_restarts`]).
+    pub fn order_one_caps(&self) -> usize {
+        self.lock_caps
     }
 
     /// Restart IDA at `t` from its state there, with the multipliers re-solved.

@@ -96,6 +96,8 @@ pub struct RunSummary {
     pub rebasings: usize,
     /// Restarts out of the order-1 lock (`Simulation::order_one_restarts`).
     pub order_one_restarts: usize,
+    /// Step caps out of the order-1 lock (`Simulation::order_one_caps`).
+    pub order_one_caps: usize,
     /// IDA's counters.
     pub statistics: SolverStatistics,
     /// Every channel at the last output time (`time` included).
@@ -125,6 +127,7 @@ pub fn run(
         max_constraint_residual: 0.0,
         rebasings: 0,
         order_one_restarts: 0,
+        order_one_caps: 0,
         statistics: SolverStatistics::default(),
         final_state: ChannelValues::default(),
     };
@@ -183,6 +186,7 @@ pub fn run(
     summary.statistics = sim.statistics().into();
     summary.rebasings = sim.rebasings();
     summary.order_one_restarts = sim.order_one_restarts();
+    summary.order_one_caps = sim.order_one_caps();
     summary.wall_time_s = start.elapsed().as_secs_f64();
     match &failure {
         None => summary.status = "ok",

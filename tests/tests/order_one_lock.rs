@@ -1,14 +1,14 @@
 //! The escape from IDA's order-1 lock (`Simulation::order_one_restarts`): the seed engine
-//! run up from rest at rtol 3e-6 locks at t ≈ 0.13 s; with the escape it restarts and runs
-//! on at normal step sizes.
+//! run up from rest at rtol 3e-6 locks at t ≈ 0.13 s; with the escape (a step cap, then a
+//! restart if the order stays at 1) it runs on at normal step sizes.
 
 use engine_models::engine::{Combustion, Crankshaft};
 use examples::whirl::{build_engine, engine_spec};
 use mbd_core::{Simulation, SimulationOptions};
 
-/// Steps, restarts and the crank speed (rad/s) of the run-up to `t_end`, outputs every
-/// 50 µs as `flywheel-whirl` writes them.
-fn run_up(escape: bool, rtol: f64, t_end: f64) -> (u64, usize, f64) {
+/// Steps, escapes (step caps and restarts) and the crank speed (rad/s) of the run-up to
+/// `t_end`, outputs every 50 µs as `flywheel-whirl` writes them.
+fn run_up(escape: bool, rtol: f64, t_end: f64) -> (u64, (usize, usize), f64) {
     let spec = engine_spec(None).unwrap();
     let combustion = Combustion::seed(spec.n_cylinders()).unwrap();
     let (model, parts) =
@@ -24,30 +24,31 @@ fn run_up(escape: bool, rtol: f64, t_end: f64) -> (u64, usize, f64) {
         sim.advance_to(k as f64 * dt).unwrap();
     }
     let speed = sim.body(parts.journals[0]).angular_velocity.norm();
-    (sim.statistics().steps, sim.order_one_restarts(), speed)
+    let escapes = (sim.order_one_caps(), sim.order_one_restarts());
+    (sim.statistics().steps, escapes, speed)
 }
 
 /// To 0.2 s at rtol 3e-6. Measured: without the escape, 9 379 steps, locked at order 1
-/// from 0.13 s; with it, 6 restarts and 3 260 steps (the bound: half the locked run's). The
-/// crank speed with the escape is 2.2e-4 off a run at rtol 1e-7 (bound 1e-3; the locked run
-/// is 2.4e-3 off). At rtol 1e-6 the run does not lock and never restarts.
+/// from 0.13 s; with it, 4 step caps, 3 restarts and 3 335 steps (the bound: half the locked
+/// run's). The crank speed with the escape is 1.6e-4 off a run at rtol 1e-7 (bound 1e-3; the
+/// locked run is 2.4e-3 off). At rtol 1e-6 the run does not lock and is never capped.
 /// If a change elsewhere moves the lock away from this tolerance, the first assertion says
 /// so: pick the tolerance anew (`flywheel-whirl --rtol R` shows the restarts).
 #[test]
 fn the_engine_run_up_escapes_the_order_one_lock() {
     let (locked_steps, none, locked_speed) = run_up(false, 3e-6, 0.2);
-    let (steps, restarts, speed) = run_up(true, 3e-6, 0.2);
+    let (steps, (caps, restarts), speed) = run_up(true, 3e-6, 0.2);
     println!(
-        "without the escape {locked_steps} steps ({locked_speed:.3} rad/s); with it {steps} steps, {restarts} restarts ({speed:.3} rad/s)"
+        "without the escape {locked_steps} steps ({locked_speed:.3} rad/s); with it {steps} steps, {caps} step caps and {restarts} restarts ({speed:.3} rad/s)"
     );
-    assert_eq!(none, 0);
+    assert_eq!(none, (0, 0));
     assert!(
         locked_steps > 2 * steps,
         "the run did not lock: {locked_steps} against {steps} steps"
     );
-    assert!(restarts >= 1);
+    assert!(caps >= 1, "the lock was not capped");
     let (_, normal_restarts, _) = run_up(true, 1e-6, 0.2);
-    assert_eq!(normal_restarts, 0, "a run that does not lock restarted");
+    assert_eq!(normal_restarts, (0, 0), "a run that does not lock escaped");
     let (_, _, reference) = run_up(true, 1e-7, 0.2);
     println!("reference (rtol 1e-7) {reference:.3} rad/s");
     assert!(

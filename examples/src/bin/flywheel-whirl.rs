@@ -97,6 +97,8 @@ struct Summary {
     solver: SolverReport,
     /// Restarts out of IDA's order-1 lock (`Simulation::order_one_restarts`).
     order_one_restarts: usize,
+    /// Step caps out of IDA's order-1 lock (`Simulation::order_one_caps`).
+    order_one_caps: usize,
 }
 
 #[derive(serde::Serialize)]
@@ -240,13 +242,14 @@ fn main() -> anyhow::Result<()> {
         },
         solver: SolverReport::new(&stats, run.wall_time_s),
         order_one_restarts: run.order_one_restarts,
+        order_one_caps: run.order_one_caps,
     };
     std::fs::write(
         args.out.join("summary.json"),
         serde_json::to_string_pretty(&summary)?,
     )?;
     println!(
-        "{}: mean {:.0} rpm, fluctuation ±{:.1} rpm, steady after {:.3} s, dominant order {}, nodding ±{:.4} mm; {:.2} s wall, {} steps, {} restarts out of the order-1 lock; plots and CSV in {}",
+        "{}: mean {:.0} rpm, fluctuation ±{:.1} rpm, steady after {:.3} s, dominant order {}, nodding ±{:.4} mm; {:.2} s wall, {} steps, {} step caps and {} restarts out of the order-1 lock; plots and CSV in {}",
         summary.crankshaft,
         summary.mean_speed_rpm,
         summary.speed_fluctuation_rpm,
@@ -255,6 +258,7 @@ fn main() -> anyhow::Result<()> {
         summary.flywheel_nodding_amplitude_mm,
         summary.solver.wall_time_s,
         summary.solver.steps,
+        summary.order_one_caps,
         summary.order_one_restarts,
         args.out.display()
     );
