@@ -149,8 +149,8 @@ pub enum RotationTolerance {
     /// clutch whoop's sweep 1500-4500 rpm then errs by up to −1.4 % (−0.6 % with the model
     /// tolerances). Not the default: the elastic engine started from rest (`flywheel-whirl`)
     /// then falls, from t ≈ 0.13 s, into IDA's order-1 lock again and again (see
-    /// [`Simulation::order_one_restarts`]; the default tolerances do at rtol 3e-6): 4 step
-    /// caps and 3 restarts, 16 820 steps and 1.6 s instead of 15 186 steps and 1.4 s (27 087
+    /// [`Simulation::order_one_restarts`]; the default tolerances do at rtol 3e-6): 7 step
+    /// caps and 4 restarts, 17 680 steps and 1.7 s instead of 15 186 steps and 1.4 s (27 087
     /// steps and 4.7 s without the escape).
     BodySize,
 }
@@ -238,7 +238,13 @@ pub struct SimulationOptions {
     pub max_step: Option<f64>,
     /// First step, s (`None`: IDA's own estimate).
     pub init_step: Option<f64>,
-    /// Largest BDF order (1-5; 2 is the largest A-stable one).
+    /// Largest BDF order (1-5; 2 is the largest A-stable one). `None`: 5. Which is faster
+    /// depends on the model (`mbd-bench --max-order K`, measured): the slider-crank needs 5
+    /// (at 2 it takes 80 721 steps instead of 12 892 and misses its 1e-4 rad check), and so
+    /// does the rigid crank train (0.19 s at 2 against 0.13 s); the pendulum chains run
+    /// faster at 2 (chain-1000 1.95 s against 4.8 s, for the same 760 steps: at orders 3-5
+    /// the Newton iteration needed a new matrix in 21-30 % of the step attempts, at 2 in
+    /// 6 %), the clutch engine a little (0.78 s against 0.84 s).
     pub max_order: Option<usize>,
     /// Newton iterations per step before IDA declares a convergence failure (`None`: IDA's
     /// default, 4). More let the watch accept slowly converging iterations instead of forming
@@ -254,8 +260,8 @@ pub struct SimulationOptions {
     /// With the sparse path: restart IDA's modified Newton iteration with a new matrix as
     /// soon as it is on course to fail (see [`IdaOptions::watch_newton`]).
     pub watch_newton: bool,
-    /// Cap IDA's step, then restart it from the current output state, when it is caught in
-    /// the order-1 lock (see [`Simulation::order_one_restarts`]).
+    /// Cap IDA's step when it is caught in the order-1 lock, and restart it from the current
+    /// output state if the order still stays at 1 (see [`Simulation::order_one_restarts`]).
     pub escape_order_one_lock: bool,
 }
 
@@ -532,21 +538,27 @@ impl<'m> Simulation<'m> {
     }
 
     /// The escape from the order-1 lock, at an output time (see
-    /// [`Simulation::order_one_restarts`]): cap the step of a locked run, lift the cap once
-    /// the order has risen, restart IDA when the capped run stayed at order 1.
+    /// [`Simulation::order_one_restarts`]): cap the step of a locked run; lift the cap at the
+    /// end of the next window, and restart IDA if that window still ended at order 1.
     fn watch_order_one_lock(&mut self) -> Result<(), SimulationError> {
         let Some((locked, last_order)) = self.completed_lock_window() else {
             return Ok(());
         };
         match self.lock_cap {
             None if locked => {
-                // The last successful step, at which order 1 passes its test.
-                let h = self.ida.statistics().last_step;
-                let h = if self.max_step > 0.0 {
-                    h.min(self.max_step)
-                } else {
-                    h
-                };
+                // The last successful step, at which order 1 passes its test, rounded down to
+                // a power of two: IDA limits a growing step to `h (1/(h hmax⁻¹))`, which for
+                // an arbitrary cap can alternate by one unit in the last place from step to
+                // step, and every change of step resets the count of equal steps that a
+                // higher order needs (measured: 16 of 91 caps at rtol 1e-5 did so).
+                let last = self.ida.statistics().last_step;
+                let mut h = f64::from_bits(last.to_bits() & 0xFFF0_0000_0000_0000);
+                if self.max_step > 0.0 {
+                    h = h.min(self.max_step);
+                }
+                if !(h.is_finite() && h > 0.0) {
+                    return Ok(());
+                }
                 self.set_max_step(h)?;
                 self.lock_cap = Some(h);
                 self.lock_caps += 1;
@@ -612,8 +624,10 @@ impl<'m> Simulation<'m> {
     /// steps (and only when the largest order allowed is above 1):
     /// 1. A window whose error-test failures reach [`LOCK_FAILURE_FRACTION`] of its steps,
     ///    its last step at order 1, is the lock: IDA's step is capped at its last successful
-    ///    one ([`Simulation::order_one_caps`]). The doubling that failed is then refused, the
-    ///    step stays the same for three steps, and IDA may raise the order.
+    ///    one, rounded down to a power of two ([`Simulation::order_one_caps`]). After the
+    ///    doubled step already chosen has failed once more, IDA's wish to double is refused,
+    ///    the step can stay the same for the three steps a higher order needs, and IDA may
+    ///    raise the order.
     /// 2. At the end of the next window the cap is lifted (the options' largest step is
     ///    restored). If that window still ended at order 1, IDA is also restarted at the
     ///    output time from the output state (the multipliers re-solved, as after a
@@ -621,9 +635,11 @@ impl<'m> Simulation<'m> {
     ///    past the mode.
     ///
     /// Measured, `flywheel-whirl --rtol R` (restarts alone, then caps first; converged
-    /// fluctuation ±81.9 rpm): at 3e-6 1.50 s and ±81.1 rpm, then 1.45 s and ±79.7 rpm; at
-    /// 4e-6 4.5 s, then 1.9 s; at 1e-5 16.5 s, then 5.8 s; with body-size tolerances at 1e-6
-    /// 2.2 s, then 1.6 s. Runs that do not lock are never capped nor restarted.
+    /// fluctuation ±81.9 rpm): at 3e-6 1.50 s and ±81.1 rpm, then 1.37 s and ±83.2 rpm (3
+    /// caps, no restart); at 4e-6 4.5 s, then 1.6 s (10 caps, 3 restarts); at 1e-5 16.5 s,
+    /// then 5.4 s (95 caps, 24 restarts; the lock comes back again and again); with
+    /// body-size tolerances at 1e-6 2.2 s, then 1.7 s. Runs that do not lock are never
+    /// capped nor restarted.
     pub fn order_one_restarts(&self) -> usize {
         self.lock_restarts
     }

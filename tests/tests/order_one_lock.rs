@@ -29,9 +29,10 @@ fn run_up(escape: bool, rtol: f64, t_end: f64) -> (u64, (usize, usize), f64) {
 }
 
 /// To 0.2 s at rtol 3e-6. Measured: without the escape, 9 379 steps, locked at order 1
-/// from 0.13 s; with it, 4 step caps, 3 restarts and 3 335 steps (the bound: half the locked
-/// run's). The crank speed with the escape is 1.6e-4 off a run at rtol 1e-7 (bound 1e-3; the
-/// locked run is 2.4e-3 off). At rtol 1e-6 the run does not lock and is never capped.
+/// from 0.13 s; with it, 2 step caps, no restart and 2 758 steps (the bounds: half the locked
+/// run's steps, and more caps than restarts). The crank speed with the escape is 4.1e-4 off a
+/// run at rtol 1e-7 (bound 1e-3; the locked run is 2.4e-3 off). At rtol 1e-6 the run does
+/// not lock and is never capped.
 /// If a change elsewhere moves the lock away from this tolerance, the first assertion says
 /// so: pick the tolerance anew (`flywheel-whirl --rtol R` shows the restarts).
 #[test]
@@ -47,6 +48,8 @@ fn the_engine_run_up_escapes_the_order_one_lock() {
         "the run did not lock: {locked_steps} against {steps} steps"
     );
     assert!(caps >= 1, "the lock was not capped");
+    // At least one cap escaped without the restart behind it.
+    assert!(caps > restarts, "{caps} caps, {restarts} restarts");
     let (_, normal_restarts, _) = run_up(true, 1e-6, 0.2);
     assert_eq!(normal_restarts, (0, 0), "a run that does not lock escaped");
     let (_, _, reference) = run_up(true, 1e-7, 0.2);

@@ -410,6 +410,14 @@ fn body_size(base: &SimulationOptions) -> SimulationOptions {
     }
 }
 
+/// `base` with BDF orders up to 2 only (the largest A-stable one).
+fn bdf2(base: &SimulationOptions) -> SimulationOptions {
+    SimulationOptions {
+        max_order: Some(2),
+        ..base.clone()
+    }
+}
+
 /// Entries of the LU factors of `dae`'s iteration matrix at its consistent initial state.
 fn factor_size(dae: &mut mbd_core::dae::Dae) -> Option<usize> {
     use mbd_core::ida::DaeProblem;
@@ -479,6 +487,17 @@ fn main() -> anyhow::Result<()> {
         Case {
             name: "chain-1000-body-size",
             run: |o| chain(1000, 1e-7, &body_size(o)),
+        },
+        // The model tolerances with BDF orders up to 2: at orders 3 to 5 the chain's Newton
+        // iterations need a new matrix in 21-30 % of the step attempts, at 2 in 6 % (chain-100,
+        // measured), for the same number of steps.
+        Case {
+            name: "chain-100-bdf2",
+            run: |o| chain(100, 1e-6, &bdf2(o)),
+        },
+        Case {
+            name: "chain-1000-bdf2",
+            run: |o| chain(1000, 1e-6, &bdf2(o)),
         },
     ];
     println!(
