@@ -50,6 +50,10 @@ struct Args {
     /// body by the model's size over the body's (`body-size`).
     #[arg(long, value_enum, default_value_t = RotationArg::Model)]
     rotation_tolerance: RotationArg,
+    /// Runs of each case; the wall time reported is their median, the upper one for an even
+    /// number (the runs are deterministic: the same steps each time, only the time varies).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    repeat: u32,
 }
 
 /// `--rtol`, when given.
@@ -70,7 +74,10 @@ struct CaseResult {
     /// factorization succeeds.
     factor_nonzeros: Option<usize>,
     simulated_s: f64,
+    /// The median over the runs (`--repeat`).
     wall_s: f64,
+    /// The fastest run.
+    wall_min_s: f64,
     steps: u64,
     residual_evals: u64,
     jacobian_evals: u64,
@@ -530,6 +537,12 @@ fn main() -> anyhow::Result<()> {
         })
     }) {
         let (model, o) = (case.run)(&base)?;
+        let mut walls = vec![o.wall];
+        for _ in 1..args.repeat {
+            walls.push((case.run)(&base)?.1.wall);
+        }
+        walls.sort_by(f64::total_cmp);
+        let wall = walls[walls.len() / 2];
         let mut dae = mbd_core::dae::Dae::new(&model, 0.5);
         let unknowns = mbd_core::ida::DaeProblem::len(&dae);
         let nonzeros = dae.jacobian_pattern().nnz();
@@ -540,7 +553,8 @@ fn main() -> anyhow::Result<()> {
             nonzeros,
             factor_nonzeros,
             simulated_s: o.simulated,
-            wall_s: o.wall,
+            wall_s: wall,
+            wall_min_s: walls[0],
             steps: o.stats.steps,
             residual_evals: o.stats.residual_evals + o.stats.linear_residual_evals,
             jacobian_evals: o.stats.jacobian_evals.max(o.stats.linear_setups),
@@ -548,7 +562,7 @@ fn main() -> anyhow::Result<()> {
             newton_failures: o.stats.newton_failures,
             newton_early_restarts: o.stats.newton_early_restarts,
             error_test_failures: o.stats.error_test_failures,
-            real_time_factor: o.wall / o.simulated,
+            real_time_factor: wall / o.simulated,
             check: o.check,
             passed: o.passed,
         };
