@@ -242,9 +242,11 @@ pub struct SimulationOptions {
     /// depends on the model (`mbd-bench --max-order K`, measured): the slider-crank needs 5
     /// (at 2 it takes 80 721 steps instead of 12 892 and misses its 1e-4 rad check), and so
     /// does the rigid crank train (0.19 s at 2 against 0.13 s); the pendulum chains run
-    /// faster at 2 (chain-1000 1.95 s against 4.8 s, for the same 760 steps: at orders 3-5
-    /// the Newton iteration needed a new matrix in 21-30 % of the step attempts, at 2 in
-    /// 6 %), the clutch engine a little (0.78 s against 0.84 s).
+    /// faster at 2 (chain-1000 1.95 s against 4.8 s, for about the same 760 steps; in
+    /// chain-100 the Newton iteration needed a new matrix in 18-30 % of the step attempts at
+    /// orders 2-5 when 5 was allowed, in 6 % when 2 was the largest), the clutch engine a
+    /// little (0.78 s against 0.84 s) but with its whoop sweep less accurate (worst −1.48 %
+    /// against −0.58 %).
     pub max_order: Option<usize>,
     /// Newton iterations per step before IDA declares a convergence failure (`None`: IDA's
     /// default, 4). More let the watch accept slowly converging iterations instead of forming
