@@ -615,8 +615,8 @@ impl<'m> Simulation<'m> {
     /// The lock: IDA at order 1, every step failing its error test once. A success at `h`
     /// with a small error makes IDA double the step, the error at `2h` is many times more
     /// than order 1 predicts (a stiff, lightly damped mode that steps this small resolve),
-    /// the step fails and is halved. The step size never stays the same for two steps, so
-    /// IDA never considers a higher order, and the state is absorbing. Measured on the seed
+    /// the step fails and is halved. The step size never stays the same for the three steps
+    /// IDA needs before it considers a higher order, and the state is absorbing. Measured on the seed
     /// engine run up from rest (`flywheel-whirl`): at rtol 3e-6 it locked at t ≈ 0.13 s
     /// (about 220 rad/s), ran at h ≈ 1.6e-5 s to the end and took 130 787 steps (36 s) for a
     /// fluctuation of ±74.7 rpm (converged ±81.9). The crankpins' and a conrod's vertical

@@ -495,9 +495,9 @@ fn main() -> anyhow::Result<()> {
             name: "chain-1000-body-size",
             run: |o| chain(1000, 1e-7, &body_size(o)),
         },
-        // The model tolerances with BDF orders up to 2: at orders 3 to 5 the chain's Newton
-        // iterations need a new matrix in 21-30 % of the step attempts, at 2 in 6 % (chain-100,
-        // measured), for the same number of steps.
+        // The model tolerances with BDF orders up to 2: with orders up to 5 the chain's Newton
+        // iterations need a new matrix in 18-30 % of the step attempts, with orders up to 2 in
+        // 6 % (chain-100, measured), for about the same number of steps.
         Case {
             name: "chain-100-bdf2",
             run: |o| chain(100, 1e-6, &bdf2(o)),
