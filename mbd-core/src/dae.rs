@@ -237,6 +237,19 @@ impl<'m> Dae<'m> {
         }
     }
 
+    /// Fill the kinematics of the bodies that carry `markers` from the state `y` (the other
+    /// bodies' entries keep whatever they held).
+    pub(crate) fn update_kinematics_of(&mut self, y: &[f64], markers: &[crate::body::MarkerId]) {
+        for m in markers {
+            if let crate::body::BodyRef::Body(id) = self.model.markers()[m.0].body {
+                let b = id.0;
+                let q = &y[self.layout.q(b)];
+                let u = &y[self.layout.u(b)];
+                self.ws.bodies[b] = BodyKin::new(&self.reference[b], q, &u[..3], &u[3..]);
+            }
+        }
+    }
+
     /// Evaluate `Φ`, `Φ_t` and the Jacobian blocks (and `γ` when `with_gamma`) of every
     /// constraint at the current kinematics.
     pub(crate) fn update_constraints(&mut self, t: f64, with_gamma: bool) {

@@ -246,12 +246,14 @@ pub struct SimulationOptions {
     /// chain-100 the Newton iteration needed a new matrix in 18-30 % of the step attempts at
     /// orders 2-5 when 5 was allowed, in 6 % when 2 was the largest), the clutch engine a
     /// little (0.78 s against 0.84 s) but with its whoop sweep less accurate (worst −1.48 %
-    /// against −0.58 %).
+    /// against −0.58 %). (Measured with IDA's own Newton test; with the default one,
+    /// chain-1000 takes 1.55 s at order 2 and 4.7 s at 5.)
     pub max_order: Option<usize>,
     /// Newton iterations per step before IDA declares a convergence failure (`None`: IDA's
     /// default, 4). More let the watch accept slowly converging iterations instead of forming
     /// a new matrix: measured with 6, the rigid crank train and the chains run 10 % faster, but
-    /// the flywheel-whirl run from rest takes 24 728 steps instead of 15 227 (5.3 s, not 1.7 s).
+    /// the flywheel-whirl run from rest takes 24 728 steps instead of 15 227 (5.3 s, not
+    /// 1.7 s; measured with IDA's own Newton test).
     pub max_nonlinear_iterations: Option<usize>,
     /// Internal steps allowed between two outputs.
     pub max_steps_per_output: usize,
@@ -262,6 +264,11 @@ pub struct SimulationOptions {
     /// With the sparse path: restart IDA's modified Newton iteration with a new matrix as
     /// soon as it is on course to fail (see [`IdaOptions::watch_newton`]).
     pub watch_newton: bool,
+    /// The least rate estimate `s = ρ/(1 − ρ)` with which Newton's first correction of a
+    /// step is judged when the iteration matrix is from an earlier step; 0 is IDA's own
+    /// test (see [`crate::ida::NEWTON_RATE_FLOOR`], the default, for why and the measured
+    /// effect).
+    pub newton_rate_floor: f64,
     /// Cap IDA's step when it is caught in the order-1 lock, and restart it from the current
     /// output state if the order still stays at 1 (see [`Simulation::order_one_restarts`]).
     pub escape_order_one_lock: bool,
@@ -282,6 +289,7 @@ impl Default for SimulationOptions {
             rebase_threshold: 0.5,
             linear_solver: LinearSolver::default(),
             watch_newton: true,
+            newton_rate_floor: crate::ida::NEWTON_RATE_FLOOR,
             escape_order_one_lock: true,
         }
     }
@@ -421,6 +429,7 @@ impl<'m> Simulation<'m> {
             stop_time: None,
             magnitude_cap: dae.layout().angle_caps(),
             watch_newton: options.watch_newton,
+            newton_rate_floor: options.newton_rate_floor,
         };
         if options.linear_solver == LinearSolver::Sparse {
             dae.use_sparse_solver()
@@ -642,6 +651,13 @@ impl<'m> Simulation<'m> {
     /// then 5.4 s (95 caps, 24 restarts; the lock comes back again and again); with
     /// body-size tolerances at 1e-6 2.2 s, then 1.7 s. Runs that do not lock are never
     /// capped nor restarted.
+    ///
+    /// Those figures are with IDA's own Newton test (`newton_rate_floor` 0). The default test
+    /// ([`crate::ida::NEWTON_RATE_FLOOR`]) does not accept unconverged first corrections, and
+    /// the lock is much rarer with it: `flywheel-whirl` at rtol 3e-6, 4e-6 and 1e-5 is never
+    /// capped (1.21, 1.18 and 1.07 s, ±81.8, ±82.0 and ±87.6 rpm); at 6e-6 3 caps and no
+    /// restart (1.26 s); with body-size tolerances at 1e-6 still 7 caps and 4 restarts
+    /// (1.73 s). So the escape stays.
     pub fn order_one_restarts(&self) -> usize {
         self.lock_restarts
     }
@@ -909,7 +925,15 @@ impl<'m> Simulation<'m> {
         let (y, _) = &mut self.scratch;
         y.copy_from_slice(self.ida.y());
         let dae = self.ida.problem_mut();
-        dae.update_kinematics(y);
+        match only {
+            // One element reads only the bodies of its markers (as its Jacobian does).
+            Some(k) => {
+                if let Some(f) = dae.model().forces().get(k) {
+                    dae.update_kinematics_of(y, f.markers());
+                }
+            }
+            None => dae.update_kinematics(y),
+        }
         let kin = Kinematics::new(t, dae.model(), &dae.ws.bodies, &dae.ws.ground);
         for (i, f) in dae.model().forces().iter().enumerate() {
             if only.is_none_or(|k| k == i) {

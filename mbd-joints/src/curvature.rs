@@ -140,8 +140,7 @@ pub(crate) fn add_pair(
 ) {
     for (k, hk) in h.iter().enumerate() {
         for (l, hkl) in hk.iter().enumerate() {
-            let scaled = hkl.map(|r| r.map(|v| scale * v));
-            blocks.add(row, slots[k], slots[l], &scaled);
+            blocks.add_scaled(row, slots[k], slots[l], hkl, scale);
         }
     }
 }

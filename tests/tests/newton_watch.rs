@@ -65,14 +65,16 @@ fn the_newton_watch_saves_iterations_and_changes_nothing_else() {
         .map(|(a, b)| ((a - b) / a).abs())
         .fold(0.0, f64::max);
     assert!(differ < 1e-12, "speeds differ by {differ:e} (relative)");
-    // Measured: 531 iterations without the watch, 423 with it (57 restarts in 221 steps).
+    // Measured: 485 iterations without the watch, 450 with it (28 restarts in 167 steps).
+    // (With IDA's own convergence test, which accepted many unconverged first corrections
+    // and so needed more steps: 531 and 423, 57 restarts in 221 steps.)
     assert!(
-        s1.newton_iterations * 10 <= s0.newton_iterations * 9,
+        s1.newton_iterations * 20 <= s0.newton_iterations * 19,
         "{} iterations with the watch, {} without",
         s1.newton_iterations,
         s0.newton_iterations
     );
-    // And the run meets the benchmark's crank-speed accuracy target (measured 1.5e-4 against
+    // And the run meets the benchmark's crank-speed accuracy target (measured 6.0e-5 against
     // rtol 1e-10).
     assert!(error(&watched) < 1e-3);
 }

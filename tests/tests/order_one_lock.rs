@@ -1,6 +1,8 @@
-//! The escape from IDA's order-1 lock (`Simulation::order_one_restarts`): the seed engine
-//! run up from rest at rtol 3e-6 locks at t ≈ 0.13 s; with the escape (a step cap, then a
-//! restart if the order stays at 1) it runs on at normal step sizes.
+//! IDA's order-1 lock (`Simulation::order_one_restarts`): with IDA's own Newton convergence
+//! test (`newton_rate_floor` 0) the seed engine run up from rest at rtol 3e-6 locks at
+//! t ≈ 0.13 s, and the escape (a step cap, then a restart if the order stays at 1) lets it
+//! run on at normal step sizes. With the default test (`NEWTON_RATE_FLOOR`), which does not
+//! accept unconverged first corrections, the run does not lock at all.
 
 use engine_models::engine::{Combustion, Crankshaft};
 use examples::whirl::{build_engine, engine_spec};
@@ -8,7 +10,7 @@ use mbd_core::{Simulation, SimulationOptions};
 
 /// Steps, escapes (step caps and restarts) and the crank speed (rad/s) of the run-up to
 /// `t_end`, outputs every 50 µs as `flywheel-whirl` writes them.
-fn run_up(escape: bool, rtol: f64, t_end: f64) -> (u64, (usize, usize), f64) {
+fn run_up(escape: bool, floor: f64, rtol: f64, t_end: f64) -> (u64, (usize, usize), f64) {
     let spec = engine_spec(None).unwrap();
     let combustion = Combustion::seed(spec.n_cylinders()).unwrap();
     let (model, parts) =
@@ -16,6 +18,7 @@ fn run_up(escape: bool, rtol: f64, t_end: f64) -> (u64, (usize, usize), f64) {
     let options = SimulationOptions {
         rtol,
         escape_order_one_lock: escape,
+        newton_rate_floor: floor,
         ..Default::default()
     };
     let mut sim = Simulation::new(&model, &options).unwrap();
@@ -28,17 +31,17 @@ fn run_up(escape: bool, rtol: f64, t_end: f64) -> (u64, (usize, usize), f64) {
     (sim.statistics().steps, escapes, speed)
 }
 
-/// To 0.2 s at rtol 3e-6. Measured: without the escape, 9 379 steps, locked at order 1
-/// from 0.13 s; with it, 2 step caps, no restart and 2 758 steps (the bounds: half the locked
-/// run's steps, and more caps than restarts). The crank speed with the escape is 4.1e-4 off a
-/// run at rtol 1e-7 (bound 1e-3; the locked run is 2.4e-3 off). At rtol 1e-6 the run does
-/// not lock and is never capped.
+/// To 0.2 s at rtol 3e-6, with IDA's own Newton test. Measured: without the escape, 9 379
+/// steps, locked at order 1 from 0.13 s; with it, 2 step caps, no restart and 2 758 steps
+/// (the bounds: half the locked run's steps, and more caps than restarts). The crank speed
+/// with the escape is 4.1e-4 off a run at rtol 1e-7 (bound 1e-3; the locked run is 2.4e-3
+/// off). At rtol 1e-6 the run does not lock and is never capped.
 /// If a change elsewhere moves the lock away from this tolerance, the first assertion says
 /// so: pick the tolerance anew (`flywheel-whirl --rtol R` shows the restarts).
 #[test]
 fn the_engine_run_up_escapes_the_order_one_lock() {
-    let (locked_steps, none, locked_speed) = run_up(false, 3e-6, 0.2);
-    let (steps, (caps, restarts), speed) = run_up(true, 3e-6, 0.2);
+    let (locked_steps, none, locked_speed) = run_up(false, 0.0, 3e-6, 0.2);
+    let (steps, (caps, restarts), speed) = run_up(true, 0.0, 3e-6, 0.2);
     println!(
         "without the escape {locked_steps} steps ({locked_speed:.3} rad/s); with it {steps} steps, {caps} step caps and {restarts} restarts ({speed:.3} rad/s)"
     );
@@ -50,12 +53,39 @@ fn the_engine_run_up_escapes_the_order_one_lock() {
     assert!(caps >= 1, "the lock was not capped");
     // At least one cap escaped without the restart behind it.
     assert!(caps > restarts, "{caps} caps, {restarts} restarts");
-    let (_, normal_restarts, _) = run_up(true, 1e-6, 0.2);
+    let (_, normal_restarts, _) = run_up(true, 0.0, 1e-6, 0.2);
     assert_eq!(normal_restarts, (0, 0), "a run that does not lock escaped");
-    let (_, _, reference) = run_up(true, 1e-7, 0.2);
+    let (_, _, reference) = run_up(true, 0.0, 1e-7, 0.2);
     println!("reference (rtol 1e-7) {reference:.3} rad/s");
     assert!(
         (speed - reference).abs() < 1e-3 * reference,
+        "{speed} against {reference} rad/s"
+    );
+}
+
+/// The same run-up with the default Newton test. Measured at rtol 3e-6: 1 856 steps, never
+/// capped (the locked run above: 9 379 steps). Its crank speed at 0.2 s is 1.2e-3 off a run
+/// at rtol 1e-8 (which both tests agree on to 1e-7); over rtol 2e-6 to 4e-6 that error ranges
+/// from 8e-5 to 3e-3, so accuracy is asserted at the default rtol 1e-6 instead: 5.3e-5 off
+/// (bound 2e-4; IDA's own test is 2.8e-4 off there). The reference here is the run at 1e-7,
+/// 2.2e-5 off the one at 1e-8. So it was IDA's test, accepting unconverged first
+/// corrections, that led this run into the lock (the lock is still met elsewhere, more
+/// rarely: see `Simulation::order_one_restarts`).
+#[test]
+fn the_default_newton_test_does_not_lock() {
+    let floor = mbd_core::ida::NEWTON_RATE_FLOOR;
+    let (plain_steps, none, _) = run_up(false, floor, 3e-6, 0.2);
+    let (steps, escapes, _) = run_up(true, floor, 3e-6, 0.2);
+    let (_, _, speed) = run_up(true, floor, 1e-6, 0.2);
+    let (_, _, reference) = run_up(true, floor, 1e-7, 0.2);
+    println!(
+        "default test at rtol 3e-6: {plain_steps} steps without the escape, {steps} with it ({escapes:?} caps and restarts); at 1e-6 {speed:.4} against {reference:.4} rad/s"
+    );
+    assert_eq!(none, (0, 0));
+    assert_eq!(escapes, (0, 0), "the default test locked");
+    assert_eq!(steps, plain_steps);
+    assert!(
+        (speed - reference).abs() < 2e-4 * reference,
         "{speed} against {reference} rad/s"
     );
 }

@@ -46,6 +46,10 @@ struct Args {
     /// Largest BDF order of every run (IDA's default: 5).
     #[arg(long)]
     max_order: Option<usize>,
+    /// The least rate estimate for a first Newton correction with an old matrix (0: IDA's
+    /// own test; see `mbd_core::ida::NEWTON_RATE_FLOOR`, the default).
+    #[arg(long, default_value_t = mbd_core::ida::NEWTON_RATE_FLOOR)]
+    newton_rate_floor: f64,
     /// Angle and Euler-rate tolerances: the same for every body (`model`), or scaled per
     /// body by the model's size over the body's (`body-size`).
     #[arg(long, value_enum, default_value_t = RotationArg::Model)]
@@ -163,7 +167,9 @@ fn crank_speed_spectrum(
 /// (0.160 s), 4.1e-4 at 1.1e-7, 3.8e-4 at 1.2e-7, 4.2e-4 at 1.3e-7; but 1.1e-3 at 1.5e-7,
 /// 6.0e-4 at 2e-7, 1.2e-3 at 2.2e-7 and 1.4e-3 at 3e-7: above 1e-7 the error does not fall
 /// steadily with the tolerance. It enters in jumps at firing TDCs and is then carried as a
-/// slow drift of the mean speed, which the crank angle integrates.
+/// slow drift of the mean speed, which the crank angle integrates. (Those figures are with
+/// IDA's own Newton test; with the default `NEWTON_RATE_FLOOR`: 8.6e-5 at 1e-7 (0.086 s),
+/// 4.9e-5 at 2e-7, 4.4e-4 at 3e-7, 5.1e-4 at 1e-6.)
 const RIGID_FOUR_RTOL: f64 = 1e-7;
 
 fn rigid_four(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
@@ -450,6 +456,7 @@ fn main() -> anyhow::Result<()> {
         max_nonlinear_iterations: args.newton_iterations,
         max_order: args.max_order,
         rotation_tolerance: args.rotation_tolerance.into(),
+        newton_rate_floor: args.newton_rate_floor,
         ..Default::default()
     };
     let cases = [

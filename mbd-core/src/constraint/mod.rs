@@ -177,6 +177,24 @@ impl<'a> HessianBlocks<'a> {
         }
     }
 
+    /// [`HessianBlocks::add`] of `scale · block`.
+    pub fn add_scaled(
+        &mut self,
+        row: usize,
+        k: usize,
+        l: usize,
+        block: &[[f64; 6]; 6],
+        scale: f64,
+    ) {
+        let start = self.block_start(row, k, l);
+        for (d, v) in self.data[start..start + 36]
+            .iter_mut()
+            .zip(block.iter().flatten())
+        {
+            *d += scale * v;
+        }
+    }
+
     /// Add `gradient[c] = ∂Φ_t,row/∂q_l,c` for slot `l`.
     pub fn add_phi_t_gradient(&mut self, row: usize, l: usize, gradient: &[f64; 6]) {
         let start = self.gradient_start(row, l);

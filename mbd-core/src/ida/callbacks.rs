@@ -6,7 +6,7 @@
 
 use std::any::Any;
 use std::cell::RefCell;
-use std::ffi::{CStr, c_char, c_int, c_void};
+use std::ffi::{CStr, c_char, c_int, c_long, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use sundials_sys as sys;
@@ -55,6 +55,161 @@ pub(super) struct UserData<P> {
     pub(super) newton: NewtonWatch,
     /// The error weights, when some components leave out the relative tolerance.
     pub(super) weights: Option<WeightRule>,
+    /// The Newton convergence test (problem's own solver).
+    pub(super) test: NewtonTest,
+}
+
+/// IDA's Newton convergence test, without trusting an old rate for a first correction.
+///
+/// IDA's test (idaNlsConvTest, with IDA's epcon 0.33): after correction `m` (from 0) of
+/// weighted RMS norm `‖δ_m‖`, the rate is `ρ = (‖δ_m‖/‖δ_0‖)^(1/m)` and the iteration has
+/// converged when `s ‖δ_m‖ ≤ 0.33`, `s = ρ/(1 − ρ)`; `ρ > 0.9` is divergence. At `m = 0`
+/// there is no rate yet, and IDA uses the `s` left by the last attempt that iterated more
+/// than once (20 after a new matrix, 100 after a change of `c_j`). A rate measured with a
+/// matrix just formed is tiny (the matrix is exact), so the following steps accept their
+/// first correction almost whatever its size, while the matrix ages and its true rate grows.
+/// Measured on the clutch engine (`mbd-bench --case clutch-whoop`, IDA's test): 5 700 of its
+/// 11 579 steps were accepted after one correction of norm 1 to 30 tolerances or more, and
+/// 101 of its 210 error-test failures came right after one above 30.
+///
+/// Here a first correction is judged with `max(s, floor)` (the options'
+/// `newton_rate_floor`, by default [`NEWTON_RATE_FLOOR`]) unless the matrix was formed for
+/// this very attempt (then `s` is IDA's 20); everything else is IDA's test, and a floor of 0
+/// is IDA's test exactly (measured: the same steps, iterations and failures to the digit).
+/// A new matrix is recognized by IDA's count of linear-solver setups, so the dense path
+/// tests the same way.
+pub(super) struct NewtonTest {
+    /// The least `s` a first correction with an old matrix is judged with.
+    floor: f64,
+    /// IDA's `s`, carried from attempt to attempt.
+    s: f64,
+    /// Norm of the attempt's first correction.
+    first_norm: f64,
+    /// `c_j` of the last attempt.
+    last_c_j: f64,
+    /// IDA's count of linear-solver setups at the last attempt.
+    setups: c_long,
+}
+
+/// The default least `s = ρ/(1 − ρ)` a first correction with an old matrix is judged with:
+/// `ρ ≥ 0.048`, a first correction of at most 6.6 tolerances accepted (IDA: any size after a
+/// fast-converging step). Measured, `mbd-bench` against IDA's test (floor 0), wall time and
+/// check:
+/// - 0.05: the slider-crank 0.058 s (0.062), 3.7e-5 rad; the rigid crank train 0.087 s
+///   (0.126), speed error 8.6e-5 (2.6e-4); the elastic crank train 0.201 s (0.233); the seed
+///   engine 0.404 s (0.389); the clutch engine at rtol 2e-7 0.812 s (0.815) with 2
+///   error-test failures (210); chain-100 0.425 s (0.567), links 2.6e-5 m (6.4e-5);
+///   chain-1000 with body-size tolerances 1.23 s (1.32); chain-1000 at orders up to 2
+///   1.56 s (1.96).
+/// - 0.1: much the same, the rigid crank train 0.079 s, but the seed and clutch engines 11
+///   and 8 % slower, and the clutch's whoop sweep needs rtol 5e-8 instead of 1e-7.
+/// - 0.2 and above: chain-1000 with body-size tolerances takes 8-10 s (its old matrices,
+///   honestly tested, need a new one at most steps).
+///
+/// And the seed engine's run-up no longer locks at BDF order 1 (`flywheel-whirl --rtol 1e-5`:
+/// 1.07 s, 6 763 steps, no step caps, against 5.4 s and 95 caps with IDA's test).
+pub const NEWTON_RATE_FLOOR: f64 = 0.05;
+
+impl NewtonTest {
+    pub(super) fn new(floor: f64) -> Self {
+        NewtonTest {
+            floor,
+            s: 20.0,
+            first_norm: 0.0,
+            last_c_j: f64::NAN,
+            setups: -1,
+        }
+    }
+
+    /// Forget the past: the next attempt starts as IDA's first step does.
+    pub(super) fn reset(&mut self) {
+        *self = NewtonTest::new(self.floor);
+    }
+
+    /// The outcome of correction `m` (from 0) of norm `norm`, at `c_j`, with IDA's count of
+    /// setups `setups` and tolerance `tol`: `SUN_SUCCESS`, `SUN_NLS_CONTINUE` or
+    /// `SUN_NLS_CONV_RECVR`.
+    pub(super) fn check(
+        &mut self,
+        m: usize,
+        norm: f64,
+        c_j: f64,
+        setups: c_long,
+        tol: f64,
+    ) -> c_int {
+        if m == 0 {
+            // IDA: 20 after a setup, else 100 after a change of `c_j`.
+            let fresh = setups != self.setups;
+            if fresh {
+                self.s = 20.0;
+            } else if c_j != self.last_c_j {
+                self.s = 100.0;
+            }
+            self.setups = setups;
+            self.last_c_j = c_j;
+            self.first_norm = norm;
+            // IDA: converged outright below 1e-4 of its `toldel` (itself 1e-4 of `tol`).
+            if norm <= 1e-8 * tol {
+                return sys::SUN_SUCCESS as c_int;
+            }
+            let s = if fresh {
+                self.s
+            } else {
+                self.s.max(self.floor)
+            };
+            if s * norm <= tol {
+                return sys::SUN_SUCCESS as c_int;
+            }
+        } else {
+            let rate = (norm / self.first_norm).powf(1.0 / m as f64);
+            if rate.is_nan() || rate > NEWTON_RATE_MAX {
+                return sys::SUN_NLS_CONV_RECVR as c_int;
+            }
+            self.s = rate / (1.0 - rate);
+            if self.s * norm <= tol {
+                return sys::SUN_SUCCESS as c_int;
+            }
+        }
+        sys::SUN_NLS_CONTINUE as c_int
+    }
+}
+
+/// The Newton solver's convergence test (SUNNonlinSolSetConvTestFn): [`NewtonTest`].
+/// Returns its outcome, or −1 (IDA stops) if IDA's counters cannot be read.
+///
+/// # Safety
+/// `nls` must be the live Newton solver attached to the user data's IDA memory, `data` the
+/// live `UserData<P>` (no other reference during the call), `del` and `ewt` distinct live
+/// serial vectors of the problem's length.
+pub(super) unsafe extern "C" fn newton_convergence_test<P: DaeProblem>(
+    nls: sys::SUNNonlinearSolver,
+    _ycor: sys::N_Vector,
+    del: sys::N_Vector,
+    tol: sys::sunrealtype,
+    ewt: sys::N_Vector,
+    data: *mut c_void,
+) -> c_int {
+    // SAFETY: as documented.
+    let data = unsafe { &mut *data.cast::<UserData<P>>() };
+    let n = data.len;
+    let (mut m, mut c_j, mut setups): (c_int, f64, c_long) = (0, f64::NAN, 0);
+    // SAFETY: as documented; the out pointers are valid.
+    let (del, ewt, flags) = unsafe {
+        (
+            slice(del, n),
+            slice(ewt, n),
+            [
+                sys::SUNNonlinSolGetCurIter(nls, &mut m),
+                sys::IDAGetCurrentCj(data.ida_mem, &mut c_j),
+                sys::IDAGetNumLinSolvSetups(data.ida_mem, &mut setups),
+            ],
+        )
+    };
+    if flags.iter().any(|&f| f != 0) || m < 0 {
+        return -1;
+    }
+    data.test
+        .check(m as usize, wrms(del, ewt), c_j, setups, tol)
 }
 
 /// IDA's error weights `w_i = 1/(rtol min(|y_i|, cap_i) + atol_i)`.

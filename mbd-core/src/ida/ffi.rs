@@ -299,6 +299,46 @@ impl Drop for LinearSolver {
     }
 }
 
+/// An owned SUNDIALS Newton solver for IDA, with our convergence test
+/// (`callbacks::newton_convergence_test`).
+pub(super) struct NewtonSolver(NonNull<sys::_generic_SUNNonlinearSolver>);
+
+impl NewtonSolver {
+    /// A Newton solver for vectors like `template`. Attach it with
+    /// [`IdaMem::set_newton_solver`], then call [`NewtonSolver::use_own_test`].
+    pub(super) fn new(template: &NVector, ctx: &Context) -> Result<Self, IdaError> {
+        // SAFETY: `template` and `ctx` are live.
+        let raw = unsafe { sys::SUNNonlinSol_Newton(template.as_raw(), ctx.as_raw()) };
+        NonNull::new(raw)
+            .map(Self)
+            .ok_or_else(|| setup_error("SUNNonlinSol_Newton", -1))
+    }
+
+    /// Replaces the convergence test IDASetNonlinearSolver installed with
+    /// ours on `user`'s `NewtonTest`; `user` must outlive the solver's use by IDA.
+    pub(super) fn use_own_test<P: DaeProblem>(
+        &mut self,
+        user: &mut OwnedBox<UserData<P>>,
+    ) -> c_int {
+        // SAFETY: the solver is live; the test for `P` matches the user data.
+        unsafe {
+            sys::SUNNonlinSolSetConvTestFn(
+                self.0.as_ptr(),
+                Some(callbacks::newton_convergence_test::<P>),
+                user.as_ptr().cast(),
+            )
+        }
+    }
+}
+
+impl Drop for NewtonSolver {
+    fn drop(&mut self) {
+        // SAFETY: the solver is live, owned by us (IDA does not free a
+        // solver it was given), and no longer used by IDA.
+        unsafe { sys::SUNNonlinSolFree(self.0.as_ptr()) };
+    }
+}
+
 /// Counters read from IDA, see `Statistics`.
 #[derive(Debug, Default)]
 pub(super) struct RawStats {
@@ -440,6 +480,13 @@ impl IdaMem {
         // SAFETY: all live; IDA keeps both pointers, which the owner keeps
         // alive until after IDAFree.
         unsafe { sys::IDASetLinearSolver(self.raw(), solver.0.as_ptr(), matrix.as_raw()) }
+    }
+
+    /// Attaches `solver` as IDA's nonlinear solver; it must outlive `self`.
+    pub(super) fn set_newton_solver(&mut self, solver: &NewtonSolver) -> c_int {
+        // SAFETY: both live; IDA keeps the pointer, which the owner keeps
+        // alive until after IDAFree.
+        unsafe { sys::IDASetNonlinearSolver(self.raw(), solver.0.as_ptr()) }
     }
 
     pub(super) fn set_suppress_alg(&mut self, on: bool) -> c_int {

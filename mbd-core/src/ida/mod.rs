@@ -38,6 +38,7 @@ use std::ffi::{c_int, c_long};
 
 use sundials_sys as sys;
 
+pub use callbacks::NEWTON_RATE_FLOOR;
 pub use error::IdaError;
 
 use callbacks::{Failure, Origin, UserData};
@@ -305,6 +306,10 @@ pub struct IdaOptions {
     /// at once rather than after its last allowed iteration (see
     /// [`Statistics::newton_early_restarts`]).
     pub watch_newton: bool,
+    /// The least `s = ρ/(1 − ρ)` with which Newton's first correction of a step is judged
+    /// when the iteration matrix is from an earlier step (see [`NEWTON_RATE_FLOOR`], the
+    /// default); 0 is IDA's own test, which carries the last measured rate however small.
+    pub newton_rate_floor: f64,
     /// Leave algebraic components (`differential[i] == false`) out of the
     /// local error test (IDASetSuppressAlg).
     pub suppress_algebraic_error_test: bool,
@@ -325,6 +330,7 @@ impl Default for IdaOptions {
             max_num_steps: Some(100_000),
             magnitude_cap: Vec::new(),
             watch_newton: true,
+            newton_rate_floor: NEWTON_RATE_FLOOR,
             suppress_algebraic_error_test: false,
             stop_time: None,
         }
@@ -397,6 +403,9 @@ pub struct Ida<P: DaeProblem> {
     // is freed first; every SUNDIALS object was created from the context, so
     // the context goes last.
     mem: ffi::IdaMem,
+    /// IDA's Newton solver with our convergence test (`callbacks::NewtonTest`), whose data
+    /// is the user data: freed before it.
+    _newton: ffi::NewtonSolver,
     // The problem's own solver's content is the user data: freed before it.
     _linear_solver: ffi::LinearSolver,
     /// Dense, or an empty shell with the problem's own linear solver.
@@ -467,6 +476,14 @@ impl<P: DaeProblem> Ida<P> {
         if !options.magnitude_cap.is_empty() {
             check_len(n, options.magnitude_cap.len())?;
         }
+        if !(options.newton_rate_floor.is_finite() && options.newton_rate_floor >= 0.0) {
+            return Err(IdaError::IllegalInput {
+                message: format!(
+                    "newton_rate_floor must be finite and at least 0, got {}",
+                    options.newton_rate_floor
+                ),
+            });
+        }
         let n_roots = problem.n_roots();
         let has_linear_solver = problem.has_linear_solver();
         let has_jacobian = problem.has_jacobian() && !has_linear_solver;
@@ -508,6 +525,7 @@ impl<P: DaeProblem> Ida<P> {
                 options.max_nonlinear_iterations.unwrap_or(4),
                 weights.as_raw(),
             ),
+            test: callbacks::NewtonTest::new(options.newton_rate_floor),
         });
         let (matrix, linear_solver) = if has_linear_solver {
             let matrix = ffi::Matrix::shell(&ctx)?;
@@ -517,6 +535,7 @@ impl<P: DaeProblem> Ida<P> {
             let solver = ffi::LinearSolver::dense(&y, &matrix, &ctx)?;
             (matrix, solver)
         };
+        let mut newton = ffi::NewtonSolver::new(&y, &ctx)?;
         let mut mem = ffi::IdaMem::new(&ctx)?;
 
         mem.init(&mut user, t0, &y, &yp)
@@ -559,6 +578,17 @@ impl<P: DaeProblem> Ida<P> {
             "IDASetId",
             mem.set_id(&ffi::NVector::from_slice(&id, &ctx)?),
         )?;
+        // IDASetNonlinearSolver installs IDA's convergence test; ours replaces it after.
+        setup(
+            &ctx,
+            "IDASetNonlinearSolver",
+            mem.set_newton_solver(&newton),
+        )?;
+        setup(
+            &ctx,
+            "SUNNonlinSolSetConvTestFn",
+            newton.use_own_test(&mut user),
+        )?;
         if options.suppress_algebraic_error_test {
             setup(&ctx, "IDASetSuppressAlg", mem.set_suppress_alg(true))?;
         }
@@ -600,6 +630,7 @@ impl<P: DaeProblem> Ida<P> {
 
         Ok(Self {
             mem,
+            _newton: newton,
             _linear_solver: linear_solver,
             _matrix: matrix,
             y,
@@ -709,6 +740,7 @@ impl<P: DaeProblem> Ida<P> {
         self.t = t0;
         self.root_info.fill(0);
         self.user.get_mut().newton.reset_counters();
+        self.user.get_mut().test.reset();
         self.reinit_pending = true;
         Ok(())
     }

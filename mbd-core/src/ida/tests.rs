@@ -1471,3 +1471,48 @@ fn a_magnitude_cap_of_the_wrong_length_is_refused() {
         })
     ));
 }
+
+/// The Newton convergence test's rule, on a scripted iteration: a setup, a step whose
+/// iteration converges fast with the new matrix (rate 1e-3), then a step with that matrix,
+/// now old, whose first correction is 10 tolerances. IDA's own test (floor 0) accepts it
+/// on the rate carried from the fast step; the default floor does not, and asks for a
+/// second correction. A new matrix resets the carried rate as IDA does (`s` = 20).
+#[test]
+fn an_old_matrix_does_not_inherit_a_fast_rate() {
+    use super::callbacks::NewtonTest;
+    const SUCCESS: i32 = sundials_sys::SUN_SUCCESS;
+    const CONTINUE: i32 = sundials_sys::SUN_NLS_CONTINUE;
+    const DIVERGED: i32 = sundials_sys::SUN_NLS_CONV_RECVR;
+    let tol = 0.33;
+    for (floor, old_first) in [(0.0, SUCCESS), (NEWTON_RATE_FLOOR, CONTINUE)] {
+        let mut test = NewtonTest::new(floor);
+        // Step 1, matrix formed for it (1 setup): 5, then 5e-3 (rate 1e-3): converged.
+        assert_eq!(
+            test.check(0, 5.0, 1e4, 1, tol),
+            CONTINUE,
+            "s = 20 after a setup"
+        );
+        assert_eq!(test.check(1, 5e-3, 1e4, 1, tol), SUCCESS);
+        // Step 2, same c_j, same matrix: a first correction of 10.
+        assert_eq!(test.check(0, 10.0, 1e4, 1, tol), old_first, "floor {floor}");
+        // Step 3 after a new matrix: 20 again, whatever the floor.
+        assert_eq!(test.check(0, 0.1, 1e4, 2, tol), CONTINUE);
+        assert_eq!(test.check(0, 0.01, 1e4, 3, tol), SUCCESS, "0.2 ≤ 0.33");
+        // A changed c_j without a setup: IDA's 100.
+        assert_eq!(test.check(0, 0.01, 2e4, 3, tol), CONTINUE, "1.0 > 0.33");
+        // Divergence: rate above 0.9.
+        assert_eq!(test.check(1, 0.0095, 2e4, 3, tol), DIVERGED);
+    }
+}
+
+#[test]
+fn a_negative_newton_rate_floor_is_refused() {
+    let options = IdaOptions {
+        newton_rate_floor: -0.1,
+        ..IdaOptions::default()
+    };
+    assert!(matches!(
+        Ida::new(TurningShaft, 0.0, &[0.0], &[100.0], &[true], &options),
+        Err(IdaError::IllegalInput { .. })
+    ));
+}
