@@ -460,14 +460,15 @@ pub const WHOOP_BAND: (f64, f64) = (150.0, 600.0);
 
 /// Relative tolerance of the whoop runs. The lever's response is a lightly damped ring at
 /// 260 Hz driven by small motions, and the integrator's error shows in it before it shows in
-/// the crank speed. At low speed the ring is weakest: at 1512 rpm about 6e-9 m at the cable
-/// end, below the position tolerance `rtol L`. Measured with the default Newton test
-/// (`mbd_core::ida::NEWTON_RATE_FLOOR`), the whoop found at 1512 rpm: 540 Hz at rtol 2e-7
-/// (the error excites the release-bearing and finger mode, 674 Hz, whose flank then leads the
-/// band's top), 258.6 Hz at 1e-7 (−0.55 % of the lever mode); across the sweep 1500-4500 rpm
-/// at 1e-7 the worst is −0.55 %. (IDA's own test, which accepted unconverged Newton
-/// iterations and so damped that mode, found 258.5 Hz at 2e-7 and 252.7 Hz at 1e-6.)
-pub const WHOOP_RTOL: f64 = 1e-7;
+/// the crank speed. At low speed the ring is weakest: near 1500 rpm about 6e-9 m at the cable
+/// end, below the position tolerance `rtol L`, and the error then excites the release-bearing
+/// and finger mode (674 Hz), whose flank leads the band's top. Measured with the default
+/// Newton test (`mbd_core::ida::NEWTON_RATE_FLOOR`): at rtol 2e-7 the whoop found at
+/// 1512 rpm is 540 Hz; at 1e-7 258.6 Hz there, but 530-562 Hz at 1516-1526 rpm; at 5e-8
+/// every point of `--sweep 1480:1540:5` is within 0.46 % of the lever mode, and across the
+/// sweep 1500-4500 rpm the worst is −0.46 %. (IDA's own test, which accepted unconverged
+/// Newton iterations and so damped that mode, found 258.5 Hz at 2e-7 and 252.7 Hz at 1e-6.)
+pub const WHOOP_RTOL: f64 = 5e-8;
 
 /// Fit the resonance of the lever response in `band` (Hz) from the run's half-order lines.
 pub fn whoop_frequency(run: &WhoopRun, band: (f64, f64)) -> anyhow::Result<WhoopEstimate> {

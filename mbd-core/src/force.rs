@@ -37,7 +37,11 @@ use std::sync::Arc;
 pub trait ForceElement: Send + Sync {
     /// Name used in errors and result channels.
     fn name(&self) -> &str;
-    /// The markers the element reads (validated when the model is built).
+    /// The markers the element reads (validated when the model is built). Every body whose
+    /// kinematics [`ForceElement::load`], [`ForceElement::jacobian`] or
+    /// [`ForceElement::channel_values`] read must carry one of them: the Jacobian's pattern
+    /// is built from them, and one element's channels are computed with only their bodies'
+    /// kinematics brought up to date (`Simulation::force_element_channel_values`).
     fn markers(&self) -> &[MarkerId];
     /// Add the element's loads at the current kinematics.
     fn load(&self, kin: &Kinematics, sink: &mut ForceSink);

@@ -265,7 +265,7 @@ pub struct SimulationOptions {
     /// soon as it is on course to fail (see [`IdaOptions::watch_newton`]).
     pub watch_newton: bool,
     /// The least rate estimate `s = ρ/(1 − ρ)` with which Newton's first correction of a
-    /// step is judged when the iteration matrix is from an earlier step; 0 is IDA's own
+    /// step is judged when the iteration matrix is from an earlier attempt; 0 is IDA's own
     /// test (see [`crate::ida::NEWTON_RATE_FLOOR`], the default, for why and the measured
     /// effect).
     pub newton_rate_floor: f64,

@@ -2,7 +2,7 @@
 //! down at a governed speed. The whoop frequency found in the time-domain response (the
 //! resonance fitted to the half-order frequency response of the lever, `examples::whoop`)
 //! equals the lever's natural frequency from the linear analysis within 2 % (the issue's
-//! bound), at two engine speeds; the seed's palliative moves it out of the 250-270 Hz band
+//! bound), at three engine speeds; the seed's palliative moves it out of the 250-270 Hz band
 //! and lowers the lever's response there.
 
 use engine_models::engine::EngineSpec;
@@ -27,9 +27,11 @@ fn whoop(rpm: f64, fix: bool) -> (f64, WhoopEstimate) {
     (lever, whoop_frequency(&run, WHOOP_BAND).unwrap())
 }
 
+/// At 1505 rpm (1516 rpm governed) the ring is weak and the tolerance must resolve it (see
+/// `WHOOP_RTOL`; measured: 530 Hz at rtol 1e-7, 259.1 Hz at 5e-8).
 #[test]
-fn the_whoop_is_the_lever_mode_at_two_speeds() {
-    for rpm in [2000.0, 3660.0] {
+fn the_whoop_is_the_lever_mode_at_three_speeds() {
+    for rpm in [1505.0, 2000.0, 3660.0] {
         let (lever, est) = whoop(rpm, false);
         let err = est.frequency_hz / lever - 1.0;
         println!(

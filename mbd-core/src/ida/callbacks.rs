@@ -1,7 +1,8 @@
 //! `extern "C"` trampolines through which SUNDIALS calls back into Rust.
 //!
-//! No panic may unwind into C: every trampoline runs the Rust code inside
-//! `catch_unwind`, records the failure in [`UserData`] and returns a flag.
+//! No panic may unwind into C: every trampoline that calls the problem runs it inside
+//! `catch_unwind`, records the failure in [`UserData`] and returns a flag (the Newton
+//! convergence test and the error weights call no problem code and cannot panic).
 #![allow(unsafe_code)]
 
 use std::any::Any;
@@ -49,13 +50,13 @@ pub(super) struct UserData<P> {
     pub(super) failure: Option<Failure>,
     /// The IDA memory the user data is attached to (set by `IdaMem::init`;
     /// NULL before). The problem's linear solve reads IDA's current time
-    /// from it to date a failure.
+    /// from it to date a failure, the Newton test `c_j` and the count of setups.
     pub(super) ida_mem: *mut c_void,
     /// The watch on the modified Newton iteration (problem's own solver).
     pub(super) newton: NewtonWatch,
     /// The error weights, when some components leave out the relative tolerance.
     pub(super) weights: Option<WeightRule>,
-    /// The Newton convergence test (problem's own solver).
+    /// The Newton convergence test (both linear-solver paths).
     pub(super) test: NewtonTest,
 }
 
@@ -95,14 +96,14 @@ pub(super) struct NewtonTest {
 /// `ρ ≥ 0.048`, a first correction of at most 6.6 tolerances accepted (IDA: any size after a
 /// fast-converging step). Measured, `mbd-bench` against IDA's test (floor 0), wall time and
 /// check:
-/// - 0.05: the slider-crank 0.058 s (0.062), 3.7e-5 rad; the rigid crank train 0.087 s
-///   (0.126), speed error 8.6e-5 (2.6e-4); the elastic crank train 0.201 s (0.233); the seed
-///   engine 0.404 s (0.389); the clutch engine at rtol 2e-7 0.812 s (0.815) with 2
-///   error-test failures (210); chain-100 0.425 s (0.567), links 2.6e-5 m (6.4e-5);
-///   chain-1000 with body-size tolerances 1.23 s (1.32); chain-1000 at orders up to 2
-///   1.56 s (1.96).
+/// - 0.05: the slider-crank 0.058 s (0.060), 3.7e-5 rad; the rigid crank train 0.086 s
+///   (0.123), speed error 8.6e-5 (2.6e-4); the elastic crank train 0.200 s (0.231); the seed
+///   engine 0.401 s (0.386); the clutch engine at rtol 2e-7 0.813 s (0.817) with 2
+///   error-test failures (210); chain-100 0.47 s (0.61), links 2.6e-5 m (6.4e-5);
+///   chain-1000 with body-size tolerances 1.23 s (1.31); chain-1000 at orders up to 2
+///   1.55 s (1.94).
 /// - 0.1: much the same, the rigid crank train 0.079 s, but the seed and clutch engines 11
-///   and 8 % slower, and the clutch's whoop sweep needs rtol 5e-8 instead of 1e-7.
+///   and 8 % slower.
 /// - 0.2 and above: chain-1000 with body-size tolerances takes 8-10 s (its old matrices,
 ///   honestly tested, need a new one at most steps).
 ///

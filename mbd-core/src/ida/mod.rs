@@ -307,7 +307,7 @@ pub struct IdaOptions {
     /// [`Statistics::newton_early_restarts`]).
     pub watch_newton: bool,
     /// The least `s = ρ/(1 − ρ)` with which Newton's first correction of a step is judged
-    /// when the iteration matrix is from an earlier step (see [`NEWTON_RATE_FLOOR`], the
+    /// when the iteration matrix is from an earlier attempt (see [`NEWTON_RATE_FLOOR`], the
     /// default); 0 is IDA's own test, which carries the last measured rate however small.
     pub newton_rate_floor: f64,
     /// Leave algebraic components (`differential[i] == false`) out of the
