@@ -429,7 +429,7 @@ impl<'m> Simulation<'m> {
             stop_time: None,
             magnitude_cap: dae.layout().angle_caps(),
             watch_newton: options.watch_newton,
-            newton_rate_floor: options.newton_rate_floor,
+            newton_rate_floor: Some(options.newton_rate_floor),
         };
         if options.linear_solver == LinearSolver::Sparse {
             dae.use_sparse_solver()

@@ -76,7 +76,8 @@ pub(super) struct UserData<P> {
 /// Here a first correction is judged with `max(s, floor)` (the options'
 /// `newton_rate_floor`, by default [`NEWTON_RATE_FLOOR`]) unless the matrix was formed for
 /// this very attempt (then `s` is IDA's 20); everything else is IDA's test, and a floor of 0
-/// is IDA's test exactly (measured: the same steps, iterations and failures to the digit).
+/// is IDA's test exactly (the same steps, iterations, failures and solution to the digit:
+/// the test `a_zero_rate_floor_is_idas_own_test`, and every `mbd-bench` case).
 /// A new matrix is recognized by IDA's count of linear-solver setups, so the dense path
 /// tests the same way.
 pub(super) struct NewtonTest {

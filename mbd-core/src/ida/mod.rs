@@ -308,8 +308,9 @@ pub struct IdaOptions {
     pub watch_newton: bool,
     /// The least `s = ρ/(1 − ρ)` with which Newton's first correction of a step is judged
     /// when the iteration matrix is from an earlier attempt (see [`NEWTON_RATE_FLOOR`], the
-    /// default); 0 is IDA's own test, which carries the last measured rate however small.
-    pub newton_rate_floor: f64,
+    /// default). `Some(0.0)` is IDA's own test, computed here; `None` leaves IDA's own
+    /// convergence test in place (the two agree to the digit: see the tests).
+    pub newton_rate_floor: Option<f64>,
     /// Leave algebraic components (`differential[i] == false`) out of the
     /// local error test (IDASetSuppressAlg).
     pub suppress_algebraic_error_test: bool,
@@ -330,7 +331,7 @@ impl Default for IdaOptions {
             max_num_steps: Some(100_000),
             magnitude_cap: Vec::new(),
             watch_newton: true,
-            newton_rate_floor: NEWTON_RATE_FLOOR,
+            newton_rate_floor: Some(NEWTON_RATE_FLOOR),
             suppress_algebraic_error_test: false,
             stop_time: None,
         }
@@ -404,8 +405,8 @@ pub struct Ida<P: DaeProblem> {
     // the context goes last.
     mem: ffi::IdaMem,
     /// IDA's Newton solver with our convergence test (`callbacks::NewtonTest`), whose data
-    /// is the user data: freed before it.
-    _newton: ffi::NewtonSolver,
+    /// is the user data: freed before it. `None`: IDA's own solver and test.
+    _newton: Option<ffi::NewtonSolver>,
     // The problem's own solver's content is the user data: freed before it.
     _linear_solver: ffi::LinearSolver,
     /// Dense, or an empty shell with the problem's own linear solver.
@@ -476,12 +477,11 @@ impl<P: DaeProblem> Ida<P> {
         if !options.magnitude_cap.is_empty() {
             check_len(n, options.magnitude_cap.len())?;
         }
-        if !(options.newton_rate_floor.is_finite() && options.newton_rate_floor >= 0.0) {
+        if let Some(floor) = options.newton_rate_floor
+            && !(floor.is_finite() && floor >= 0.0)
+        {
             return Err(IdaError::IllegalInput {
-                message: format!(
-                    "newton_rate_floor must be finite and at least 0, got {}",
-                    options.newton_rate_floor
-                ),
+                message: format!("newton_rate_floor must be finite and at least 0, got {floor}"),
             });
         }
         let n_roots = problem.n_roots();
@@ -525,7 +525,7 @@ impl<P: DaeProblem> Ida<P> {
                 options.max_nonlinear_iterations.unwrap_or(4),
                 weights.as_raw(),
             ),
-            test: callbacks::NewtonTest::new(options.newton_rate_floor),
+            test: callbacks::NewtonTest::new(options.newton_rate_floor.unwrap_or(0.0)),
         });
         let (matrix, linear_solver) = if has_linear_solver {
             let matrix = ffi::Matrix::shell(&ctx)?;
@@ -535,7 +535,10 @@ impl<P: DaeProblem> Ida<P> {
             let solver = ffi::LinearSolver::dense(&y, &matrix, &ctx)?;
             (matrix, solver)
         };
-        let mut newton = ffi::NewtonSolver::new(&y, &ctx)?;
+        let mut newton = match options.newton_rate_floor {
+            Some(_) => Some(ffi::NewtonSolver::new(&y, &ctx)?),
+            None => None,
+        };
         let mut mem = ffi::IdaMem::new(&ctx)?;
 
         mem.init(&mut user, t0, &y, &yp)
@@ -578,17 +581,15 @@ impl<P: DaeProblem> Ida<P> {
             "IDASetId",
             mem.set_id(&ffi::NVector::from_slice(&id, &ctx)?),
         )?;
-        // IDASetNonlinearSolver installs IDA's convergence test; ours replaces it after.
-        setup(
-            &ctx,
-            "IDASetNonlinearSolver",
-            mem.set_newton_solver(&newton),
-        )?;
-        setup(
-            &ctx,
-            "SUNNonlinSolSetConvTestFn",
-            newton.use_own_test(&mut user),
-        )?;
+        if let Some(nls) = newton.as_mut() {
+            // IDASetNonlinearSolver installs IDA's convergence test; ours replaces it after.
+            setup(&ctx, "IDASetNonlinearSolver", mem.set_newton_solver(nls))?;
+            setup(
+                &ctx,
+                "SUNNonlinSolSetConvTestFn",
+                nls.use_own_test(&mut user),
+            )?;
+        }
         if options.suppress_algebraic_error_test {
             setup(&ctx, "IDASetSuppressAlg", mem.set_suppress_alg(true))?;
         }

@@ -1508,11 +1508,83 @@ fn an_old_matrix_does_not_inherit_a_fast_rate() {
 #[test]
 fn a_negative_newton_rate_floor_is_refused() {
     let options = IdaOptions {
-        newton_rate_floor: -0.1,
+        newton_rate_floor: Some(-0.1),
         ..IdaOptions::default()
     };
     assert!(matches!(
         Ida::new(TurningShaft, 0.0, &[0.0], &[100.0], &[true], &options),
         Err(IdaError::IllegalInput { .. })
     ));
+}
+
+/// A pendulum whirling over the top, `θ'' = −k sin θ` (k = 1e4 s⁻², θ' = 300 rad/s at the
+/// start): the Newton matrix `∂(k sin θ)/∂θ = k cos θ` turns with the pendulum, so an old
+/// matrix goes stale within a few steps, as a crank train's does.
+struct WhirlingPendulum;
+
+impl DaeProblem for WhirlingPendulum {
+    fn len(&self) -> usize {
+        2
+    }
+
+    fn residual(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), CallbackError> {
+        r[0] = yp[0] - y[1];
+        r[1] = yp[1] + 1e4 * y[0].sin();
+        Ok(())
+    }
+}
+
+/// The whirling pendulum run for 2 s (about 90 turns) at rtol 1e-6 with IDA's own
+/// convergence test in place, or ours at floor `floor`.
+fn whirl_tested(floor: Option<f64>) -> Ida<WhirlingPendulum> {
+    let options = IdaOptions {
+        rtol: 1e-6,
+        atol: vec![1e-6; 2],
+        newton_rate_floor: floor,
+        ..IdaOptions::default()
+    };
+    let mut ida = Ida::new(
+        WhirlingPendulum,
+        0.0,
+        &[0.0, 300.0],
+        &[300.0, 0.0],
+        &[true, true],
+        &options,
+    )
+    .unwrap();
+    ida.solve(2.0).unwrap();
+    ida
+}
+
+/// Our convergence test at floor 0 is IDA's own, to the digit: the same steps, iterations,
+/// failures and solution. The whirling pendulum goes through IDA's carried-rate acceptance:
+/// at the default floor its run differs (measured: 3 843 steps and 74 matrices against
+/// 3 852 and 86), so the comparison is not idle. (Robertson's does not differ.)
+#[test]
+fn a_zero_rate_floor_is_idas_own_test() {
+    let (ida, ours, floored) = (
+        whirl_tested(None),
+        whirl_tested(Some(0.0)),
+        whirl_tested(Some(NEWTON_RATE_FLOOR)),
+    );
+    println!(
+        "IDA's test: {:?}\nthe default floor: {:?}",
+        ida.statistics(),
+        floored.statistics()
+    );
+    assert_eq!(
+        format!("{:?}", ida.statistics()),
+        format!("{:?}", ours.statistics())
+    );
+    assert_eq!(ida.y(), ours.y());
+    assert_ne!(
+        format!("{:?}", ida.statistics()),
+        format!("{:?}", floored.statistics())
+    );
 }
