@@ -151,7 +151,10 @@ pub enum RotationTolerance {
     /// then falls, from t ≈ 0.13 s, into IDA's order-1 lock again and again (see
     /// [`Simulation::order_one_restarts`]; the default tolerances do at rtol 3e-6): 7 step
     /// caps and 4 restarts, 17 680 steps and 1.7 s instead of 15 186 steps and 1.4 s (27 087
-    /// steps and 4.7 s without the escape).
+    /// steps and 4.7 s without the escape). Those figures are with IDA's own Newton test;
+    /// with the default one (`NEWTON_RATE_FLOOR`): chain-1000 at rtol 1e-7 1.22 s, links
+    /// 7.5e-5 m; `flywheel-whirl` 7 caps and 4 restarts, 17 662 steps and 1.73 s against
+    /// 14 672 steps and 1.45 s.
     BodySize,
 }
 
