@@ -463,10 +463,11 @@ pub const WHOOP_BAND: (f64, f64) = (150.0, 600.0);
 /// the crank speed. At low speed the ring is weakest: near 1500 rpm about 6e-9 m at the cable
 /// end, below the position tolerance `rtol L`, and the error then excites the release-bearing
 /// and finger mode (674 Hz), whose flank leads the band's top. Measured with the default
-/// Newton test (`mbd_core::ida::NEWTON_RATE_FLOOR`): at rtol 2e-7 the whoop found at
-/// 1512 rpm is 540 Hz; at 1e-7 258.6 Hz there, but 530-562 Hz at 1516-1526 rpm; at 5e-8
-/// every point of `--sweep 1480:1540:5` is within 0.46 % of the lever mode, and across the
-/// sweep 1500-4500 rpm the worst is −0.46 %. (IDA's own test, which accepted unconverged
+/// Newton test (`mbd_core::ida::NEWTON_RATE_FLOOR`), governed speeds: at rtol 2e-7 the
+/// whoop found at 1511 rpm (set 1500) is 540 Hz; at 1e-7 258.6 Hz there, but 530-562 Hz at
+/// 1516-1526 rpm (set 1505-1515); at 5e-8 every point of `--sweep 1480:1540:5` (set speeds)
+/// is within 0.46 % of the lever mode, and across `--sweep 1500:4500:500` the worst is
+/// −0.46 %. (IDA's own test, which accepted unconverged
 /// Newton iterations and so damped that mode, found 258.5 Hz at 2e-7 and 252.7 Hz at 1e-6.)
 pub const WHOOP_RTOL: f64 = 5e-8;
 

@@ -77,7 +77,8 @@ pub(super) struct UserData<P> {
 /// `newton_rate_floor`, by default [`NEWTON_RATE_FLOOR`]) unless the matrix was formed for
 /// this very attempt (then `s` is IDA's 20); everything else is IDA's test, and a floor of 0
 /// is IDA's test exactly (the same steps, iterations, failures and solution to the digit:
-/// the test `a_zero_rate_floor_is_idas_own_test`, and every `mbd-bench` case).
+/// the test `a_zero_rate_floor_is_idas_own_test` on the dense path; measured with a
+/// temporary switch on every `mbd-bench` case with the sparse path).
 /// A new matrix is recognized by IDA's count of linear-solver setups, so the dense path
 /// tests the same way.
 pub(super) struct NewtonTest {
@@ -99,9 +100,9 @@ pub(super) struct NewtonTest {
 /// check:
 /// - 0.05: the slider-crank 0.058 s (0.060), 3.7e-5 rad; the rigid crank train 0.086 s
 ///   (0.123), speed error 8.6e-5 (2.6e-4); the elastic crank train 0.200 s (0.231); the seed
-///   engine 0.401 s (0.386); the clutch engine at rtol 2e-7 0.813 s (0.817) with 2
+///   engine 0.401 s (0.386); the clutch engine at `--rtol 2e-7` 0.813 s (0.817) with 2
 ///   error-test failures (210); chain-100 0.47 s (0.61), links 2.6e-5 m (6.4e-5);
-///   chain-1000 with body-size tolerances 1.23 s (1.31); chain-1000 at orders up to 2
+///   chain-1000 with body-size tolerances 1.22 s (1.31); chain-1000 at orders up to 2
 ///   1.55 s (1.94).
 /// - 0.1: much the same, the rigid crank train 0.079 s, but the seed and clutch engines 11
 ///   and 8 % slower.

@@ -1518,8 +1518,10 @@ fn a_negative_newton_rate_floor_is_refused() {
 }
 
 /// A pendulum whirling over the top, `θ'' = −k sin θ` (k = 1e4 s⁻², θ' = 300 rad/s at the
-/// start): the Newton matrix `∂(k sin θ)/∂θ = k cos θ` turns with the pendulum, so an old
-/// matrix goes stale within a few steps, as a crank train's does.
+/// start, 224 rad/s at the top): the Newton matrix's `∂(k sin θ)/∂θ = k cos θ` turns with
+/// the pendulum. (Against `c_j² ≈ 1e7` it is a small part of the matrix, so an old matrix
+/// still converges fast and the rate IDA carries is small and true; the default floor
+/// overrides it, which is what the comparison below needs.)
 struct WhirlingPendulum;
 
 impl DaeProblem for WhirlingPendulum {
@@ -1540,7 +1542,7 @@ impl DaeProblem for WhirlingPendulum {
     }
 }
 
-/// The whirling pendulum run for 2 s (about 90 turns) at rtol 1e-6 with IDA's own
+/// The whirling pendulum run for 2 s (about 83 turns) at rtol 1e-6 with IDA's own
 /// convergence test in place, or ours at floor `floor`.
 fn whirl_tested(floor: Option<f64>) -> Ida<WhirlingPendulum> {
     let options = IdaOptions {
@@ -1563,9 +1565,10 @@ fn whirl_tested(floor: Option<f64>) -> Ida<WhirlingPendulum> {
 }
 
 /// Our convergence test at floor 0 is IDA's own, to the digit: the same steps, iterations,
-/// failures and solution. The whirling pendulum goes through IDA's carried-rate acceptance:
-/// at the default floor its run differs (measured: 3 843 steps and 74 matrices against
-/// 3 852 and 86), so the comparison is not idle. (Robertson's does not differ.)
+/// failures and solution (dense path). The whirling pendulum goes through IDA's
+/// carried-rate acceptance: at the default floor its run differs (measured: IDA's test
+/// 3 852 steps and 86 matrices, the default floor 3 843 and 74), so the comparison is not
+/// idle. (Robertson's run does not differ.)
 #[test]
 fn a_zero_rate_floor_is_idas_own_test() {
     let (ida, ours, floored) = (
