@@ -231,10 +231,15 @@ impl<'m> Dae<'m> {
     /// Fill the body kinematics from the state `y`.
     pub(crate) fn update_kinematics(&mut self, y: &[f64]) {
         for b in 0..self.layout.n_bodies {
-            let q = &y[self.layout.q(b)];
-            let u = &y[self.layout.u(b)];
-            self.ws.bodies[b] = BodyKin::new(&self.reference[b], q, &u[..3], &u[3..]);
+            self.update_body_kinematics(y, b);
         }
+    }
+
+    /// Fill body `b`'s kinematics from the state `y`.
+    fn update_body_kinematics(&mut self, y: &[f64], b: usize) {
+        let q = &y[self.layout.q(b)];
+        let u = &y[self.layout.u(b)];
+        self.ws.bodies[b] = BodyKin::new(&self.reference[b], q, &u[..3], &u[3..]);
     }
 
     /// Fill the kinematics of the bodies that carry `markers` from the state `y` (the other
@@ -242,10 +247,7 @@ impl<'m> Dae<'m> {
     pub(crate) fn update_kinematics_of(&mut self, y: &[f64], markers: &[crate::body::MarkerId]) {
         for m in markers {
             if let crate::body::BodyRef::Body(id) = self.model.markers()[m.0].body {
-                let b = id.0;
-                let q = &y[self.layout.q(b)];
-                let u = &y[self.layout.u(b)];
-                self.ws.bodies[b] = BodyKin::new(&self.reference[b], q, &u[..3], &u[3..]);
+                self.update_body_kinematics(y, id.0);
             }
         }
     }

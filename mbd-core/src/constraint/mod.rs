@@ -168,13 +168,7 @@ impl<'a> HessianBlocks<'a> {
 
     /// Add `block[i][c] = ∂²Φ_row/∂q_k,i ∂q_l,c` to the block of row `row`, slots `(k, l)`.
     pub fn add(&mut self, row: usize, k: usize, l: usize, block: &[[f64; 6]; 6]) {
-        let start = self.block_start(row, k, l);
-        for (d, v) in self.data[start..start + 36]
-            .iter_mut()
-            .zip(block.iter().flatten())
-        {
-            *d += v;
-        }
+        self.add_scaled(row, k, l, block, 1.0);
     }
 
     /// [`HessianBlocks::add`] of `scale · block`.

@@ -164,12 +164,11 @@ impl NewtonTest {
                 return sys::SUN_SUCCESS as c_int;
             }
         } else {
-            let rate = (norm / self.first_norm).powf(1.0 / m as f64);
-            if rate.is_nan() || rate > NEWTON_RATE_MAX {
+            let Some((_, s)) = rate_estimate(norm, self.first_norm, m) else {
                 return sys::SUN_NLS_CONV_RECVR as c_int;
-            }
-            self.s = rate / (1.0 - rate);
-            if self.s * norm <= tol {
+            };
+            self.s = s;
+            if s * norm <= tol {
                 return sys::SUN_SUCCESS as c_int;
             }
         }
@@ -259,6 +258,14 @@ const NEWTON_EPSILON: f64 = 0.33;
 /// IDA's divergence limit on the Newton convergence rate (RATEMAX in ida_nls.c).
 const NEWTON_RATE_MAX: f64 = 0.9;
 
+/// IDA's rate estimate after correction `m` ≥ 1 of norm `norm`, the first's being `first`:
+/// `(ρ, s)` with `ρ = (norm/first)^(1/m)` and `s = ρ/(1 − ρ)`, or `None` when the iteration
+/// diverges (`ρ` above [`NEWTON_RATE_MAX`] or not a number).
+fn rate_estimate(norm: f64, first: f64, m: usize) -> Option<(f64, f64)> {
+    let rate = (norm / first).powf(1.0 / m as f64);
+    (rate <= NEWTON_RATE_MAX).then(|| (rate, rate / (1.0 - rate)))
+}
+
 /// A watch on IDA's modified Newton iteration, for the problem's own linear solver.
 ///
 /// IDA reuses an iteration matrix over many steps and forms a new one only when `c_j` has
@@ -325,11 +332,9 @@ impl NewtonWatch {
         if m == 0 || self.first_norm.is_nan() || self.first_norm <= 0.0 {
             return false;
         }
-        let rate = (norm / self.first_norm).powf(1.0 / m as f64);
-        if rate.is_nan() || rate > NEWTON_RATE_MAX {
+        let Some((rate, s)) = rate_estimate(norm, self.first_norm, m) else {
             return true;
-        }
-        let s = rate / (1.0 - rate);
+        };
         if s * norm <= NEWTON_EPSILON {
             return false;
         }
