@@ -89,6 +89,26 @@ pub struct Signals {
     /// The gas torque on the crank, `Σ_j −F_j v_j / ω` (the gas power on the pistons over the
     /// crank speed at journal 1), N m; empty if the model has no gas channels.
     pub gas_torque: Vec<f64>,
+    /// The film's force on journal `k` (`main_bearing{k+1}.fx`, `.fy`: the shell's axes, N)
+    /// per sample; empty without hydrodynamic bearings.
+    pub bearing_force: Vec<Vec<[f64; 2]>>,
+    /// The film's friction torque on each journal summed over the journals
+    /// (`main_bearingK.friction_torque`, N m) per sample; empty without hydrodynamic bearings.
+    pub bearing_friction: Vec<f64>,
+}
+
+/// A running state kept for the modal analysis ([`engine_modes_running`]): the operating
+/// point and where each journal centre and bearing-shell centre are (global, m).
+#[derive(Debug, Clone)]
+pub struct RunningState {
+    /// Crank speed at journal 1, rad/s.
+    pub crank_speed: f64,
+    /// The state.
+    pub op: mbd_core::linear::OperatingPoint,
+    /// Journal `k`'s centre marker (`journal{k+1}.centre`), global, m.
+    pub journal_centres: Vec<mbd_core::math::Vec3>,
+    /// Bearing `k`'s shell centre marker (`main_bearing{k+1}.shell.centre`), global, m.
+    pub shell_centres: Vec<mbd_core::math::Vec3>,
 }
 
 /// A finished (or failed) run.
@@ -105,6 +125,9 @@ pub struct EngineRun {
     pub order_one_caps: usize,
     /// Why the run stopped early, if it did.
     pub failure: Option<String>,
+    /// The running states of the last output samples (from `capture_from` of
+    /// [`run_engine`]), for [`engine_modes_running`].
+    pub captured: Vec<RunningState>,
 }
 
 /// Build the engine model turning at `initial_speed` (rad/s); `extra` may add more (the
@@ -146,6 +169,7 @@ pub fn run_engine(
     output_step: f64,
     csv: &Path,
     channel_prefixes: &[&str],
+    capture_from: f64,
     mut progress: impl FnMut(f64),
 ) -> anyhow::Result<EngineRun> {
     let start = std::time::Instant::now();
@@ -175,6 +199,9 @@ pub fn run_engine(
     let probes = probe_positions(parts);
     let (mut crank, mut fly) = (AngleUnwrap::default(), AngleUnwrap::default());
     let mut s = Signals::default();
+    let bearings = bearing_channels(model, &all);
+    s.bearing_force = vec![Vec::new(); bearings.len()];
+    let mut captured = Vec::new();
     let mut probe0 = None;
     let (mut row, mut channels) = (Vec::new(), Vec::new());
     let n = (t_end / output_step).round() as usize;
@@ -216,6 +243,33 @@ pub fn run_engine(
                 .sum();
             s.gas_torque.push(power / j.angular_velocity.x);
         }
+        if !bearings.is_empty() {
+            for (f, b) in s.bearing_force.iter_mut().zip(&bearings) {
+                f.push([channels[b.fx], channels[b.fx + 1]]);
+            }
+            s.bearing_friction
+                .push(bearings.iter().map(|b| channels[b.torque]).sum());
+            if sim.t() >= capture_from {
+                let centre = |m: mbd_core::MarkerId| {
+                    let mk = &model.markers()[m.0];
+                    match mk.body {
+                        mbd_core::body::BodyRef::Ground => mk.frame.origin,
+                        mbd_core::body::BodyRef::Body(b) => {
+                            let st = sim.body(b);
+                            st.position + st.orientation * mk.frame.origin
+                        }
+                    }
+                };
+                let journal_centres = bearings.iter().map(|b| centre(b.journal)).collect();
+                let shell_centres = bearings.iter().map(|b| centre(b.shell)).collect();
+                captured.push(RunningState {
+                    crank_speed: j.angular_velocity.x,
+                    op: sim.operating_point(),
+                    journal_centres,
+                    shell_centres,
+                });
+            }
+        }
         row.clear();
         row.extend([
             sim.t(),
@@ -237,7 +291,66 @@ pub fn run_engine(
         order_one_restarts: sim.order_one_restarts(),
         order_one_caps: sim.order_one_caps(),
         failure,
+        captured,
     })
+}
+
+/// Where a hydrodynamic main bearing's channels and markers are.
+struct BearingChannels {
+    /// Index of `main_bearingK.fx` (`.fy` follows).
+    fx: usize,
+    /// Index of `main_bearingK.friction_torque`.
+    torque: usize,
+    journal: mbd_core::MarkerId,
+    shell: mbd_core::MarkerId,
+}
+
+/// The hydrodynamic main bearings `main_bearing1, 2, ...` of an engine model, in order;
+/// empty for other supports.
+fn bearing_channels(model: &Model, names: &[String]) -> Vec<BearingChannels> {
+    let mut out = Vec::new();
+    for k in 1.. {
+        let at = |c: &str| names.iter().position(|n| *n == format!("main_bearing{k}.{c}"));
+        let (Some(fx), Some(torque), Some(journal), Some(shell)) = (
+            at("fx"),
+            at("friction_torque"),
+            model.marker_id(&format!("journal{k}.centre")),
+            model.marker_id(&format!("main_bearing{k}.shell.centre")),
+        ) else {
+            break;
+        };
+        out.push(BearingChannels {
+            fx,
+            torque,
+            journal,
+            shell,
+        });
+    }
+    out
+}
+
+/// The cycle-mean film force on each journal over the steady window (time means, the
+/// shell's axes, N): what the journal presses on the film with is its negative.
+pub fn mean_bearing_forces(s: &Signals, st: &SteadyState) -> Vec<mbd_core::math::Vec3> {
+    let (k0, k1) = st.window;
+    s.bearing_force
+        .iter()
+        .map(|f| {
+            let x: Vec<f64> = f.iter().map(|v| v[0]).collect();
+            let y: Vec<f64> = f.iter().map(|v| v[1]).collect();
+            mbd_core::math::Vec3::new(
+                time_mean(&s.t, &x, k0, k1).0,
+                time_mean(&s.t, &y, k0, k1).0,
+                0.0,
+            )
+        })
+        .collect()
+}
+
+/// The cycle-mean film friction torque on the shaft (summed over the journals, N m, negative
+/// against the rotation) over the steady window; `None` without hydrodynamic bearings.
+pub fn mean_bearing_friction(s: &Signals, st: &SteadyState) -> Option<f64> {
+    (!s.bearing_friction.is_empty()).then(|| time_mean(&s.t, &s.bearing_friction, st.window.0, st.window.1).0)
 }
 
 /// Steady-state measures of a run.
@@ -463,30 +576,36 @@ pub struct EngineMode {
     pub crank_bending: f64,
 }
 
+/// The damping ratio below which a mode counts as a resonance: a single-degree-of-freedom
+/// oscillator's displacement response has a peak over its static value only for
+/// `ζ < 1/√2`. The shaft's whirl on its oil film (about 60 Hz, ζ ≈ 0.7-0.8: the squeeze
+/// film's damping) is a bending mode with the flywheel rocking but no resonance.
+pub const RESONANT_DAMPING_RATIO: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
 /// The seed engine's modes ([`engine_modes`]).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct EngineModes {
     /// Where the linearization was taken.
     pub state: String,
+    /// Each main bearing's eccentricity ratio at the linearization (empty for the start
+    /// state).
+    pub bearing_eccentricity: Vec<f64>,
     /// Oscillating modes below 2 kHz, by frequency.
     pub modes: Vec<EngineMode>,
     /// The lowest torsion mode, Hz (a prediction).
     pub first_torsional_mode_hz: Option<f64>,
-    /// The lowest bending mode in which the flywheel rocks (at least 10 % of the mode's
-    /// kinetic energy in its tilt and radial motion) and the crank bends (at least 1 % in the
-    /// journals' and pins' tilt and radial motion: these bodies are light, the strain energy
-    /// is in the beams), the seed's "torsion-deflection" mode, Hz (a prediction).
+    /// The lowest resonant bending mode (damping ratio below [`RESONANT_DAMPING_RATIO`]) in
+    /// which the flywheel rocks (at least 10 % of the mode's kinetic energy in its tilt and
+    /// radial motion) and the crank bends (at least 1 % in the journals' and pins' tilt and
+    /// radial motion: these bodies are light, the strain energy is in the beams), the seed's
+    /// "torsion-deflection" mode, Hz (a prediction).
     pub first_torsion_deflection_mode_hz: Option<f64>,
 }
 
-/// The linear modes of the engine running at `rpm` (elastic crankshaft): the engine is built
-/// turning at `rpm` without gas pressure (the cylinders at crankcase pressure, so that the
-/// frozen pressure slope of one firing cylinder adds no stiffness of its own to the
-/// torsion), run for 10 ms (the start transient of the shaft's kHz modes dies out in a few
-/// ms) and linearized there by `mbd_core::linear::modes`: the frozen-time linearization about
-/// the spinning state, gyroscopic terms included, the bearings at their state there. Each
-/// mode is classified by where its kinetic energy lies ([`EngineMode`]).
-pub fn engine_modes(spec: &EngineSpec, rpm: f64) -> anyhow::Result<EngineModes> {
+/// The seed engine without gas pressure (every cylinder at crankcase pressure, so that the
+/// frozen pressure slope of a firing cylinder adds no stiffness of its own to the torsion),
+/// elastic crankshaft, turning at `rpm` from t = 0: the model the modes are taken on.
+fn flat_engine(spec: &EngineSpec, rpm: f64) -> anyhow::Result<(Model, EngineParts)> {
     use engine_models::gas::GaussianPressure;
     use std::sync::Arc;
     let mut e = spec.clone();
@@ -504,13 +623,22 @@ pub fn engine_modes(spec: &EngineSpec, rpm: f64) -> anyhow::Result<EngineModes> 
         motored: flat,
         scale: vec![1.0; e.n_cylinders()],
     };
-    let (model, parts) = build_engine(
+    build_engine(
         &e,
         Crankshaft::Elastic,
         &combustion,
         rpm * PI / 30.0,
         |_, _| Ok(()),
-    )?;
+    )
+}
+
+/// The linear modes of the engine at its start state: built turning at `rpm` without gas
+/// pressure ([`flat_engine`]), run for 10 ms (the start transient of the shaft's kHz modes
+/// dies out in a few ms) and linearized there by `mbd_core::linear::modes`: the frozen-time
+/// linearization about the spinning state, gyroscopic terms included, the bearings at their
+/// state there. For the fired engine use [`engine_modes_running`].
+pub fn engine_modes(spec: &EngineSpec, rpm: f64) -> anyhow::Result<EngineModes> {
+    let (model, parts) = flat_engine(spec, rpm)?;
     let options = SimulationOptions {
         rtol: 1e-6,
         ..Default::default()
@@ -522,6 +650,96 @@ pub fn engine_modes(spec: &EngineSpec, rpm: f64) -> anyhow::Result<EngineModes> 
     let speed = sim.body(parts.journals[0]).angular_velocity.x * 30.0 / PI;
     let op = sim.operating_point();
     let analysis = mbd_core::linear::modes(&model, &op).context("the modal analysis")?;
+    Ok(classify_modes(
+        &analysis,
+        &parts,
+        format!(
+            "frozen: linearized about the running state {t_lin} s after a start at {rpm} rpm without gas pressure ({speed:.0} rpm there), bearings at that state"
+        ),
+        Vec::new(),
+    ))
+}
+
+/// The linear modes of the fired engine at a running state of its steady window, with the
+/// main bearings linearized at the cycle-mean load eccentricity: each journal is moved, in
+/// `running`'s state, to the position at which its film, spinning at that state's speed,
+/// carries `mean_forces[k]` (the cycle-mean film force of [`mean_bearing_forces`]) steadily
+/// ([`mbd_beams::JournalBearing::steady_position`]), with no squeeze velocity against its
+/// shell; the rest of the state (speeds, the shaft's deflection, the housing) is the running
+/// one. The model linearized is [`flat_engine`]'s (no pressure slope), which has the fired
+/// model's layout. Frozen-time linearization ([`mbd_core::linear::modes`]), gyroscopic terms
+/// at the running speed included.
+pub fn engine_modes_running(
+    spec: &EngineSpec,
+    running: &RunningState,
+    mean_forces: &[mbd_core::math::Vec3],
+) -> anyhow::Result<EngineModes> {
+    use mbd_core::body::BodyRef;
+    let rpm = running.crank_speed * 30.0 / PI;
+    let (model, parts) = flat_engine(spec, rpm)?;
+    let mut op = running.op.clone();
+    anyhow::ensure!(
+        mean_forces.len() == running.journal_centres.len()
+            && op.reference.len() == model.bodies().len()
+            && op.y.len() >= mbd_core::layout::BODY_SLOTS * model.bodies().len(),
+        "the running state is not one of this engine's hydrodynamic-bearing models"
+    );
+    let axes = engine_models::engine::shaft_axes();
+    let film = spec.bearings.film(&spec.shaft);
+    let mut eccentricity = Vec::new();
+    for (k, f) in mean_forces.iter().enumerate() {
+        let name = format!("main_bearing{}", k + 1);
+        let journal = model
+            .marker_id(&format!("journal{}.centre", k + 1))
+            .context("a journal centre marker")?;
+        let shell = model
+            .marker_id(&format!("{name}.shell.centre"))
+            .context("a shell centre marker")?;
+        let (BodyRef::Body(jb), BodyRef::Body(sb)) =
+            (model.markers()[journal.0].body, model.markers()[shell.0].body)
+        else {
+            anyhow::bail!("{name}: journal or shell on ground");
+        };
+        let b = mbd_beams::JournalBearing::new(&name, journal, shell, film)?;
+        let target = b
+            .steady_position(f, running.crank_speed)
+            .with_context(|| format!("{name}: no steady film carries the mean load {f:?} N"))?;
+        let now = axes.inverse() * (running.journal_centres[k] - running.shell_centres[k]);
+        let shift = axes * mbd_core::math::Vec3::new(target.x - now.x, target.y - now.y, 0.0);
+        let layout = mbd_core::layout::Layout {
+            n_bodies: model.bodies().len(),
+            n_rows: 0,
+        };
+        for (i, d) in shift.iter().enumerate() {
+            op.y[layout.q(jb.0).start + i] += d;
+        }
+        // No squeeze: the journal moves in the bearing's plane with its shell.
+        let (uj, us) = (layout.u(jb.0).start, layout.u(sb.0).start);
+        for i in 1..3 {
+            op.y[uj + i] = op.y[us + i];
+        }
+        eccentricity.push(target.norm() / film.clearance);
+    }
+    let analysis = mbd_core::linear::modes(&model, &op).context("the modal analysis")?;
+    Ok(classify_modes(
+        &analysis,
+        &parts,
+        format!(
+            "frozen: linearized about a running state of the fired steady window ({rpm:.0} rpm, t = {:.3} s), main bearings at their cycle-mean load eccentricity (steady film, no squeeze), cylinders at crankcase pressure",
+            op.t
+        ),
+        eccentricity,
+    ))
+}
+
+/// Classify the modes of an engine analysis by where their kinetic energy lies
+/// ([`EngineMode`]) and pick the first torsional and torsion-deflection modes.
+fn classify_modes(
+    analysis: &mbd_core::linear::ModalAnalysis,
+    parts: &EngineParts,
+    state: String,
+    bearing_eccentricity: Vec<f64>,
+) -> EngineModes {
     let mut shaft: Vec<usize> = parts.journals.iter().map(|b| b.0).collect();
     shaft.extend(parts.pins.iter().map(|b| b.0));
     let fly = parts.flywheel.0;
@@ -597,16 +815,20 @@ pub fn engine_modes(spec: &EngineSpec, rpm: f64) -> anyhow::Result<EngineModes> 
         .map(|m| m.frequency_hz);
     let first_torsion_deflection_mode_hz = modes
         .iter()
-        .find(|m| m.kind == "bending" && m.flywheel_rocking >= 0.1 && m.crank_bending >= 0.01)
+        .find(|m| {
+            m.kind == "bending"
+                && m.flywheel_rocking >= 0.1
+                && m.crank_bending >= 0.01
+                && m.damping_ratio < RESONANT_DAMPING_RATIO
+        })
         .map(|m| m.frequency_hz);
-    Ok(EngineModes {
-        state: format!(
-            "frozen: linearized about the running state {t_lin} s after a start at {rpm} rpm without gas pressure ({speed:.0} rpm there), bearings at that state"
-        ),
+    EngineModes {
+        state,
+        bearing_eccentricity,
         modes,
         first_torsional_mode_hz,
         first_torsion_deflection_mode_hz,
-    })
+    }
 }
 
 /// A crossing of an engine order with a mode in the Campbell diagram.
@@ -709,15 +931,26 @@ pub struct SensitivityRow {
     pub nodding_amplitude_mm: Option<f64>,
     /// The nodding probe's order 0.5, 1, 2, 2.5 amplitudes, mm.
     pub nodding_orders_mm: Option<[f64; 4]>,
+    /// The first torsional mode, Hz.
+    pub first_torsional_mode_hz: Option<f64>,
     /// The first torsion-deflection mode, Hz.
     pub first_torsion_deflection_mode_hz: Option<f64>,
+    /// The clutch lever's mode on this engine's flywheel, Hz (linear analysis).
+    pub lever_mode_hz: Option<f64>,
+    /// The whoop found in the lever response of a `clutch-whoop` run at the load's speed, Hz.
+    pub whoop_frequency_hz: Option<f64>,
+    /// The lever's largest true line amplitude within ±10 % of its mode, cable end, mm
+    /// ([`crate::whoop::whoop_intensity`]).
+    pub whoop_intensity_mm: Option<f64>,
     /// Why a measure is missing.
     pub error: Option<String>,
 }
 
 /// Run `spec` fired on `combustion` from 3660 rpm (its load's reference speed) for `t_end` s
-/// and measure the last two engine cycles; the mean speed is the balance's, the mode from
-/// [`engine_modes`]. A failure is recorded in the row, not returned.
+/// and measure the last two engine cycles; the mean speed is the balance's, the modes from
+/// [`modes_of_run`]; with `whoop`, a `clutch-whoop` run at the load's speed (4 cycles held,
+/// the whoop case's calibrated load and governor) for the whoop and its intensity. A
+/// failure is recorded in the row, not returned.
 pub fn sensitivity_row(
     parameter: &str,
     value: &str,
@@ -725,6 +958,7 @@ pub fn sensitivity_row(
     combustion: &Combustion,
     t_end: f64,
     csv: &Path,
+    whoop: bool,
 ) -> SensitivityRow {
     let mut row = SensitivityRow {
         parameter: parameter.into(),
@@ -733,13 +967,17 @@ pub fn sensitivity_row(
         speed_fluctuation_rpm: None,
         nodding_amplitude_mm: None,
         nodding_orders_mm: None,
+        first_torsional_mode_hz: None,
         first_torsion_deflection_mode_hz: None,
+        lever_mode_hz: None,
+        whoop_frequency_hz: None,
+        whoop_intensity_mm: None,
         error: None,
     };
     let mut e = spec.clone();
     e.ignition_time = 0.0;
     e.starter = None;
-    let run = || -> anyhow::Result<(SteadyState, Nodding, [f64; 4])> {
+    let run = || -> anyhow::Result<(SteadyState, Nodding, [f64; 4], anyhow::Result<EngineModes>)> {
         let (model, parts) = build_engine(
             &e,
             Crankshaft::Elastic,
@@ -751,7 +989,17 @@ pub fn sensitivity_row(
             rtol: 1e-6,
             ..Default::default()
         };
-        let r = run_engine(&model, &parts, &options, t_end, 5e-5, csv, &[], |_| {})?;
+        let r = run_engine(
+            &model,
+            &parts,
+            &options,
+            t_end,
+            5e-5,
+            csv,
+            &[],
+            t_end - CAPTURE_S,
+            |_| {},
+        )?;
         if let Some(f) = r.failure {
             anyhow::bail!(f);
         }
@@ -763,26 +1011,95 @@ pub fn sensitivity_row(
             .collect();
         let sp = orders_of(&r.signals, &mm, &st)?;
         let o = [0.5, 1.0, 2.0, 2.5].map(|o| sp.amplitude_at(o).unwrap_or(f64::NAN));
-        Ok((st, nod, o))
+        let modes = modes_of_run(spec, &r, &st);
+        Ok((st, nod, o, modes))
     };
     match run() {
-        Ok((st, nod, o)) => {
+        Ok((st, nod, o, modes)) => {
             row.speed_fluctuation_rpm = Some(st.speed_fluctuation_rpm);
             row.nodding_amplitude_mm = Some(nod.amplitude_mm);
             row.nodding_orders_mm = Some(o);
+            match modes {
+                Ok(m) => {
+                    row.first_torsional_mode_hz = m.first_torsional_mode_hz;
+                    row.first_torsion_deflection_mode_hz = m.first_torsion_deflection_mode_hz;
+                }
+                Err(err) => row.error = Some(format!("modes: {err:#}")),
+            }
         }
         Err(err) => row.error = Some(format!("{err:#}")),
     }
-    match engine_modes(spec, spec.load.speed_rpm) {
-        Ok(m) => row.first_torsion_deflection_mode_hz = m.first_torsion_deflection_mode_hz,
-        Err(err) => {
-            row.error = Some(format!(
-                "{}modes: {err:#}",
-                row.error.map_or(String::new(), |e| e + "; ")
-            ))
+    if whoop {
+        use crate::whoop::{
+            WHOOP_BAND, WHOOP_RTOL, WhoopCase, clutch_modes, run_whoop, whoop_frequency,
+            whoop_intensity,
+        };
+        let case = WhoopCase {
+            rpm: spec.load.speed_rpm,
+            fix: false,
+            cycles: 4,
+        };
+        let measured = || -> anyhow::Result<(f64, f64, Option<f64>)> {
+            let (f_lever, _) = clutch_modes(&case.clutch(), spec)?;
+            let options = SimulationOptions {
+                rtol: WHOOP_RTOL,
+                ..Default::default()
+            };
+            let run = run_whoop(
+                &case.engine(spec, combustion)?,
+                case,
+                5e-5,
+                &options,
+                None,
+                |_| {},
+            )?;
+            if let Some(f) = &run.failure {
+                anyhow::bail!("{f}");
+            }
+            let est = whoop_frequency(&run, WHOOP_BAND)?;
+            Ok((f_lever, est.frequency_hz, whoop_intensity(&est, f_lever)))
+        };
+        match measured() {
+            Ok((f_lever, f, a)) => {
+                row.lever_mode_hz = Some(f_lever);
+                row.whoop_frequency_hz = Some(f);
+                row.whoop_intensity_mm = a;
+            }
+            Err(err) => {
+                row.error = Some(format!(
+                    "{}whoop: {err:#}",
+                    row.error.map_or(String::new(), |e| e + "; ")
+                ))
+            }
         }
     }
     row
+}
+
+/// How long before the end of a run its running states are kept for the modes, s (more than
+/// one engine cycle above 2400 rpm).
+pub const CAPTURE_S: f64 = 0.05;
+
+/// The modes of a finished run: with hydrodynamic bearings, [`engine_modes_running`] at the
+/// kept running state whose crank speed is nearest the steady mean, the bearings at the
+/// window's cycle-mean load; otherwise (linear bearing springs, whose stiffness does not
+/// depend on the load) [`engine_modes`] from a start at the steady mean speed.
+pub fn modes_of_run(
+    spec: &EngineSpec,
+    run: &EngineRun,
+    st: &SteadyState,
+) -> anyhow::Result<EngineModes> {
+    let mean = st.mean_speed_rpm * PI / 30.0;
+    match run
+        .captured
+        .iter()
+        .min_by(|a, b| (a.crank_speed - mean).abs().total_cmp(&(b.crank_speed - mean).abs()))
+    {
+        Some(state) => {
+            engine_modes_running(spec, state, &mean_bearing_forces(&run.signals, st))
+        }
+        None => engine_modes(spec, st.mean_speed_rpm),
+    }
 }
 
 #[cfg(test)]

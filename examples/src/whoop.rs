@@ -482,6 +482,17 @@ pub const WHOOP_BAND: (f64, f64) = (150.0, 600.0);
 /// Newton iterations and so damped that mode, found 258.5 Hz at 2e-7 and 252.7 Hz at 1e-6.)
 pub const WHOOP_RTOL: f64 = 5e-8;
 
+/// Whoop intensity: the largest lever response line within ±10 % of the lever mode
+/// `f_lever` (Hz): cable end, mm, the true line amplitude (half peak to peak; the lines of
+/// [`WhoopEstimate::response_lines`] are window-corrected already).
+pub fn whoop_intensity(est: &WhoopEstimate, f_lever: f64) -> Option<f64> {
+    est.response_lines
+        .iter()
+        .filter(|l| (l.0 / f_lever - 1.0).abs() <= 0.1)
+        .map(|l| l.1)
+        .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
+}
+
 /// Fit the resonance of the lever response in `band` (Hz) from the run's half-order lines.
 pub fn whoop_frequency(run: &WhoopRun, band: (f64, f64)) -> anyhow::Result<WhoopEstimate> {
     let s = &run.signals;

@@ -432,6 +432,59 @@ impl JournalBearing {
         }
     }
 
+    /// The steady journal position: the eccentricity `e` (J's frame, m; z = 0) at which the
+    /// film, the journal spinning at `omega` (rad/s) relative to the shell without squeeze
+    /// (`ė = 0`), pushes on the journal with `force` (J's x, y, N; the load it carries is
+    /// `−force`). Newton on the film's own force and analytic `∂F/∂e`, each step held inside
+    /// the film limit (ε < 0.99) and halved until the residual falls; converged when the
+    /// force residual is below 1e-10 of `|force|`. `None` for a non-finite input, zero spin
+    /// with a load (no wedge film), or no convergence in 200 iterations (a load the film
+    /// cannot carry below ε = 0.99).
+    pub fn steady_position(&self, force: &Vec3, omega: f64) -> Option<Vec3> {
+        let target = Vec3::new(force.x, force.y, 0.0);
+        let w = target.norm();
+        if !(w.is_finite() && omega.is_finite()) {
+            return None;
+        }
+        if w == 0.0 {
+            return Some(Vec3::zeros());
+        }
+        if omega == 0.0 {
+            return None;
+        }
+        let c = self.p.clearance;
+        let still = Vec3::zeros();
+        let residual = |e: &Vec3| self.film(e, &still, omega).force() - target;
+        // Start at ε = 0.5 opposite the force, where the film's stiffness is well defined.
+        let mut e = -target / w * (0.5 * c);
+        let mut r = residual(&e);
+        for _ in 0..200 {
+            if r.norm() <= 1e-10 * w {
+                return Some(e);
+            }
+            // ∂F/∂e in the plane, z held by an identity row.
+            let mut j = self.film(&e, &still, omega).d_position;
+            j[(2, 2)] = 1.0;
+            let mut s = j.lu().solve(&Vec3::new(-r.x, -r.y, 0.0))?;
+            s.z = 0.0;
+            loop {
+                let trial = e + s;
+                if trial.norm() < FILM_LIMIT * c {
+                    let rt = residual(&trial);
+                    if rt.norm() < r.norm() {
+                        (e, r) = (trial, rt);
+                        break;
+                    }
+                }
+                s *= 0.5;
+                if s.norm() < 1e-16 * c {
+                    return None;
+                }
+            }
+        }
+        None
+    }
+
     fn relative(&self, kin: &Kinematics) -> RelativeMotion {
         RelativeMotion::of(&kin.marker(self.markers[0]), &kin.marker(self.markers[1]))
     }

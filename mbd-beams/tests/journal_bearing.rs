@@ -466,3 +466,36 @@ fn unbalanced_journal_orbit_matches_linear_prediction() {
     assert!(diff < 5e-3 * size, "{diff:e} against {size:e}");
     let _ = Direction::Marker;
 }
+
+/// The steady position under a given load inverts Hamrock's closed forms: at ε = 0.1 ... 0.9
+/// and both senses of rotation, the load `W = √(W_r² + W_t²)` applied in a direction gives
+/// back ε and the attitude angle (the line of centres `φ` from the load, towards the sense of
+/// rotation). Bound 1e-8: Newton stops at a force residual of 1e-10 |W|, and `∂ε/∂W` is
+/// at most ~`1/(W'(ε) ε)` ≈ 10 in relative terms over this range.
+#[test]
+fn steady_position_inverts_hamrock() {
+    let b = element();
+    for &eps in &[0.1, 0.3, 0.6, 0.9] {
+        for &omega in &[383.0, -250.0] {
+            let (wr, wt) = hamrock(eps, omega);
+            let w = wr.hypot(wt);
+            for &load_angle in &[-PI / 2.0, 0.4] {
+                let (u, _) = dirs(load_angle);
+                // The film pushes the journal against the load it carries.
+                let e = b.steady_position(&(-u * w), omega).expect("a steady position");
+                let eps_found = e.norm() / C;
+                let phi_h = (PI * (1.0 - eps * eps).sqrt() / (4.0 * eps)).atan();
+                let phi = u.cross(&e).z.atan2(u.dot(&e)) * omega.signum();
+                assert!(
+                    (eps_found - eps).abs() < 1e-8 && (phi - phi_h).abs() < 1e-8,
+                    "ε {eps} ω {omega}: found ε {eps_found}, attitude {phi} vs {phi_h}"
+                );
+                let f = b.film(&e, &Vec3::zeros(), omega).force();
+                assert!((f + u * w).norm() < 1e-9 * w);
+            }
+        }
+    }
+    assert_eq!(b.steady_position(&Vec3::zeros(), 383.0), Some(Vec3::zeros()));
+    assert_eq!(b.steady_position(&Vec3::new(1.0, 0.0, 0.0), 0.0), None);
+    assert_eq!(b.steady_position(&Vec3::new(f64::NAN, 0.0, 0.0), 383.0), None);
+}

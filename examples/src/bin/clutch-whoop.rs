@@ -18,6 +18,7 @@ use examples::report::SolverReport;
 use examples::tolerance::RotationArg;
 use examples::whoop::{
     WHOOP_BAND, WhoopCase, WhoopEstimate, WhoopRun, clutch_modes, orders_near, run_whoop,
+    whoop_intensity,
     whoop_frequency,
 };
 use mbd_core::SimulationOptions;
@@ -132,17 +133,6 @@ fn contact_events(run: &WhoopRun) -> ContactEvents {
         held_force_max_n: held().fold(f64::MIN, f64::max),
         held_force_min_n: held().fold(f64::MAX, f64::min),
     }
-}
-
-/// Whoop intensity: the largest lever response line (cable end, mm, true amplitude: the
-/// whole-cycle Hann window of `examples::whoop` halves every line, undone here) within ±10 %
-/// of the lever mode `f_lever` (Hz).
-fn intensity(est: &WhoopEstimate, f_lever: f64) -> Option<f64> {
-    est.response_lines
-        .iter()
-        .filter(|l| (l.0 / f_lever - 1.0).abs() <= 0.1)
-        .map(|l| 2.0 * l.1)
-        .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
 }
 
 fn options(args: &Args) -> SimulationOptions {
@@ -375,7 +365,7 @@ fn run_sweep(args: &Args, spec: &EngineSpec, speeds: &[f64]) -> anyhow::Result<(
                                 rpm: est.mean_rpm,
                                 fix: case.fix,
                                 whoop_frequency_hz: Some(est.frequency_hz),
-                                lever_response_near_mode_mm: intensity(&est, lever_of(case.fix)),
+                                lever_response_near_mode_mm: whoop_intensity(&est, lever_of(case.fix)),
                                 error: None,
                                 wall_time_s: wall,
                             },

@@ -81,74 +81,97 @@ fn run_sensitivity(
         spec.clone(),
         combustion.clone(),
     )];
+    // Each row: one parameter at a value inside its documented range (the RON's comments and
+    // docs/seed-engine.md give the ranges and their sources).
     let mut vary = |name: &str,
-                    f: &[f64],
-                    set: &dyn Fn(&mut engine_models::engine::EngineSpec, f64) -> f64,
+                    values: &[f64],
+                    set: &dyn Fn(&mut engine_models::engine::EngineSpec, f64),
                     unit: &str| {
-        for &k in f {
+        for &v in values {
             let mut e = spec.clone();
-            let v = set(&mut e, k);
-            variants.push((
-                name.into(),
-                format!("{v:.3e} {unit} (x{k})"),
-                e,
-                combustion.clone(),
-            ));
+            set(&mut e, v);
+            variants.push((name.into(), format!("{v:.3e} {unit}"), e, combustion.clone()));
         }
     };
+    fn hydro(
+        e: &mut engine_models::engine::EngineSpec,
+    ) -> Option<&mut engine_models::bearing::HydrodynamicSupport> {
+        match &mut e.bearings.support {
+            SupportSpec::Hydrodynamic(h) => Some(h),
+            SupportSpec::Linear { .. } => None,
+        }
+    }
+    if hydro(&mut spec.clone()).is_some() {
+        vary(
+            "housing stiffness (shell, cap, block; 1e8-1e9)",
+            &[1.0e8, 2.5e8, 1.0e9],
+            &|e, v| {
+                if let Some(h) = hydro(e) {
+                    h.housing_stiffness = v
+                }
+            },
+            "N/m",
+        );
+        vary(
+            "housing damping (1-5 % of critical)",
+            &[240.0, 1200.0],
+            &|e, v| {
+                if let Some(h) = hydro(e) {
+                    h.housing_damping = v
+                }
+            },
+            "N s/m",
+        );
+    }
     vary(
-        "bearings.support stiffness (Linear: film + shell + housing lumped; Hydrodynamic: housing)",
-        &[0.5, 2.0],
-        &|e, k| match &mut e.bearings.support {
-            SupportSpec::Linear {
-                radial_stiffness, ..
-            } => {
-                *radial_stiffness *= k;
-                *radial_stiffness
-            }
-            SupportSpec::Hydrodynamic(h) => {
-                h.housing_stiffness *= k;
-                h.housing_stiffness
-            }
-        },
-        "N/m",
-    );
-    vary(
-        "bearings.viscosity",
-        &[0.5, 2.0],
-        &|e, k| {
-            e.bearings.viscosity *= k;
-            e.bearings.viscosity
-        },
+        "bearings.viscosity (10W-30 near 100 °C: 0.008-0.011)",
+        &[0.008, 0.011],
+        &|e, v| e.bearings.viscosity = v,
         "Pa s",
     );
     vary(
-        "bearings.clearance",
-        &[0.5, 2.0],
-        &|e, k| {
-            e.bearings.clearance *= k;
-            e.bearings.clearance
-        },
+        "bearings.clearance (20-40 µm)",
+        &[2.0e-5, 3.0e-5],
+        &|e, v| e.bearings.clearance = v,
         "m",
     );
     vary(
-        "bearings.thrust_stiffness (end float stand-in)",
-        &[0.1],
-        &|e, k| {
-            e.bearings.thrust_stiffness *= k;
-            e.bearings.thrust_stiffness
-        },
-        "N/m",
+        "bearings.end_float (0.05-0.25 mm)",
+        &[5.0e-5, 2.5e-4],
+        &|e, v| e.bearings.end_float = Some(v),
+        "m",
     );
     vary(
-        "shaft.c_ratio (eq 8 damping D = c K)",
-        &[0.2, 4.0],
-        &|e, k| {
-            e.shaft.c_ratio *= k;
-            e.shaft.c_ratio
-        },
+        "shaft.web_width: web beams (55-75 mm; omitted: rigid webs)",
+        &[0.055, 0.075],
+        &|e, v| e.shaft.web_width = Some(v),
+        "m",
+    );
+    vary(
+        "shaft.c_ratio (eq 8 damping D = c K; 1e-6-2e-5 s: 0.3-6 % of critical at 1 kHz)",
+        &[1.0e-6, 2.0e-5],
+        &|e, v| e.shaft.c_ratio = v,
         "s",
     );
+    vary(
+        "shaft.c_ratio, eq 8 read literally (D = 1 % of K, numerically)",
+        &[0.01],
+        &|e, v| e.shaft.c_ratio = v,
+        "s",
+    );
+    if hydro(&mut spec.clone()).is_some() {
+        let mut e = spec.clone();
+        e.bearings.support = SupportSpec::Linear {
+            radial_stiffness: 5.0e8,
+            radial_damping: 3.0e4,
+        };
+        variants.push((
+            "bearings.support: Linear (film, shell and housing as one spring, Petroff friction)".into(),
+            "5e8 N/m, 3e4 N s/m".into(),
+            e,
+            combustion.clone(),
+        ));
+    }
     for k in [0.9, 1.1] {
         let mut c = combustion.clone();
         c.scale.iter_mut().for_each(|s| *s *= k);
@@ -181,6 +204,7 @@ fn run_sensitivity(
                         c,
                         args.sensitivity_time,
                         &csv,
+                        true,
                     );
                     rows.lock().expect("no panics hold the lock").push((k, row));
                     bar.inc(1);
@@ -193,15 +217,15 @@ fn run_sensitivity(
     rows.sort_by_key(|r| r.0);
     let f = |v: Option<f64>, p: usize| v.map_or("-".to_string(), |v| format!("{v:.p$}"));
     let mut csv = String::from(
-        "parameter,value,mean_speed_rpm,speed_fluctuation_rpm,nodding_amplitude_mm,nodding_o0.5_mm,nodding_o1_mm,nodding_o2_mm,nodding_o2.5_mm,first_torsion_deflection_mode_hz,error\n",
+        "parameter,value,mean_speed_rpm,speed_fluctuation_rpm,nodding_amplitude_mm,nodding_o0.5_mm,nodding_o1_mm,nodding_o2_mm,nodding_o2.5_mm,first_torsional_mode_hz,first_torsion_deflection_mode_hz,lever_mode_hz,whoop_frequency_hz,whoop_intensity_mm,error\n",
     );
     let mut md = String::from(
-        "| parameter | value | mean speed (rpm) | speed fluctuation ± (rpm) | nodding ± (mm) | nodding orders 0.5 / 1 / 2 / 2.5 (µm) | first torsion-deflection mode (Hz) |\n|---|---|---|---|---|---|---|\n",
+        "| parameter | value | mean speed (rpm) | speed fluctuation ± (rpm) | nodding ± (mm) | nodding orders 0.5 / 1 / 2 / 2.5 (µm) | first torsion / torsion-deflection mode (Hz) | whoop / lever mode (Hz) | whoop intensity (µm) |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for (_, r) in &rows {
         let o = r.nodding_orders_mm;
         csv.push_str(&format!(
-            "\"{}\",\"{}\",{},{},{},{},{},{},{},{},\"{}\"\n",
+            "\"{}\",\"{}\",{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
             r.parameter,
             r.value,
             f(r.mean_speed_rpm, 1),
@@ -211,11 +235,15 @@ fn run_sensitivity(
             f(o.map(|o| o[1]), 6),
             f(o.map(|o| o[2]), 6),
             f(o.map(|o| o[3]), 6),
+            f(r.first_torsional_mode_hz, 1),
             f(r.first_torsion_deflection_mode_hz, 1),
+            f(r.lever_mode_hz, 2),
+            f(r.whoop_frequency_hz, 2),
+            f(r.whoop_intensity_mm, 7),
             r.error.clone().unwrap_or_default()
         ));
         md.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} / {} | {} / {} | {} |\n",
             r.parameter,
             r.value,
             f(r.mean_speed_rpm, 0),
@@ -228,7 +256,11 @@ fn run_sensitivity(
                 o[2] * 1e3,
                 o[3] * 1e3
             )),
+            f(r.first_torsional_mode_hz, 0),
             f(r.first_torsion_deflection_mode_hz, 0),
+            f(r.whoop_frequency_hz, 1),
+            f(r.lever_mode_hz, 1),
+            f(r.whoop_intensity_mm.map(|a| a * 1e3), 3),
         ));
     }
     std::fs::write(args.out.join("sensitivity.csv"), csv)?;
@@ -341,6 +373,16 @@ struct Summary {
     modes: Vec<examples::whirl::EngineMode>,
     /// Where the modes were linearized.
     modes_state: Option<String>,
+    /// Each main bearing's eccentricity ratio at the modes' linearization (its cycle-mean
+    /// load carried steadily).
+    modes_bearing_eccentricity: Vec<f64>,
+    /// The cycle-mean film force on each journal over the steady window (the shell's x, y
+    /// axes: global +z, up, and global −y), N.
+    mean_bearing_force_n: Vec<[f64; 2]>,
+    /// The film friction torque on the shaft, cycle mean over the steady window, summed over
+    /// the journals, N m (negative: against the rotation); the load's calibration counts the
+    /// Petroff torque of the concentric film instead (`operating_point.balance`).
+    mean_bearing_friction_nm: Option<f64>,
     first_torsional_mode_hz: Option<f64>,
     first_torsion_deflection_mode_hz: Option<f64>,
     /// Engine orders 0.5-12 meeting a torsion or bending mode between 1000 and 5000 rpm.
@@ -474,6 +516,7 @@ fn main() -> anyhow::Result<()> {
         args.output_step,
         &csv,
         &["gas", "main_bearing", "starter", "petroff"],
+        args.t_end - examples::whirl::CAPTURE_S,
         |t| bar.set_position((t * 1000.0) as u64),
     )?;
     bar.finish_and_clear();
@@ -678,12 +721,15 @@ fn main() -> anyhow::Result<()> {
     let em = if args.rigid {
         None
     } else {
-        Some(examples::whirl::engine_modes(&spec, spec.load.speed_rpm)?)
+        Some(examples::whirl::modes_of_run(&spec, &run, &st)?)
     };
     let modes = em.as_ref().map_or(vec![], |m| m.modes.clone());
     let shown: Vec<examples::whirl::EngineMode> = modes
         .iter()
-        .filter(|m| m.kind == "torsion" || m.kind == "bending")
+        .filter(|m| {
+            (m.kind == "torsion" || m.kind == "bending")
+                && m.damping_ratio < examples::whirl::RESONANT_DAMPING_RATIO
+        })
         .cloned()
         .collect();
     let range = (1000.0, 5000.0);
@@ -723,6 +769,14 @@ fn main() -> anyhow::Result<()> {
         tilt_order_amplitudes: tilt_orders,
         modes,
         modes_state: em.as_ref().map(|m| m.state.clone()),
+        modes_bearing_eccentricity: em
+            .as_ref()
+            .map_or(vec![], |m| m.bearing_eccentricity.clone()),
+        mean_bearing_force_n: examples::whirl::mean_bearing_forces(s, &st)
+            .iter()
+            .map(|f| [f.x, f.y])
+            .collect(),
+        mean_bearing_friction_nm: examples::whirl::mean_bearing_friction(s, &st),
         first_torsional_mode_hz: em.as_ref().and_then(|m| m.first_torsional_mode_hz),
         first_torsion_deflection_mode_hz: em
             .as_ref()
