@@ -86,6 +86,9 @@ pub struct Signals {
     /// The tilt seen in the flywheel's own (rotating) frame: the slope towards the body's x
     /// axis (cylinder 1's throw), rad.
     pub tilt_shaft_x: Vec<f64>,
+    /// The slope towards the body's y axis (90° behind cylinder 1's throw in the sense of
+    /// rotation), rad.
+    pub tilt_shaft_y: Vec<f64>,
     /// The gas torque on the crank, `Σ_j −F_j v_j / ω` (the gas power on the pistons over the
     /// crank speed at journal 1), N m; empty if the model has no gas channels.
     pub gas_torque: Vec<f64>,
@@ -234,6 +237,8 @@ pub fn run_engine(
         // The body x axis at the flywheel's angle b is (0, −sin b, cos b).
         let (sb, cb) = shaft_angle(&f.orientation).sin_cos();
         s.tilt_shaft_x.push(-ty * sb + tz * cb);
+        // The body y axis there is (0, −cos b, −sin b).
+        s.tilt_shaft_y.push(-ty * cb - tz * sb);
         sim.channel_values(&mut channels);
         if gas.len() == parts.crank_train.pistons.len() {
             let power: f64 = gas
@@ -310,7 +315,11 @@ struct BearingChannels {
 fn bearing_channels(model: &Model, names: &[String]) -> Vec<BearingChannels> {
     let mut out = Vec::new();
     for k in 1.. {
-        let at = |c: &str| names.iter().position(|n| *n == format!("main_bearing{k}.{c}"));
+        let at = |c: &str| {
+            names
+                .iter()
+                .position(|n| *n == format!("main_bearing{k}.{c}"))
+        };
         let (Some(fx), Some(torque), Some(journal), Some(shell)) = (
             at("fx"),
             at("friction_torque"),
@@ -327,6 +336,15 @@ fn bearing_channels(model: &Model, names: &[String]) -> Vec<BearingChannels> {
         });
     }
     out
+}
+
+/// The flywheel's tilt fixed in the rotating shaft: the time means over the steady window of
+/// its slopes towards the body's x and y axes ([`Signals::tilt_shaft_x`], `tilt_shaft_y`),
+/// rad. A tilt that turns with the shaft reads at order 1 at a block-fixed probe, with the
+/// amplitude `|tilt| r` at probe radius `r`.
+pub fn shaft_fixed_tilt(s: &Signals, st: &SteadyState) -> [f64; 2] {
+    let (k0, k1) = st.window;
+    [&s.tilt_shaft_x, &s.tilt_shaft_y].map(|v| time_mean(&s.t, v, k0, k1).0)
 }
 
 /// The cycle-mean film force on each journal over the steady window (time means, the
@@ -350,7 +368,8 @@ pub fn mean_bearing_forces(s: &Signals, st: &SteadyState) -> Vec<mbd_core::math:
 /// The cycle-mean film friction torque on the shaft (summed over the journals, N m, negative
 /// against the rotation) over the steady window; `None` without hydrodynamic bearings.
 pub fn mean_bearing_friction(s: &Signals, st: &SteadyState) -> Option<f64> {
-    (!s.bearing_friction.is_empty()).then(|| time_mean(&s.t, &s.bearing_friction, st.window.0, st.window.1).0)
+    (!s.bearing_friction.is_empty())
+        .then(|| time_mean(&s.t, &s.bearing_friction, st.window.0, st.window.1).0)
 }
 
 /// Steady-state measures of a run.
@@ -560,8 +579,10 @@ pub struct EngineMode {
     /// Damping ratio.
     pub damping_ratio: f64,
     /// `torsion`, `bending` (crank bending / flywheel rocking), `axial` or `local` (the
-    /// largest of the shares below; `local`: pistons and conrods on their own), or `rigid
-    /// rotation` (the whole shaft turning alike, an artefact of the frozen linearization).
+    /// largest of the shares below; `local`: pistons and conrods on their own), `film whirl`
+    /// (a bending mode damped beyond [`RESONANT_DAMPING_RATIO`]: the shaft on its oil films),
+    /// or `rigid rotation` (the whole shaft turning alike, an artefact of the frozen
+    /// linearization).
     pub kind: &'static str,
     /// Kinetic-energy share in the shaft bodies' spin about the crank axis, plus the
     /// pistons, conrods and cam gear that a torsion drives.
@@ -576,11 +597,13 @@ pub struct EngineMode {
     pub crank_bending: f64,
 }
 
-/// The damping ratio below which a mode counts as a resonance: a single-degree-of-freedom
-/// oscillator's displacement response has a peak over its static value only for
-/// `ζ < 1/√2`. The shaft's whirl on its oil film (about 60 Hz, ζ ≈ 0.7-0.8: the squeeze
-/// film's damping) is a bending mode with the flywheel rocking but no resonance.
-pub const RESONANT_DAMPING_RATIO: f64 = std::f64::consts::FRAC_1_SQRT_2;
+/// The damping ratio below which a mode counts as a resonance: at `ζ = 0.5` a
+/// single-degree-of-freedom oscillator's largest displacement amplification over its static
+/// value is `1/(2ζ√(1 − ζ²))` = 1.15 (and none at all from `ζ = 1/√2`). The shaft's whirl on
+/// its oil films (35-70 Hz, ζ ≈ 0.5-0.9: the squeeze films' damping) is a bending mode with
+/// the flywheel rocking but no resonance: its kind is `film whirl`, and no `first_*` mode is
+/// taken from modes damped beyond this.
+pub const RESONANT_DAMPING_RATIO: f64 = 0.5;
 
 /// The seed engine's modes ([`engine_modes`]).
 #[derive(Debug, Clone, serde::Serialize)]
@@ -592,7 +615,7 @@ pub struct EngineModes {
     pub bearing_eccentricity: Vec<f64>,
     /// Oscillating modes below 2 kHz, by frequency.
     pub modes: Vec<EngineMode>,
-    /// The lowest torsion mode, Hz (a prediction).
+    /// The lowest torsion mode damped below [`RESONANT_DAMPING_RATIO`], Hz (a prediction).
     pub first_torsional_mode_hz: Option<f64>,
     /// The lowest resonant bending mode (damping ratio below [`RESONANT_DAMPING_RATIO`]) in
     /// which the flywheel rocks (at least 10 % of the mode's kinetic energy in its tilt and
@@ -605,7 +628,7 @@ pub struct EngineModes {
 /// The seed engine without gas pressure (every cylinder at crankcase pressure, so that the
 /// frozen pressure slope of a firing cylinder adds no stiffness of its own to the torsion),
 /// elastic crankshaft, turning at `rpm` from t = 0: the model the modes are taken on.
-fn flat_engine(spec: &EngineSpec, rpm: f64) -> anyhow::Result<(Model, EngineParts)> {
+pub fn flat_engine(spec: &EngineSpec, rpm: f64) -> anyhow::Result<(Model, EngineParts)> {
     use engine_models::gas::GaussianPressure;
     use std::sync::Arc;
     let mut e = spec.clone();
@@ -695,9 +718,10 @@ pub fn engine_modes_running(
         let shell = model
             .marker_id(&format!("{name}.shell.centre"))
             .context("a shell centre marker")?;
-        let (BodyRef::Body(jb), BodyRef::Body(sb)) =
-            (model.markers()[journal.0].body, model.markers()[shell.0].body)
-        else {
+        let (BodyRef::Body(jb), BodyRef::Body(sb)) = (
+            model.markers()[journal.0].body,
+            model.markers()[shell.0].body,
+        ) else {
             anyhow::bail!("{name}: journal or shell on ground");
         };
         let b = mbd_beams::JournalBearing::new(&name, journal, shell, film)?;
@@ -794,6 +818,8 @@ fn classify_modes(
             let big = lo.abs().max(hi.abs());
             let kind = if kind == "torsion" && big > 0.0 && hi - lo < 0.2 * big {
                 "rigid rotation"
+            } else if kind == "bending" && m.damping_ratio >= RESONANT_DAMPING_RATIO {
+                "film whirl"
             } else {
                 kind
             };
@@ -811,7 +837,7 @@ fn classify_modes(
         .collect();
     let first_torsional_mode_hz = modes
         .iter()
-        .find(|m| m.kind == "torsion")
+        .find(|m| m.kind == "torsion" && m.damping_ratio < RESONANT_DAMPING_RATIO)
         .map(|m| m.frequency_hz);
     let first_torsion_deflection_mode_hz = modes
         .iter()
@@ -977,43 +1003,44 @@ pub fn sensitivity_row(
     let mut e = spec.clone();
     e.ignition_time = 0.0;
     e.starter = None;
-    let run = || -> anyhow::Result<(SteadyState, Nodding, [f64; 4], anyhow::Result<EngineModes>)> {
-        let (model, parts) = build_engine(
-            &e,
-            Crankshaft::Elastic,
-            combustion,
-            e.load.speed_rpm * PI / 30.0,
-            |_, _| Ok(()),
-        )?;
-        let options = SimulationOptions {
-            rtol: 1e-6,
-            ..Default::default()
+    let run =
+        || -> anyhow::Result<(SteadyState, Nodding, [f64; 4], anyhow::Result<EngineModes>)> {
+            let (model, parts) = build_engine(
+                &e,
+                Crankshaft::Elastic,
+                combustion,
+                e.load.speed_rpm * PI / 30.0,
+                |_, _| Ok(()),
+            )?;
+            let options = SimulationOptions {
+                rtol: 1e-6,
+                ..Default::default()
+            };
+            let r = run_engine(
+                &model,
+                &parts,
+                &options,
+                t_end,
+                5e-5,
+                csv,
+                &[],
+                t_end - CAPTURE_S,
+                |_| {},
+            )?;
+            if let Some(f) = r.failure {
+                anyhow::bail!(f);
+            }
+            let st = last_cycles(&r.signals, 2).context("the run is shorter than two cycles")?;
+            let nod = nodding(&r.signals, &st);
+            let mm: Vec<f64> = r.signals.probes[nod.probe]
+                .iter()
+                .map(|x| x * 1e3)
+                .collect();
+            let sp = orders_of(&r.signals, &mm, &st)?;
+            let o = [0.5, 1.0, 2.0, 2.5].map(|o| sp.amplitude_at(o).unwrap_or(f64::NAN));
+            let modes = modes_of_run(spec, &r, &st);
+            Ok((st, nod, o, modes))
         };
-        let r = run_engine(
-            &model,
-            &parts,
-            &options,
-            t_end,
-            5e-5,
-            csv,
-            &[],
-            t_end - CAPTURE_S,
-            |_| {},
-        )?;
-        if let Some(f) = r.failure {
-            anyhow::bail!(f);
-        }
-        let st = last_cycles(&r.signals, 2).context("the run is shorter than two cycles")?;
-        let nod = nodding(&r.signals, &st);
-        let mm: Vec<f64> = r.signals.probes[nod.probe]
-            .iter()
-            .map(|x| x * 1e3)
-            .collect();
-        let sp = orders_of(&r.signals, &mm, &st)?;
-        let o = [0.5, 1.0, 2.0, 2.5].map(|o| sp.amplitude_at(o).unwrap_or(f64::NAN));
-        let modes = modes_of_run(spec, &r, &st);
-        Ok((st, nod, o, modes))
-    };
     match run() {
         Ok((st, nod, o, modes)) => {
             row.speed_fluctuation_rpm = Some(st.speed_fluctuation_rpm);
@@ -1090,14 +1117,12 @@ pub fn modes_of_run(
     st: &SteadyState,
 ) -> anyhow::Result<EngineModes> {
     let mean = st.mean_speed_rpm * PI / 30.0;
-    match run
-        .captured
-        .iter()
-        .min_by(|a, b| (a.crank_speed - mean).abs().total_cmp(&(b.crank_speed - mean).abs()))
-    {
-        Some(state) => {
-            engine_modes_running(spec, state, &mean_bearing_forces(&run.signals, st))
-        }
+    match run.captured.iter().min_by(|a, b| {
+        (a.crank_speed - mean)
+            .abs()
+            .total_cmp(&(b.crank_speed - mean).abs())
+    }) {
+        Some(state) => engine_modes_running(spec, state, &mean_bearing_forces(&run.signals, st)),
         None => engine_modes(spec, st.mean_speed_rpm),
     }
 }

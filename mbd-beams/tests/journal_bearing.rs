@@ -482,7 +482,9 @@ fn steady_position_inverts_hamrock() {
             for &load_angle in &[-PI / 2.0, 0.4] {
                 let (u, _) = dirs(load_angle);
                 // The film pushes the journal against the load it carries.
-                let e = b.steady_position(&(-u * w), omega).expect("a steady position");
+                let e = b
+                    .steady_position(&(-u * w), omega)
+                    .expect("a steady position");
                 let eps_found = e.norm() / C;
                 let phi_h = (PI * (1.0 - eps * eps).sqrt() / (4.0 * eps)).atan();
                 let phi = u.cross(&e).z.atan2(u.dot(&e)) * omega.signum();
@@ -495,7 +497,13 @@ fn steady_position_inverts_hamrock() {
             }
         }
     }
-    assert_eq!(b.steady_position(&Vec3::zeros(), 383.0), Some(Vec3::zeros()));
+    assert_eq!(
+        b.steady_position(&Vec3::zeros(), 383.0),
+        Some(Vec3::zeros())
+    );
     assert_eq!(b.steady_position(&Vec3::new(1.0, 0.0, 0.0), 0.0), None);
-    assert_eq!(b.steady_position(&Vec3::new(f64::NAN, 0.0, 0.0), 383.0), None);
+    assert_eq!(
+        b.steady_position(&Vec3::new(f64::NAN, 0.0, 0.0), 383.0),
+        None
+    );
 }

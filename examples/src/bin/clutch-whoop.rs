@@ -18,8 +18,7 @@ use examples::report::SolverReport;
 use examples::tolerance::RotationArg;
 use examples::whoop::{
     WHOOP_BAND, WhoopCase, WhoopEstimate, WhoopRun, clutch_modes, orders_near, run_whoop,
-    whoop_intensity,
-    whoop_frequency,
+    whoop_frequency, whoop_intensity,
 };
 use mbd_core::SimulationOptions;
 use std::path::{Path, PathBuf};
@@ -365,7 +364,10 @@ fn run_sweep(args: &Args, spec: &EngineSpec, speeds: &[f64]) -> anyhow::Result<(
                                 rpm: est.mean_rpm,
                                 fix: case.fix,
                                 whoop_frequency_hz: Some(est.frequency_hz),
-                                lever_response_near_mode_mm: whoop_intensity(&est, lever_of(case.fix)),
+                                lever_response_near_mode_mm: whoop_intensity(
+                                    &est,
+                                    lever_of(case.fix),
+                                ),
                                 error: None,
                                 wall_time_s: wall,
                             },

@@ -90,7 +90,12 @@ fn run_sensitivity(
         for &v in values {
             let mut e = spec.clone();
             set(&mut e, v);
-            variants.push((name.into(), format!("{v:.3e} {unit}"), e, combustion.clone()));
+            variants.push((
+                name.into(),
+                format!("{v:.3e} {unit}"),
+                e,
+                combustion.clone(),
+            ));
         }
     };
     fn hydro(
@@ -166,7 +171,8 @@ fn run_sensitivity(
             radial_damping: 3.0e4,
         };
         variants.push((
-            "bearings.support: Linear (film, shell and housing as one spring, Petroff friction)".into(),
+            "bearings.support: Linear (film, shell and housing as one spring, Petroff friction)"
+                .into(),
             "5e8 N/m, 3e4 N s/m".into(),
             e,
             combustion.clone(),
@@ -369,6 +375,11 @@ struct Summary {
     nodding_order_amplitudes: Vec<Order>,
     /// Orders of the face's tilt: in the block frame and in the shaft's rotating frame.
     tilt_order_amplitudes: Vec<TiltOrder>,
+    /// The tilt fixed in the rotating shaft (the mean slopes towards the flywheel body's x
+    /// and y axes over the steady window), mrad, and what it alone gives at the probe radius
+    /// as order 1 (`|tilt| r`), mm: the synchronous whirl of the bent, spinning shaft.
+    shaft_fixed_tilt_mrad: [f64; 2],
+    shaft_fixed_tilt_order1_at_probe_mm: f64,
     /// The engine's linear modes (elastic crankshaft only), classified; predictions.
     modes: Vec<examples::whirl::EngineMode>,
     /// Where the modes were linearized.
@@ -637,6 +648,7 @@ fn main() -> anyhow::Result<()> {
             shaft_frame_mrad: tilt[2].amplitude[k],
         })
         .collect();
+    let fixed_tilt = examples::whirl::shaft_fixed_tilt(s, &st);
     // Seed eqs 1-5 from the applied traces against the simulated gas torque and twist.
     let gj = spec.shaft.shear_modulus * PI * spec.shaft.pin_diameter.powi(4) / 32.0;
     let (torque_a, twist_a) = examples::whirl::analytic_orders(&spec, &combustion, gj)?;
@@ -767,6 +779,10 @@ fn main() -> anyhow::Result<()> {
         dominant_nodding_order: dominant(&nodding),
         nodding_order_amplitudes: orders(&nodding),
         tilt_order_amplitudes: tilt_orders,
+        shaft_fixed_tilt_mrad: fixed_tilt.map(|v| v * 1e3),
+        shaft_fixed_tilt_order1_at_probe_mm: fixed_tilt[0].hypot(fixed_tilt[1])
+            * spec.shaft.probe_radius
+            * 1e3,
         modes,
         modes_state: em.as_ref().map(|m| m.state.clone()),
         modes_bearing_eccentricity: em
