@@ -10,10 +10,14 @@
 //! the axes of seed Table 1 (listed per field below).
 //!
 //! **Elastic crankshaft.** Journal `k` (k = 1..=n+1, centre at `x = (k − 1) p` for the pitch
-//! `p`) is one rigid body with the webs beside it (the webs are lumped, as the seed's); crank
-//! pin `k` (centre at `x = (k − ½) p`, radius `r` at its throw angle) is a body joined to the
-//! web on each side by a beam field of the pin's section reaching from the web's mid-plane to
-//! the pin's centre (length `t_web/2 + l_pin/2`, Timoshenko shear 10/9: the pin is stubby).
+//! `p`) is one rigid body, with the webs beside it lumped into it (`shaft.web_width`
+//! omitted, as the seed's) or, with `web_width`, each web a body of its own on the axis
+//! joined to its journal by a web beam (section `web_width` × `web_thickness`, from the axis
+//! out to the crank radius: its bending lets the pin move along the axis; the bundled
+//! description has them); crank pin `k` (centre at `x = (k − ½) p`, radius `r` at its throw
+//! angle) is a body joined to the web on each side by a beam field of the pin's section
+//! reaching from the web's mid-plane to the pin's centre (length `t_web/2 + l_pin/2`,
+//! Timoshenko shear 10/9: the pin is stubby).
 //! The flywheel is a body on a beam of the flange's section from the last journal's rear face
 //! to its centre. Every journal sits in a main bearing, one of them also the thrust bearing.
 //!
@@ -27,7 +31,7 @@
 //! (`thrust_front`, `thrust_rear`: `thrust_stiffness`, `thrust_damping` at 10 µm), `end_float`
 //! apart: the shaft floats freely in between. `Linear`: the old linearized film-and-shell
 //! spring ([`crate::bearing::MainBearing`]) with Petroff friction and an axial thrust spring
-//! (still the seed engine's default: the hydrodynamic run is not yet validated).
+//! (an option; the bundled description is hydrodynamic).
 //! The rigid crankshaft always runs in one revolute joint with Petroff friction.
 
 use crate::bearing::{BearingSupport, HydrodynamicSupport, MainBearing, SupportSpec};
@@ -1463,9 +1467,17 @@ mod tests {
         let mut el = ModelBuilder::new();
         let pe = e.build(&mut el, Crankshaft::Elastic, &c, 0.0).unwrap();
         let body = rigid.body(pr.flywheel);
+        // Journals, pins, the webs on their beams (every body of an elastic pair), flywheel.
         let mut bodies: Vec<BodyId> = pe.journals.clone();
         bodies.extend(&pe.pins);
+        bodies.extend(pe.crank_train.elastic.iter().flat_map(|&(a, b)| [a, b]));
         bodies.push(pe.flywheel);
+        bodies.sort_by_key(|b| b.0);
+        bodies.dedup();
+        assert!(
+            bodies.len() > pe.journals.len() + pe.pins.len() + 1,
+            "the bundled description has web bodies"
+        );
         let (mut m, mut polar) = (0.0, 0.0);
         for b in bodies {
             let b = el.body(b);

@@ -610,6 +610,8 @@ pub const RESONANT_DAMPING_RATIO: f64 = 0.5;
 pub struct EngineModes {
     /// Where the linearization was taken.
     pub state: String,
+    /// The crank speed at the linearization, rpm.
+    pub speed_rpm: f64,
     /// Each main bearing's eccentricity ratio at the linearization (empty for the start
     /// state).
     pub bearing_eccentricity: Vec<f64>,
@@ -619,9 +621,10 @@ pub struct EngineModes {
     pub first_torsional_mode_hz: Option<f64>,
     /// The lowest resonant bending mode (damping ratio below [`RESONANT_DAMPING_RATIO`]) in
     /// which the flywheel rocks (at least 10 % of the mode's kinetic energy in its tilt and
-    /// radial motion) and the crank bends (at least 1 % in the journals' and pins' tilt and
-    /// radial motion: these bodies are light, the strain energy is in the beams), the seed's
-    /// "torsion-deflection" mode, Hz (a prediction).
+    /// radial motion), the seed's "torsion-deflection" mode, Hz (a prediction). The flywheel
+    /// rocks only by bending the flange, the webs and pins or the supports, so its strain
+    /// energy is in the beams and films; their light bodies carry little kinetic energy
+    /// (`crank_bending` is often below 1 %), which is why no share of it is required.
     pub first_torsion_deflection_mode_hz: Option<f64>,
 }
 
@@ -679,6 +682,7 @@ pub fn engine_modes(spec: &EngineSpec, rpm: f64) -> anyhow::Result<EngineModes> 
         format!(
             "frozen: linearized about the running state {t_lin} s after a start at {rpm} rpm without gas pressure ({speed:.0} rpm there), bearings at that state"
         ),
+        speed,
         Vec::new(),
     ))
 }
@@ -752,6 +756,7 @@ pub fn engine_modes_running(
             "frozen: linearized about a running state of the fired steady window ({rpm:.0} rpm, t = {:.3} s), main bearings at their cycle-mean load eccentricity (steady film, no squeeze), cylinders at crankcase pressure",
             op.t
         ),
+        rpm,
         eccentricity,
     ))
 }
@@ -762,11 +767,24 @@ fn classify_modes(
     analysis: &mbd_core::linear::ModalAnalysis,
     parts: &EngineParts,
     state: String,
+    speed_rpm: f64,
     bearing_eccentricity: Vec<f64>,
 ) -> EngineModes {
+    // The shaft: journals, pins and (with web beams) the webs: every body of an elastic
+    // pair but the flywheel.
+    let fly = parts.flywheel.0;
     let mut shaft: Vec<usize> = parts.journals.iter().map(|b| b.0).collect();
     shaft.extend(parts.pins.iter().map(|b| b.0));
-    let fly = parts.flywheel.0;
+    shaft.extend(
+        parts
+            .crank_train
+            .elastic
+            .iter()
+            .flat_map(|(a, b)| [a.0, b.0]),
+    );
+    shaft.sort_unstable();
+    shaft.dedup();
+    shaft.retain(|&b| b != fly);
     let mut driven: Vec<usize> = parts.crank_train.pistons.iter().map(|b| b.0).collect();
     driven.extend(parts.crank_train.conrods.iter().map(|b| b.0));
     driven.push(parts.cam_gear.0);
@@ -844,12 +862,12 @@ fn classify_modes(
         .find(|m| {
             m.kind == "bending"
                 && m.flywheel_rocking >= 0.1
-                && m.crank_bending >= 0.01
                 && m.damping_ratio < RESONANT_DAMPING_RATIO
         })
         .map(|m| m.frequency_hz);
     EngineModes {
         state,
+        speed_rpm,
         bearing_eccentricity,
         modes,
         first_torsional_mode_hz,

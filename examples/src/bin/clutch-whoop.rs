@@ -435,24 +435,31 @@ fn run_sweep(args: &Args, spec: &EngineSpec, speeds: &[f64]) -> anyhow::Result<(
             .filter_map(|p| p.lever_response_near_mode_mm.map(|a| (p.rpm, a)))
             .collect()
     };
-    line_plot_with(
+    // One panel each: the fix's response is 30-160 times smaller and would lie on the axis
+    // of a shared linear scale.
+    let (base, fixed) = (intensity_of(false), intensity_of(true));
+    let base_series = [Series {
+        label: "baseline",
+        points: base,
+    }];
+    let fixed_series = [Series {
+        label: "with the fix",
+        points: fixed,
+    }];
+    let markers = || LineOptions::default().style(0, SeriesStyle::markers());
+    examples::plot::panel_plot(
         &args.out.join("whoop_intensity.png"),
         "Whoop intensity: lever response within 10 % of its mode",
         "engine speed (rpm)",
-        "cable-end amplitude (mm, true line amplitude)",
         &[
-            Series {
-                label: "baseline",
-                points: intensity_of(false),
-            },
-            Series {
-                label: "with the fix",
-                points: intensity_of(true),
-            },
+            examples::plot::Panel::new(
+                "baseline: cable end (mm, true line amplitude)",
+                &base_series,
+            )
+            .options(markers()),
+            examples::plot::Panel::new("with the fix: cable end (mm)", &fixed_series)
+                .options(markers()),
         ],
-        &LineOptions::default()
-            .style(0, SeriesStyle::markers())
-            .style(1, SeriesStyle::markers()),
     )?;
     line_plot_with(
         &args.out.join("whoop_sweep.png"),

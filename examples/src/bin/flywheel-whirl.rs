@@ -57,7 +57,7 @@ struct Args {
     #[arg(long)]
     sensitivity: bool,
     /// Simulated time of each sensitivity run, s (the last two engine cycles are measured).
-    #[arg(long, default_value_t = 0.12)]
+    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true, value_parser = examples::flags::t_end)]
     sensitivity_time: f64,
 }
 
@@ -152,6 +152,16 @@ fn run_sensitivity(
         &|e, v| e.shaft.web_width = Some(v),
         "m",
     );
+    if spec.shaft.web_width.is_some() {
+        let mut e = spec.clone();
+        e.shaft.web_width = None;
+        variants.push((
+            "shaft.web_width omitted: rigid webs lumped into the journals".into(),
+            "-".into(),
+            e,
+            combustion.clone(),
+        ));
+    }
     vary(
         "shaft.c_ratio (eq 8 damping D = c K; 1e-6-2e-5 s: 0.3-6 % of critical at 1 kHz)",
         &[1.0e-6, 2.0e-5],
@@ -426,6 +436,7 @@ fn campbell(
     modes: &[examples::whirl::EngineMode],
     range: (f64, f64),
     state: &str,
+    frozen_rpm: f64,
 ) -> anyhow::Result<()> {
     let (lo, hi) = range;
     // Every line is drawn out and back along itself, and the legs between lines lie on the
@@ -458,17 +469,12 @@ fn campbell(
         }
         v
     };
-    // The speed the modes were frozen at, from the state's description.
-    let frozen_rpm = state
-        .split(" rpm there")
-        .next()
-        .and_then(|h| h.rsplit('(').next())
-        .and_then(|v| v.trim().parse::<f64>().ok());
-    let title = match frozen_rpm {
-        Some(rpm) if state.starts_with("frozen") => {
-            format!("Campbell diagram: engine orders 0.5-12 and the modes frozen at {rpm:.0} rpm")
-        }
-        _ => "Campbell diagram: engine orders 0.5-12 and the modes".to_string(),
+    let title = if state.starts_with("frozen") {
+        format!(
+            "Campbell diagram: engine orders 0.5-12 and the modes frozen at {frozen_rpm:.0} rpm"
+        )
+    } else {
+        "Campbell diagram: engine orders 0.5-12 and the modes".to_string()
     };
     line_plot(
         path,
@@ -747,7 +753,13 @@ fn main() -> anyhow::Result<()> {
     let range = (1000.0, 5000.0);
     let crossings = examples::whirl::campbell_crossings(&shown, 12.0, range);
     if let Some(em) = &em {
-        campbell(&args.out.join("campbell.png"), &shown, range, &em.state)?;
+        campbell(
+            &args.out.join("campbell.png"),
+            &shown,
+            range,
+            &em.state,
+            em.speed_rpm,
+        )?;
     }
     let stats = run.statistics;
     let summary = Summary {
