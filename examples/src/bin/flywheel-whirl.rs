@@ -152,16 +152,6 @@ fn run_sensitivity(
         &|e, v| e.shaft.web_width = Some(v),
         "m",
     );
-    if spec.shaft.web_width.is_some() {
-        let mut e = spec.clone();
-        e.shaft.web_width = None;
-        variants.push((
-            "shaft.web_width omitted: rigid webs lumped into the journals".into(),
-            "-".into(),
-            e,
-            combustion.clone(),
-        ));
-    }
     vary(
         "shaft.c_ratio (eq 8 damping D = c K; 1e-6-2e-5 s: 0.3-6 % of critical at 1 kHz)",
         &[1.0e-6, 2.0e-5],
@@ -174,6 +164,16 @@ fn run_sensitivity(
         &|e, v| e.shaft.c_ratio = v,
         "s",
     );
+    if spec.shaft.web_width.is_some() {
+        let mut e = spec.clone();
+        e.shaft.web_width = None;
+        variants.push((
+            "shaft.web_width omitted: rigid webs lumped into the journals".into(),
+            "-".into(),
+            e,
+            combustion.clone(),
+        ));
+    }
     if hydro(&mut spec.clone()).is_some() {
         let mut e = spec.clone();
         e.bearings.support = SupportSpec::Linear {
