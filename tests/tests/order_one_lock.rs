@@ -34,6 +34,10 @@ fn run_up(escape: bool, floor: f64, rtol: f64, t_end: f64) -> (u64, (usize, usiz
         radial_stiffness: 5.0e8,
         radial_damping: 3.0e4,
     };
+    // And the rigid webs of then (with the web beams of the default the trajectory differs
+    // and the run at rtol 3e-6 no longer locks: 16 084 steps without the escape, 14 522 with
+    // it).
+    spec.shaft.web_width = None;
     let combustion = Combustion::seed(spec.n_cylinders()).unwrap();
     let (model, parts) =
         build_engine(&spec, Crankshaft::Elastic, &combustion, 0.0, |_, _| Ok(())).unwrap();
