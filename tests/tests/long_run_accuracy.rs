@@ -1,8 +1,9 @@
 //! Long-run accuracy of conservative systems (issue 17 item 6): how the global error grows
-//! with the run length and the tolerance. A measurement, not a check: the cases are ignored
-//! in CI (minutes of integration) and run once with
+//! with the run length and the tolerance. The full table is a measurement, ignored in CI
+//! (minutes of integration) and run once with
 //! `cargo test -p tests --test long_run_accuracy -- --ignored --nocapture`; the README's
-//! "Long-run accuracy" table is their output.
+//! "Long-run accuracy" tables are its output. The torque-free body over 100 s is also a
+//! check that runs in CI (`intermediate_axis_flips_over_100_s`).
 //!
 //! - A pendulum (the rod of `modes.rs`, 0.5 m, 30° amplitude): after `N` exact periods
 //!   (`tests::pendulum_period`, elliptic integral) the exact state is at rest at 30°; the
@@ -158,6 +159,62 @@ fn long_run_accuracy_table() {
         for t_end in [10.0, 100.0] {
             let (err, flips, expected, drift) = wing_nut_errors(rtol, t_end);
             println!("| {rtol:.0e} | {t_end} | {flips} ({expected}) | {err:.2e} | {drift:.2e} |");
+        }
+    }
+}
+
+/// The torque-free body near its intermediate axis over 100 s (issue 17 item 6; inertias
+/// 0.03, 0.05, 0.07 kg m², ω = (0, 10, 0.05) rad/s; 35 flips of `ω2` in 100 s by the closed
+/// form of Landau-Lifshitz §37, one every 2.86 s). Measured (the README's table):
+///
+/// | rtol | flips (35 exact) | last-flip time error | energy drift |
+/// |---|---|---|---|
+/// | 1e-6 | 40 | - | 1.07e-4 |
+/// | 1e-8 | 36 | - | 4.26e-6 |
+/// | 1e-10 | 35 | 1.62e-2 s | 7.86e-8 |
+/// | 1e-12 | 35 | 3.39e-4 s | 1.63e-9 |
+///
+/// Near the intermediate axis a phase error grows exponentially between flips, so the flip
+/// count is right only from rtol 1e-10 here, though the energy is kept to 1e-4 at 1e-6. The
+/// bounds are 3x the measured figures (the run is deterministic; the factor leaves room for
+/// another platform's round-off in the chaotic-looking flip times), and the errors must fall
+/// with the tolerance. 0.5 s in the test profile.
+#[test]
+fn intermediate_axis_flips_over_100_s() {
+    let runs: Vec<_> = [1e-6, 1e-8, 1e-10, 1e-12]
+        .iter()
+        .map(|&rtol| {
+            let r = wing_nut_errors(rtol, 100.0);
+            println!(
+                "rtol {rtol:.0e}: flips {} (expected {}), last-flip error {:.2e} s, energy drift {:.2e}",
+                r.1, r.2, r.0, r.3
+            );
+            (rtol, r)
+        })
+        .collect();
+    for w in runs.windows(2) {
+        let ((_, (_, flips_a, expected, drift_a)), (rtol, (_, flips_b, _, drift_b))) = (w[0], w[1]);
+        assert!(
+            drift_b < drift_a,
+            "energy drift at {rtol:e}: {drift_b} vs {drift_a}"
+        );
+        assert!(
+            flips_b.abs_diff(expected) <= flips_a.abs_diff(expected),
+            "flips at {rtol:e}: {flips_b} vs {flips_a}"
+        );
+    }
+    for (rtol, (err, flips, expected, drift)) in runs {
+        assert_eq!(expected, 35, "the closed form's count");
+        let (drift_bound, err_bound) = match rtol {
+            1e-6 => (3.2e-4, f64::INFINITY),
+            1e-8 => (1.3e-5, f64::INFINITY),
+            1e-10 => (2.4e-7, 4.9e-2),
+            _ => (4.9e-9, 1.0e-3),
+        };
+        assert!(drift < drift_bound, "energy drift {drift} at {rtol:e}");
+        if err_bound.is_finite() {
+            assert_eq!(flips, expected, "flips at {rtol:e}");
+            assert!(err < err_bound, "last-flip time error {err} s at {rtol:e}");
         }
     }
 }
