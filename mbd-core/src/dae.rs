@@ -14,6 +14,19 @@
 //!
 //! `F = m g + Σ F_i` and `Q_e = Bᵀ Aᵀ n` with `n` the resultant torque about the centre of mass
 //! (see [`crate::force`]). `λ`, `μ` and `e'` are algebraic; `μ` is zero on the exact solution.
+//!
+//! **Singular positions.** Where `Φ_q` loses rank (a flat four-bar), the iteration matrix is
+//! singular and, near it, the motions that the dependent rows no longer fix (a loop's
+//! folding) are fixed by the velocity constraints only through a gain that vanishes there.
+//! Their Newton corrections then stall at the residual's round-off over that gain: measured
+//! on the 40-loop N-four-bar (`examples::parallelogram`) at rtol 1e-10, the couplers' Euler
+//! rates get corrections of ±7.5e-10 rad/s (7.5 tolerances), alternating in sign whatever
+//! the step (2.8e-3 s down to 1e-8 s). A run at rtol 1e-8 or looser steps over the flat
+//! positions; at 1e-10 and 1e-12 it stops 2 and 7 ms before the first one with
+//! [`crate::simulation::SimulationError::SingularPosition`], which names the dependent rows.
+//! Tried and measured without a pass at 1e-10: iterative refinement of the solves,
+//! row and column equilibration, IDA's dense LU with full difference quotients, and a
+//! regularized matrix (`−δ` on the multiplier blocks, δ from 1e-10 to 1 of their scale).
 
 use crate::constraint::JacobianBlocks;
 use crate::force::ForceSink;
