@@ -415,6 +415,19 @@ fn run(
         Err(code) => return code,
     };
     let t_end = overrides.t_end.unwrap_or(loaded.end_time);
+    if let Some(message) = crate::run::output_rows_error(
+        loaded.options.t_start,
+        t_end,
+        loaded.output_step,
+        if overrides.t_end.is_some() {
+            "--t-end"
+        } else {
+            "solver.end_time"
+        },
+    ) {
+        fail(message, None);
+        return ExitCode::from(BAD_INPUT);
+    }
     if let Some(r) = overrides.rtol {
         loaded.options.rtol = r;
     }

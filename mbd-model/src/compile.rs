@@ -779,6 +779,16 @@ pub(crate) fn compile(spec: &ModelSpec, registry: &Registry) -> Result<Compiled>
         )?,
         None => end_time / 1000.0,
     };
+    if let Some(message) =
+        crate::run::output_rows_error(0.0, end_time, output_step, "solver.end_time")
+    {
+        return Err(problem(
+            ErrorKind::InvalidValue,
+            sp.field("output_step"),
+            message,
+            "more than 1e8 output rows",
+        ));
+    }
     let rtol = match s.rtol {
         Some(r) => {
             let p = sp.field("rtol");

@@ -8,6 +8,32 @@ use serde::Serialize;
 use serde::ser::SerializeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+/// The most output rows a run writes: 1e8 (at a hundred channels of about 20 bytes, 200 GB
+/// of CSV; more is a mistake in `end_time` or `output_step`, not a result anyone reads). A
+/// model or `mbd run --t-end` asking for more is refused before the run (exit code 2),
+/// naming the fields ([`output_rows_error`]).
+pub const MAX_OUTPUT_ROWS: f64 = 1e8;
+
+/// The rows a run from `t_start` to `t_end` writes every `output_step` (s): the start's and
+/// one per step, the last one at `t_end` (as [`run`] writes them).
+pub fn output_rows(t_start: f64, t_end: f64, output_step: f64) -> f64 {
+    ((t_end - t_start) / output_step - 1e-9).ceil().max(0.0) + 1.0
+}
+
+/// Why a run of `output_rows` rows is refused, if it is: more than [`MAX_OUTPUT_ROWS`].
+/// `end` names where the end time comes from (`solver.end_time` or `--t-end`).
+pub fn output_rows_error(t_start: f64, t_end: f64, output_step: f64, end: &str) -> Option<String> {
+    let rows = output_rows(t_start, t_end, output_step);
+    (rows.is_nan() || rows > MAX_OUTPUT_ROWS).then(|| {
+        format!(
+            "{end} = {t_end:e} s with solver.output_step = {output_step:e} s asks for {rows:.3e} \
+             output rows, more than the limit of 1e8: lengthen output_step to at least {:e} s \
+             or shorten the run",
+            (t_end - t_start) / (MAX_OUTPUT_ROWS - 1.0)
+        )
+    })
+}
+
 /// IDA's counters, summed over restarts.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct SolverStatistics {
@@ -164,7 +190,7 @@ pub fn run(
     let (mut row, mut out) = (Vec::new(), Vec::new());
     let t0 = sim.t();
     let h = loaded.output_step;
-    let n = ((t_end - t0) / h - 1e-9).ceil().max(0.0) as usize;
+    let n = output_rows(t0, t_end, h) as usize - 1;
     for i in 0..=n {
         if failure.is_some() {
             break;

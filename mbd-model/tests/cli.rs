@@ -688,6 +688,55 @@ fn check_refuses_values_the_solver_cannot_represent() {
     }
 }
 
+/// Issue 17 items 9/12: the output rows are bounded (`mbd_model::run::MAX_OUTPUT_ROWS`, 1e8):
+/// a model whose `end_time / output_step` asks for more is refused by `check` and `run`,
+/// located at `output_step`, and so is a `--t-end` that does, naming both and the limit; a
+/// run of exactly the limit's order (1e7 rows, the signal test's) is not.
+#[test]
+fn more_than_1e8_output_rows_are_refused_naming_the_fields() {
+    let dir = scratch("rows");
+    let src = std::fs::read_to_string(model("examples/models/pendulum.ron")).unwrap();
+    let start = src.find("end_time:").unwrap();
+    let end = start + src[start..].find(',').unwrap();
+    std::fs::write(
+        dir.join("m.ron"),
+        format!("{}end_time: 2e6{}", &src[..start], &src[end..]),
+    )
+    .unwrap();
+    for cmd in ["check", "run"] {
+        let o = mbd(&[cmd, "m.ron"], &dir);
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {err}");
+        for want in [
+            "m.ron:",
+            "solver.end_time = 2e6 s",
+            "solver.output_step = 1e-2 s",
+            "2.000e8 output rows",
+            "limit of 1e8",
+        ] {
+            assert!(err.contains(want), "{cmd}: {want}: {err}");
+        }
+    }
+    let o = mbd(
+        &[
+            "run",
+            &model("examples/models/pendulum.ron"),
+            "--t-end",
+            "1e7",
+            "--out",
+            "x.csv",
+        ],
+        &dir,
+    );
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--t-end = 1e7 s with solver.output_step = 1e-2 s"),
+        "{err}"
+    );
+    assert!(!dir.join("x.csv").exists(), "no CSV for a refused run");
+}
+
 /// Start `mbd run` on the pendulum for 1e5 s (10 million rows: it would run for hours),
 /// wait until it has written 20 rows, send `signal` with `kill`, and return the exit
 /// status, the CSV and the summary.
