@@ -87,7 +87,13 @@ pub struct Dae<'m> {
     pub(crate) jac_row_max: Vec<f64>,
     /// Times the sparse solver grew the pattern.
     pub(crate) pattern_growths: usize,
+    /// A stop request (non-zero: stop), polled at every residual evaluation (see
+    /// [`crate::Simulation::set_interrupt`]).
+    pub(crate) interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicUsize>>,
 }
+
+/// The message of the residual's failure when a stop was requested.
+pub(crate) const INTERRUPTED: &str = "stop requested";
 
 /// The faer sparse LU of the iteration matrix and its value buffer.
 pub(crate) struct SparseSystem {
@@ -132,6 +138,7 @@ impl<'m> Dae<'m> {
             jac_missed: Vec::new(),
             jac_row_max: Vec::new(),
             pattern_growths: 0,
+            interrupt: None,
             ws: Workspace {
                 bodies: vec![BodyKin::ground(); nb],
                 ground: BodyKin::ground(),
@@ -449,6 +456,14 @@ impl DaeProblem for Dae<'_> {
         yp: &[f64],
         r: &mut [f64],
     ) -> Result<(), CallbackError> {
+        if self
+            .interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed) != 0)
+        {
+            // IDA stops at once and keeps its last completed step.
+            return Err(CallbackError::Fatal(INTERRUPTED.into()));
+        }
         if !y.iter().chain(yp).all(|v| v.is_finite()) {
             return Err(CallbackError::Recoverable);
         }

@@ -420,6 +420,13 @@ pub enum SimulationError {
         #[source]
         source: IdaError,
     },
+    /// A stop was requested through [`Simulation::set_interrupt`] during an integration: the
+    /// state is that of the last completed internal step.
+    #[error("stopped on request at t = {t} s")]
+    Interrupted {
+        /// Simulated time reached (the last completed internal step), s.
+        t: f64,
+    },
     /// A relative tolerance outside what double precision can deliver, or not a tolerance.
     #[error(
         "rtol {rtol:e} is outside [1e-13, 1): below 1e-13 double precision (unit round-off \
@@ -616,6 +623,14 @@ impl<'m> Simulation<'m> {
         self.ida.problem().pattern_growths()
     }
 
+    /// Poll `flag` at every residual evaluation: once it is non-zero (a signal handler stores
+    /// the signal's number there), [`Simulation::advance_to`] stops within one residual
+    /// evaluation with [`SimulationError::Interrupted`], at the last completed internal step,
+    /// however long its output interval.
+    pub fn set_interrupt(&mut self, flag: std::sync::Arc<std::sync::atomic::AtomicUsize>) {
+        self.ida.problem_mut().interrupt = Some(flag);
+    }
+
     /// Re-basings done so far.
     pub fn rebasings(&self) -> usize {
         self.rebasings
@@ -695,6 +710,11 @@ impl<'m> Simulation<'m> {
     /// [`SimulationError::Integration`].
     fn integration_error(&mut self, source: IdaError) -> SimulationError {
         let t = self.ida.t();
+        if let IdaError::ResidualFailed { message, .. } = &source
+            && message == crate::dae::INTERRUPTED
+        {
+            return SimulationError::Interrupted { t };
+        }
         let y = self.ida.y().to_vec();
         let dae = self.ida.problem_mut();
         dae.update_kinematics(&y);

@@ -444,7 +444,7 @@ fn run(
     if let Err(code) = distinct_files(&files) {
         return code;
     }
-    // SIGINT / SIGTERM store their number here; the run stops before its next output step.
+    // SIGINT / SIGTERM store their number here; the run stops within one residual evaluation.
     // A second signal while the first is handled ends the process at once (128 + number).
     let stop = Arc::new(AtomicUsize::new(0));
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {

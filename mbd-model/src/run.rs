@@ -6,6 +6,7 @@ use mbd_core::results::ResultSink;
 use mbd_core::{Simulation, SimulationError};
 use serde::Serialize;
 use serde::ser::SerializeMap;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The most output rows a run writes: 1e8 (at a hundred channels of about 20 bytes, 200 GB
@@ -141,16 +142,18 @@ pub struct RunSummary {
 
 /// Integrate `loaded` from 0 to `t_end` (s), writing the selected channels every
 /// `loaded.output_step` into `sink`; `progress` is called with the simulated time after each
-/// output. `stop` is polled before each output step: once it is non-zero (a signal handler
-/// stores the signal's number there) the run stops after the last complete row, with
-/// `interrupted` set in the summary. Returns the summary and, if the run failed, why. The
+/// output. `stop` is polled before each output step and at every residual evaluation
+/// ([`Simulation::set_interrupt`]): once it is non-zero (a signal handler stores the signal's
+/// number there) the run stops within one residual evaluation, however long the output
+/// interval, keeping the rows completed before it (the row being integrated towards is
+/// dropped), with `interrupted` set in the summary. Returns the summary and, if the run failed, why. The
 /// sink has every row up to the failure or the stop and is finished either way.
 pub fn run(
     loaded: &LoadedModel,
     model_name: &str,
     t_end: f64,
     sink: &mut dyn ResultSink,
-    stop: &AtomicUsize,
+    stop: &Arc<AtomicUsize>,
     mut progress: impl FnMut(f64),
 ) -> (RunSummary, Option<SimulationError>) {
     let start = std::time::Instant::now();
@@ -182,6 +185,7 @@ pub fn run(
         }
     };
     crate::accuracy::warn_long_run(&mut sim, loaded.options.rtol, t_end);
+    sim.set_interrupt(Arc::clone(stop));
     let names = sim.channel_names();
     let selected = loaded.output.select(&names);
     let selected_names: Vec<String> = selected.iter().map(|&k| names[k].clone()).collect();
@@ -201,9 +205,16 @@ pub fn run(
         }
         if i > 0 {
             let t = (t0 + i as f64 * h).min(t_end);
-            if let Err(e) = sim.advance_to(t) {
-                failure = Some(e);
-                break;
+            match sim.advance_to(t) {
+                Ok(()) => {}
+                Err(SimulationError::Interrupted { .. }) => {
+                    summary.interrupted = true;
+                    break;
+                }
+                Err(e) => {
+                    failure = Some(e);
+                    break;
+                }
             }
         }
         sim.channel_values(&mut row);

@@ -737,16 +737,21 @@ fn more_than_1e8_output_rows_are_refused_naming_the_fields() {
     assert!(!dir.join("x.csv").exists(), "no CSV for a refused run");
 }
 
-/// Start `mbd run` on the pendulum for 1e5 s (10 million rows: it would run for hours),
-/// wait until it has written 20 rows, send `signal` with `kill`, and return the exit
-/// status, the CSV and the summary.
+/// Start `mbd run` on `model_path` (by default the pendulum) for 1e5 s (10 million rows: it
+/// would run for hours), wait until it has written `rows` rows, send `signal` with `kill`,
+/// and return the exit status, the CSV and the summary.
 #[cfg(unix)]
-fn interrupted_run(dir: &Path, signal: &str) -> (Option<i32>, String, serde_json::Value) {
+fn interrupted_run(
+    dir: &Path,
+    signal: &str,
+    model_path: &str,
+    rows: usize,
+) -> (Option<i32>, String, serde_json::Value) {
     use std::time::{Duration, Instant};
     let mut child = Command::new(env!("CARGO_BIN_EXE_mbd"))
         .args([
             "run",
-            &model("examples/models/pendulum.ron"),
+            model_path,
             "--t-end",
             "1e5",
             "--out",
@@ -761,13 +766,13 @@ fn interrupted_run(dir: &Path, signal: &str) -> (Option<i32>, String, serde_json
         .expect("starting mbd");
     let csv = dir.join("long.csv");
     let start = Instant::now();
-    // Rows are flushed one by one: wait for the header and 20 rows.
+    // Rows are flushed one by one: wait for the header and the rows.
     let lines =
         |p: &Path| std::fs::read(p).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count());
-    while lines(&csv) < 21 {
+    while lines(&csv) < rows + 1 {
         assert!(
             start.elapsed() < Duration::from_secs(120),
-            "not 20 rows after 120 s"
+            "not {rows} rows after 120 s"
         );
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -799,7 +804,8 @@ fn interrupted_run(dir: &Path, signal: &str) -> (Option<i32>, String, serde_json
 fn sigint_and_sigterm_stop_a_run_cleanly() {
     for (signal, code) in [("-INT", 130), ("-TERM", 143)] {
         let dir = scratch(&format!("signal{signal}"));
-        let (status, csv, summary) = interrupted_run(&dir, signal);
+        let pendulum = model("examples/models/pendulum.ron");
+        let (status, csv, summary) = interrupted_run(&dir, signal, &pendulum, 20);
         assert_eq!(status, Some(code), "{signal}");
         assert!(csv.ends_with('\n'), "{signal}: the last row is cut");
         let mut lines = csv.lines();
@@ -834,4 +840,26 @@ fn sigint_and_sigterm_stop_a_run_cleanly() {
             rows.len()
         );
     }
+}
+
+/// Issue 17 item 10: a signal is noticed inside a long output interval too. The squeezer
+/// mechanism with one output row every 1e4 s: its first interval would take the 100 000
+/// internal steps of an interval's budget (measured: 4.8 s in the debug build, then the run
+/// fails); SIGINT sent once the row at t = 0 is written stops the run at once with exit
+/// 130, the one complete row and an interrupted summary (before this, the signal was
+/// noticed only at the next output row, so the run failed with exit 1).
+#[cfg(unix)]
+#[test]
+fn a_signal_inside_a_long_output_interval_stops_the_run() {
+    let dir = scratch("signal-long-interval");
+    let src = std::fs::read_to_string(model("examples/models/andrews_squeezer.ron")).unwrap();
+    let sparse = src.replace("output_step: 1e-4", "output_step: 1e4");
+    assert_ne!(sparse, src);
+    std::fs::write(dir.join("sparse.ron"), sparse).unwrap();
+    let (status, csv, summary) = interrupted_run(&dir, "-INT", "sparse.ron", 1);
+    assert_eq!(status, Some(130), "{}", summary["error"]);
+    assert_eq!(csv.lines().count(), 2, "{csv}");
+    assert_eq!(summary["status"], "interrupted", "{}", summary["error"]);
+    assert_eq!(summary["rows"].as_u64(), Some(1));
+    assert_eq!(summary["t_end_s"].as_f64(), Some(0.0));
 }
