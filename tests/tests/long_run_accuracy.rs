@@ -165,7 +165,7 @@ fn long_run_accuracy_table() {
 
 /// The torque-free body near its intermediate axis over 100 s (issue 17 item 6; inertias
 /// 0.03, 0.05, 0.07 kg m², ω = (0, 10, 0.05) rad/s; 35 flips of `ω2` in 100 s by the closed
-/// form of Landau-Lifshitz §37, one every 2.86 s). Measured (the README's table):
+/// form of Landau-Lifshitz §37, one every 2.83 s). Measured (the README's table):
 ///
 /// | rtol | flips (35 exact) | last-flip time error | energy drift |
 /// |---|---|---|---|
