@@ -26,11 +26,14 @@ pub fn output_rows(t_start: f64, t_end: f64, output_step: f64) -> f64 {
 pub fn output_rows_error(t_start: f64, t_end: f64, output_step: f64, end: &str) -> Option<String> {
     let rows = output_rows(t_start, t_end, output_step);
     (rows.is_nan() || rows > MAX_OUTPUT_ROWS).then(|| {
+        // The least step, rounded up to three significant digits.
+        let least = (t_end - t_start) / (MAX_OUTPUT_ROWS - 1.0);
+        let unit = 10f64.powf(least.log10().floor() - 2.0);
         format!(
             "{end} = {t_end:e} s with solver.output_step = {output_step:e} s asks for {rows:.3e} \
-             output rows, more than the limit of 1e8: lengthen output_step to at least {:e} s \
+             output rows, more than the limit of 1e8: lengthen output_step to at least {:.2e} s \
              or shorten the run",
-            (t_end - t_start) / (MAX_OUTPUT_ROWS - 1.0)
+            (least / unit).ceil() * unit
         )
     })
 }

@@ -712,6 +712,7 @@ fn more_than_1e8_output_rows_are_refused_naming_the_fields() {
             "solver.end_time = 2e6 s",
             "solver.output_step = 1e-2 s",
             "2.000e8 output rows",
+            "output_step to at least 2.01e-2 s",
             "limit of 1e8",
         ] {
             assert!(err.contains(want), "{cmd}: {want}: {err}");
