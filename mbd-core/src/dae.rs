@@ -20,13 +20,16 @@
 //! folding) are fixed by the velocity constraints only through a gain that vanishes there.
 //! Their Newton corrections then stall at the residual's round-off over that gain: measured
 //! on the 40-loop N-four-bar (`examples::parallelogram`) at rtol 1e-10, the couplers' Euler
-//! rates get corrections of ±7.5e-10 rad/s (7.5 tolerances), alternating in sign whatever
-//! the step (2.8e-3 s down to 1e-8 s). A run at rtol 1e-8 or looser steps over the flat
+//! rates get corrections of ±7.5e-10 rad/s (7.5 tolerances) whatever the step (2.8e-3 s
+//! down to 1e-8 s), changing sign from one iteration to the next. A run at rtol 1e-8 or looser steps over the flat
 //! positions; at 1e-10 and 1e-12 it stops 2 and 7 ms before the first one with
 //! [`crate::simulation::SimulationError::SingularPosition`], which names the dependent rows.
-//! Tried and measured without a pass at 1e-10: iterative refinement of the solves,
-//! row and column equilibration, IDA's dense LU with full difference quotients, and a
-//! regularized matrix (`−δ` on the multiplier blocks, δ from 1e-10 to 1 of their scale).
+//! Tried and measured without a pass at 1e-10 over 20 s: iterative refinement of the
+//! solves, row and column equilibration, IDA's dense LU with full difference quotients, a
+//! regularized matrix (`−δ` on the multiplier diagonals or on the (velocity row, `λ`) and
+//! (`Φ` row, `μ`) pairs, δ from 1e-10 to 1 of their scale), looser tolerances on the Euler
+//! rates (10x to 1000x), zeroing right-hand-side entries within 10-1000 ε of their terms, and
+//! accepting a Newton iteration whose correction undoes the last one (it never does).
 
 use crate::constraint::JacobianBlocks;
 use crate::force::ForceSink;

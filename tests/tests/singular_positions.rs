@@ -89,8 +89,9 @@ fn n_four_bar_passes_the_flat_positions_at_1e_6_and_1e_8() {
 /// together about `B_k`) are determined by the velocity constraints only through a gain
 /// that vanishes at the flat position, so the Newton corrections of the couplers' Euler
 /// rates stall at round-off over that gain: at 1e-10, with steps cut from 2.8e-3 s to
-/// 1e-8 s, every correction is ±7.5e-10 rad/s (7.5 tolerances), alternating in sign, a
-/// two-cycle between neighbouring floating-point states, whatever the step.
+/// 1e-8 s, the largest corrections stay ±7.5e-10 rad/s (7.5 tolerances) whatever the step,
+/// changing sign from one iteration to the next and moving between couplers (a walk at the
+/// round-off floor, not a converging iteration).
 #[test]
 fn a_failure_at_the_flat_position_names_the_dependent_rows() {
     let flat = first_flat_time();
