@@ -14,6 +14,22 @@
 //!
 //! `F = m g + Σ F_i` and `Q_e = Bᵀ Aᵀ n` with `n` the resultant torque about the centre of mass
 //! (see [`crate::force`]). `λ`, `μ` and `e'` are algebraic; `μ` is zero on the exact solution.
+//!
+//! **Singular positions.** Where `Φ_q` loses rank (a flat four-bar), the iteration matrix is
+//! singular and, near it, the motions that the dependent rows no longer fix (a loop's
+//! folding) are fixed by the velocity constraints only through a gain that vanishes there.
+//! Their Newton corrections then stall at the residual's round-off over that gain: measured
+//! on the 40-loop N-four-bar (`examples::parallelogram`) at rtol 1e-10, the couplers' Euler
+//! rates get corrections of ±7.5e-10 rad/s (7.5 tolerances) whatever the step (2.8e-3 s
+//! down to 1e-8 s), changing sign from one iteration to the next. A run at rtol 1e-8 or looser steps over the flat
+//! positions; at 1e-10 and 1e-12 it stops 2 and 7 ms before the first one with
+//! [`crate::simulation::SimulationError::SingularPosition`], which names the dependent rows.
+//! Tried and measured without a pass at 1e-10 over 20 s: iterative refinement of the
+//! solves, row and column equilibration, IDA's dense LU with full difference quotients, a
+//! regularized matrix (`−δ` on the multiplier diagonals or on the (velocity row, `λ`) and
+//! (`Φ` row, `μ`) pairs, δ from 1e-10 to 1 of their scale), looser tolerances on the Euler
+//! rates (10x to 1000x), zeroing right-hand-side entries within 10-1000 ε of their terms, and
+//! accepting a Newton iteration whose correction undoes the last one (it never does).
 
 use crate::constraint::JacobianBlocks;
 use crate::force::ForceSink;
@@ -74,7 +90,13 @@ pub struct Dae<'m> {
     pub(crate) jac_row_max: Vec<f64>,
     /// Times the sparse solver grew the pattern.
     pub(crate) pattern_growths: usize,
+    /// A stop request (non-zero: stop), polled at every residual evaluation (see
+    /// [`crate::Simulation::set_interrupt`]).
+    pub(crate) interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicUsize>>,
 }
+
+/// The message of the residual's failure when a stop was requested.
+pub(crate) const INTERRUPTED: &str = "stop requested";
 
 /// The faer sparse LU of the iteration matrix and its value buffer.
 pub(crate) struct SparseSystem {
@@ -119,6 +141,7 @@ impl<'m> Dae<'m> {
             jac_missed: Vec::new(),
             jac_row_max: Vec::new(),
             pattern_growths: 0,
+            interrupt: None,
             ws: Workspace {
                 bodies: vec![BodyKin::ground(); nb],
                 ground: BodyKin::ground(),
@@ -436,6 +459,14 @@ impl DaeProblem for Dae<'_> {
         yp: &[f64],
         r: &mut [f64],
     ) -> Result<(), CallbackError> {
+        if self
+            .interrupt
+            .as_ref()
+            .is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed) != 0)
+        {
+            // IDA stops at once and keeps its last completed step.
+            return Err(CallbackError::Fatal(INTERRUPTED.into()));
+        }
         if !y.iter().chain(yp).all(|v| v.is_finite()) {
             return Err(CallbackError::Recoverable);
         }

@@ -415,6 +415,19 @@ fn run(
         Err(code) => return code,
     };
     let t_end = overrides.t_end.unwrap_or(loaded.end_time);
+    if let Some(message) = crate::run::output_rows_error(
+        loaded.options.t_start,
+        t_end,
+        loaded.output_step,
+        if overrides.t_end.is_some() {
+            "--t-end"
+        } else {
+            "solver.end_time"
+        },
+    ) {
+        fail(message, None);
+        return ExitCode::from(BAD_INPUT);
+    }
     if let Some(r) = overrides.rtol {
         loaded.options.rtol = r;
     }
@@ -431,7 +444,7 @@ fn run(
     if let Err(code) = distinct_files(&files) {
         return code;
     }
-    // SIGINT / SIGTERM store their number here; the run stops before its next output step.
+    // SIGINT / SIGTERM store their number here; the run stops within one residual evaluation.
     // A second signal while the first is handled ends the process at once (128 + number).
     let stop = Arc::new(AtomicUsize::new(0));
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {

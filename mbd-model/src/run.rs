@@ -6,7 +6,37 @@ use mbd_core::results::ResultSink;
 use mbd_core::{Simulation, SimulationError};
 use serde::Serialize;
 use serde::ser::SerializeMap;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The most output rows a run writes: 1e8 (at a hundred channels of about 20 bytes, 200 GB
+/// of CSV; more is a mistake in `end_time` or `output_step`, not a result anyone reads). A
+/// model or `mbd run --t-end` asking for more is refused before the run (exit code 2),
+/// naming the fields ([`output_rows_error`]).
+pub const MAX_OUTPUT_ROWS: f64 = 1e8;
+
+/// The rows a run from `t_start` to `t_end` writes every `output_step` (s): the start's and
+/// one per step, the last one at `t_end` (as [`run`] writes them).
+pub fn output_rows(t_start: f64, t_end: f64, output_step: f64) -> f64 {
+    ((t_end - t_start) / output_step - 1e-9).ceil().max(0.0) + 1.0
+}
+
+/// Why a run of `output_rows` rows is refused, if it is: more than [`MAX_OUTPUT_ROWS`].
+/// `end` names where the end time comes from (`solver.end_time` or `--t-end`).
+pub fn output_rows_error(t_start: f64, t_end: f64, output_step: f64, end: &str) -> Option<String> {
+    let rows = output_rows(t_start, t_end, output_step);
+    (rows.is_nan() || rows > MAX_OUTPUT_ROWS).then(|| {
+        // The least step, rounded up to three significant digits.
+        let least = (t_end - t_start) / (MAX_OUTPUT_ROWS - 1.0);
+        let unit = 10f64.powf(least.log10().floor() - 2.0);
+        format!(
+            "{end} = {t_end:e} s with solver.output_step = {output_step:e} s asks for {rows:.3e} \
+             output rows, more than the limit of 1e8: lengthen output_step to at least {:.2e} s \
+             or shorten the run",
+            (least / unit).ceil() * unit
+        )
+    })
+}
 
 /// IDA's counters, summed over restarts.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
@@ -115,16 +145,18 @@ pub struct RunSummary {
 
 /// Integrate `loaded` from 0 to `t_end` (s), writing the selected channels every
 /// `loaded.output_step` into `sink`; `progress` is called with the simulated time after each
-/// output. `stop` is polled before each output step: once it is non-zero (a signal handler
-/// stores the signal's number there) the run stops after the last complete row, with
-/// `interrupted` set in the summary. Returns the summary and, if the run failed, why. The
+/// output. `stop` is polled before each output step and at every residual evaluation
+/// ([`Simulation::set_interrupt`]): once it is non-zero (a signal handler stores the signal's
+/// number there) the run stops within one residual evaluation, however long the output
+/// interval, keeping the rows completed before it (the row being integrated towards is
+/// dropped), with `interrupted` set in the summary. Returns the summary and, if the run failed, why. The
 /// sink has every row up to the failure or the stop and is finished either way.
 pub fn run(
     loaded: &LoadedModel,
     model_name: &str,
     t_end: f64,
     sink: &mut dyn ResultSink,
-    stop: &AtomicUsize,
+    stop: &Arc<AtomicUsize>,
     mut progress: impl FnMut(f64),
 ) -> (RunSummary, Option<SimulationError>) {
     let start = std::time::Instant::now();
@@ -156,6 +188,7 @@ pub fn run(
         }
     };
     crate::accuracy::warn_long_run(&mut sim, loaded.options.rtol, t_end);
+    sim.set_interrupt(Arc::clone(stop));
     let names = sim.channel_names();
     let selected = loaded.output.select(&names);
     let selected_names: Vec<String> = selected.iter().map(|&k| names[k].clone()).collect();
@@ -164,7 +197,7 @@ pub fn run(
     let (mut row, mut out) = (Vec::new(), Vec::new());
     let t0 = sim.t();
     let h = loaded.output_step;
-    let n = ((t_end - t0) / h - 1e-9).ceil().max(0.0) as usize;
+    let n = output_rows(t0, t_end, h) as usize - 1;
     for i in 0..=n {
         if failure.is_some() {
             break;
@@ -175,9 +208,16 @@ pub fn run(
         }
         if i > 0 {
             let t = (t0 + i as f64 * h).min(t_end);
-            if let Err(e) = sim.advance_to(t) {
-                failure = Some(e);
-                break;
+            match sim.advance_to(t) {
+                Ok(()) => {}
+                Err(SimulationError::Interrupted { .. }) => {
+                    summary.interrupted = true;
+                    break;
+                }
+                Err(e) => {
+                    failure = Some(e);
+                    break;
+                }
             }
         }
         sim.channel_values(&mut row);

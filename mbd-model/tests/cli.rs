@@ -688,16 +688,71 @@ fn check_refuses_values_the_solver_cannot_represent() {
     }
 }
 
-/// Start `mbd run` on the pendulum for 1e5 s (10 million rows: it would run for hours),
-/// wait until it has written 20 rows, send `signal` with `kill`, and return the exit
-/// status, the CSV and the summary.
+/// Issue 17 items 9/12: the output rows are bounded (`mbd_model::run::MAX_OUTPUT_ROWS`, 1e8):
+/// a model whose `end_time / output_step` asks for more is refused by `check` and `run`,
+/// located at `output_step`, and so is a `--t-end` that does, naming both and the limit; a
+/// run of exactly the limit's order (1e7 rows, the signal test's) is not.
+#[test]
+fn more_than_1e8_output_rows_are_refused_naming_the_fields() {
+    let dir = scratch("rows");
+    let src = std::fs::read_to_string(model("examples/models/pendulum.ron")).unwrap();
+    let start = src.find("end_time:").unwrap();
+    let end = start + src[start..].find(',').unwrap();
+    std::fs::write(
+        dir.join("m.ron"),
+        format!("{}end_time: 2e6{}", &src[..start], &src[end..]),
+    )
+    .unwrap();
+    for cmd in ["check", "run"] {
+        let o = mbd(&[cmd, "m.ron"], &dir);
+        let (_, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {err}");
+        for want in [
+            "m.ron:",
+            "solver.end_time = 2e6 s",
+            "solver.output_step = 1e-2 s",
+            "2.000e8 output rows",
+            "output_step to at least 2.01e-2 s",
+            "limit of 1e8",
+        ] {
+            assert!(err.contains(want), "{cmd}: {want}: {err}");
+        }
+    }
+    let o = mbd(
+        &[
+            "run",
+            &model("examples/models/pendulum.ron"),
+            "--t-end",
+            "1e7",
+            "--out",
+            "x.csv",
+        ],
+        &dir,
+    );
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--t-end = 1e7 s with solver.output_step = 1e-2 s"),
+        "{err}"
+    );
+    assert!(!dir.join("x.csv").exists(), "no CSV for a refused run");
+}
+
+/// Start `mbd run` on `model_path` (by default the pendulum) for 1e5 s (10 million rows: it
+/// would run for hours), wait until it has written `rows` rows, send `signal` with `kill`,
+/// and return the exit status, the CSV and the summary.
 #[cfg(unix)]
-fn interrupted_run(dir: &Path, signal: &str) -> (Option<i32>, String, serde_json::Value) {
+fn interrupted_run(
+    dir: &Path,
+    signal: &str,
+    model_path: &str,
+    rows: usize,
+) -> (Option<i32>, String, serde_json::Value) {
     use std::time::{Duration, Instant};
     let mut child = Command::new(env!("CARGO_BIN_EXE_mbd"))
         .args([
             "run",
-            &model("examples/models/pendulum.ron"),
+            model_path,
             "--t-end",
             "1e5",
             "--out",
@@ -712,13 +767,13 @@ fn interrupted_run(dir: &Path, signal: &str) -> (Option<i32>, String, serde_json
         .expect("starting mbd");
     let csv = dir.join("long.csv");
     let start = Instant::now();
-    // Rows are flushed one by one: wait for the header and 20 rows.
+    // Rows are flushed one by one: wait for the header and the rows.
     let lines =
         |p: &Path| std::fs::read(p).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count());
-    while lines(&csv) < 21 {
+    while lines(&csv) < rows + 1 {
         assert!(
             start.elapsed() < Duration::from_secs(120),
-            "not 20 rows after 120 s"
+            "not {rows} rows after 120 s"
         );
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -750,7 +805,8 @@ fn interrupted_run(dir: &Path, signal: &str) -> (Option<i32>, String, serde_json
 fn sigint_and_sigterm_stop_a_run_cleanly() {
     for (signal, code) in [("-INT", 130), ("-TERM", 143)] {
         let dir = scratch(&format!("signal{signal}"));
-        let (status, csv, summary) = interrupted_run(&dir, signal);
+        let pendulum = model("examples/models/pendulum.ron");
+        let (status, csv, summary) = interrupted_run(&dir, signal, &pendulum, 20);
         assert_eq!(status, Some(code), "{signal}");
         assert!(csv.ends_with('\n'), "{signal}: the last row is cut");
         let mut lines = csv.lines();
@@ -785,4 +841,26 @@ fn sigint_and_sigterm_stop_a_run_cleanly() {
             rows.len()
         );
     }
+}
+
+/// Issue 17 item 10: a signal is noticed inside a long output interval too. The squeezer
+/// mechanism with one output row every 1e4 s: its first interval would take the 100 000
+/// internal steps of an interval's budget (measured: 4.8 s in the debug build, then the run
+/// fails); SIGINT sent once the row at t = 0 is written stops the run at once with exit
+/// 130, the one complete row and an interrupted summary (before this, the signal was
+/// noticed only at the next output row, so the run failed with exit 1).
+#[cfg(unix)]
+#[test]
+fn a_signal_inside_a_long_output_interval_stops_the_run() {
+    let dir = scratch("signal-long-interval");
+    let src = std::fs::read_to_string(model("examples/models/andrews_squeezer.ron")).unwrap();
+    let sparse = src.replace("output_step: 1e-4", "output_step: 1e4");
+    assert_ne!(sparse, src);
+    std::fs::write(dir.join("sparse.ron"), sparse).unwrap();
+    let (status, csv, summary) = interrupted_run(&dir, "-INT", "sparse.ron", 1);
+    assert_eq!(status, Some(130), "{}", summary["error"]);
+    assert_eq!(csv.lines().count(), 2, "{csv}");
+    assert_eq!(summary["status"], "interrupted", "{}", summary["error"]);
+    assert_eq!(summary["rows"].as_u64(), Some(1));
+    assert_eq!(summary["t_end_s"].as_f64(), Some(0.0));
 }
