@@ -3,45 +3,128 @@
 //! second derivatives of [`Constraint::hessian`] against central differences of the
 //! analytic `Φ_q` and `Φ_t`.
 //!
-//! Use them in the tests of a user's own constraint exactly as the built-ins do:
+//! Use them in the tests of a user's own constraint exactly as the built-ins do: one
+//! [`BodyMotion`] per body of the model (in the model's body order), a constraint index into
+//! [`Model::constraints`] and a time:
 //!
 //! ```ignore
+//! let states = [BodyMotion::new(q, u, a)];            // one per body
 //! let report = check::finite_differences(&model, 0, &states, 0.3);
-//! assert!(report.max_error() < 1e-7, "{report:?}");
+//! assert!(report.max_error() < 1e-8, "{report:?}");   // absolute errors
 //! let second = check::hessian_differences(&model, 0, &states, 0.3).expect("provided");
 //! assert!(second.max_error() < 1e-8, "{second:?}");
 //! ```
+//!
+//! **What the errors are.** Every figure in [`FdReport`] and [`HessianReport`] is an
+//! *absolute* difference, in the units of `Φ` per unit of the coordinates (m, rad, s): scale
+//! a tolerance by your residual's size. The reference values are themselves differences:
+//! `Φ_q` and `Φ_t` central with a step 1e-6 (error near 1e-10 for a residual of order one),
+//! `γ` from Richardson-extrapolated second differences at 1e-3 s and 2e-3 s (error up to a
+//! few 1e-9: measured at most 3.7e-9 against the built-in joints' analytic `γ` at rates of
+//! 3 rad/s and accelerations up to 6 rad/s²). So an analytic `γ` passes
+//! `max_error() < 1e-8`, but **the numeric default
+//! [`mbd_core::constraint::numeric::acceleration_rhs`] is itself a second difference, and
+//! the two estimates differ by 1e-9 to 1e-7** (measured 1.6e-9 to 8e-9 for the built-in
+//! joints' residuals in those states, near 1e-7 for a rack on joint coordinates): test a
+//! constraint that leaves `γ` numeric with `report.jacobian < 1e-8` and
+//! `report.gamma < 1e-6`, not with `max_error() < 1e-8`.
+//!
+//! **Where to check.** Euler angles with `θ` away from 0 and π (the 3-1-3 singularity,
+//! where the angle rates are undefined; the built-ins use `θ ∈ [0.3, π − 0.3]`), rates of a
+//! few rad/s, all coordinates nonzero and distinct so no term is hidden. To check at the
+//! states a run visits (where the core has re-based the angles onto a reference rotation),
+//! take them from the run with [`BodyMotion::from_operating_point`].
 
 use mbd_core::constraint::{Constraint, HessianBlocks, JacobianBlocks};
 use mbd_core::kinematics::{BodyKin, Kinematics};
+use mbd_core::layout::Layout;
+use mbd_core::linear::OperatingPoint;
 use mbd_core::math::Mat3;
 use mbd_core::model::Model;
 
-/// Coordinates `q = (x, y, z, psi, theta, phi)`, velocities `u = (v, e')` and accelerations
-/// `a = q''` of one body, with an identity reference rotation.
+/// The state of one body for the checks (one per model body, in the model's order): its
+/// coordinates `q = (x, y, z, ψ, θ, φ)` (centre of mass, global, m; 3-1-3 Euler angles, rad),
+/// their rates `u = (v, e')` (m/s, rad/s), their second derivatives `a = q''` (m/s², rad/s²)
+/// along which `γ` is checked, and the reference rotation `R_ref` the angles are measured
+/// from: the body's orientation is `A = R_ref · A(ψ, θ, φ)`. [`BodyMotion::new`] takes
+/// `R_ref = I`; keep `θ` away from 0 and π there (see the [module docs](self)).
 #[derive(Debug, Clone, Copy)]
 pub struct BodyMotion {
     /// Coordinates, m and rad.
     pub q: [f64; 6],
-    /// Their rates.
+    /// Their rates, m/s and rad/s.
     pub u: [f64; 6],
-    /// Their second derivatives.
+    /// Their second derivatives, m/s² and rad/s².
     pub a: [f64; 6],
+    /// Reference rotation `R_ref` (body frame at zero angles → global).
+    pub reference: Mat3,
 }
 
-/// Largest absolute differences between analytic and finite-difference values.
+impl BodyMotion {
+    /// A body at `q`, moving at `u` and accelerating at `a`, with the identity reference
+    /// rotation.
+    pub fn new(q: [f64; 6], u: [f64; 6], a: [f64; 6]) -> Self {
+        BodyMotion {
+            q,
+            u,
+            a,
+            reference: Mat3::identity(),
+        }
+    }
+
+    /// The same motion with the angles measured from `reference` instead.
+    pub fn with_reference(self, reference: Mat3) -> Self {
+        BodyMotion { reference, ..self }
+    }
+
+    /// The bodies of `model` at an operating point taken from a run
+    /// (`Simulation::operating_point`): its coordinates, rates and reference rotations, with
+    /// zero accelerations `a` (any `a` checks `γ`; set them if you want another).
+    pub fn from_operating_point(model: &Model, point: &OperatingPoint) -> Vec<BodyMotion> {
+        let layout = Layout {
+            n_bodies: model.bodies().len(),
+            n_rows: model.n_constraint_rows(),
+        };
+        (0..layout.n_bodies)
+            .map(|b| {
+                let (q, u) = (&point.y[layout.q(b)], &point.y[layout.u(b)]);
+                BodyMotion {
+                    q: std::array::from_fn(|k| q[k]),
+                    u: std::array::from_fn(|k| u[k]),
+                    a: [0.0; 6],
+                    reference: point.reference[b],
+                }
+            })
+            .collect()
+    }
+
+    fn kin(&self, q: &[f64; 6], u: &[f64; 6]) -> BodyKin {
+        BodyKin::new(&self.reference, q, &u[..3], &u[3..])
+    }
+
+    fn kin_now(&self) -> BodyKin {
+        self.kin(&self.q, &self.u)
+    }
+}
+
+/// Largest *absolute* differences between a constraint's `Φ_q`, `Φ_t`, `γ` and
+/// finite differences of its `Φ`, in the units of `Φ` per unit of the coordinates (not
+/// relative: scale a tolerance by the residual's size). The reference for `γ` has an error
+/// of a few 1e-9, the numeric default `γ` up to about 1e-7 (see the [module docs](self)).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FdReport {
-    /// `Φ_q`, over all entries.
+    /// `Φ_q`, over all entries (units of `Φ` per m or rad).
     pub jacobian: f64,
-    /// `Φ_t`.
+    /// `Φ_t` (units of `Φ` per s).
     pub phi_t: f64,
-    /// `γ`.
+    /// `γ` (units of `Φ` per s²).
     pub gamma: f64,
 }
 
 impl FdReport {
-    /// The largest of the three.
+    /// The largest of the three (absolute). Below 1e-8 for analytic derivatives of a residual
+    /// of order one; a numeric-default `γ` may reach 1e-7, so test it on [`FdReport::gamma`]
+    /// separately (to 1e-6).
     pub fn max_error(&self) -> f64 {
         self.jacobian.max(self.phi_t).max(self.gamma)
     }
@@ -60,7 +143,7 @@ fn eval_phi(
             let q: [f64; 6] =
                 std::array::from_fn(|k| b.q[k] + b.u[k] * tau + 0.5 * b.a[k] * tau * tau);
             let u: [f64; 6] = std::array::from_fn(|k| b.u[k] + b.a[k] * tau);
-            BodyKin::new(&Mat3::identity(), &q, &u[..3], &u[3..])
+            b.kin(&q, &u)
         })
         .collect();
     let ground = BodyKin::ground();
@@ -75,10 +158,7 @@ fn eval_phi(
 pub fn finite_differences(model: &Model, index: usize, bodies: &[BodyMotion], t: f64) -> FdReport {
     let c = model.constraints()[index].as_ref();
     let n = c.n_equations();
-    let kin: Vec<BodyKin> = bodies
-        .iter()
-        .map(|b| BodyKin::new(&Mat3::identity(), &b.q, &b.u[..3], &b.u[3..]))
-        .collect();
+    let kin: Vec<BodyKin> = bodies.iter().map(BodyMotion::kin_now).collect();
     let ground = BodyKin::ground();
     let k = Kinematics::new(t, model, &kin, &ground);
     let markers = c.markers();
@@ -118,9 +198,9 @@ pub fn finite_differences(model: &Model, index: usize, bodies: &[BodyMotion], t:
     let frozen: Vec<BodyMotion> = bodies
         .iter()
         .map(|b| BodyMotion {
-            q: b.q,
             u: [0.0; 6],
             a: [0.0; 6],
+            ..*b
         })
         .collect();
     let (fp, fm) = (
@@ -221,10 +301,7 @@ pub fn hessian_differences(
     let markers = c.markers();
     let nm = markers.len();
     let kin_at = |bodies: &[BodyMotion]| -> Vec<BodyKin> {
-        bodies
-            .iter()
-            .map(|b| BodyKin::new(&Mat3::identity(), &b.q, &b.u[..3], &b.u[3..]))
-            .collect()
+        bodies.iter().map(BodyMotion::kin_now).collect()
     };
     let ground = BodyKin::ground();
     let base = kin_at(bodies);

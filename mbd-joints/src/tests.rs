@@ -40,16 +40,16 @@ fn fixture(
 
 fn motions() -> Vec<BodyMotion> {
     vec![
-        BodyMotion {
-            q: [0.1, -0.2, 0.3, 0.4, 1.2, -0.7],
-            u: [0.5, -0.3, 0.2, 1.5, -2.0, 3.0],
-            a: [1.0, 2.0, -3.0, 4.0, -5.0, 6.0],
-        },
-        BodyMotion {
-            q: [-0.3, 0.1, 0.05, -1.0, 2.0, 0.3],
-            u: [-0.2, 0.4, 0.1, -2.5, 1.0, 0.7],
-            a: [-2.0, 1.0, 0.5, 3.0, 2.0, -1.0],
-        },
+        BodyMotion::new(
+            [0.1, -0.2, 0.3, 0.4, 1.2, -0.7],
+            [0.5, -0.3, 0.2, 1.5, -2.0, 3.0],
+            [1.0, 2.0, -3.0, 4.0, -5.0, 6.0],
+        ),
+        BodyMotion::new(
+            [-0.3, 0.1, 0.05, -1.0, 2.0, 0.3],
+            [-0.2, 0.4, 0.1, -2.5, 1.0, 0.7],
+            [-2.0, 1.0, 0.5, 3.0, 2.0, -1.0],
+        ),
     ]
 }
 
@@ -225,17 +225,16 @@ fn random_states(count: usize) -> Vec<Vec<BodyMotion>> {
     for _ in 1..count {
         states.push(
             (0..2)
-                .map(|_| BodyMotion {
-                    q: [
+                .map(|_| {
+                    let q = [
                         next(-0.5, 0.5),
                         next(-0.5, 0.5),
                         next(-0.5, 0.5),
                         next(-PI, PI),
                         next(0.3, PI - 0.3),
                         next(-PI, PI),
-                    ],
-                    u: std::array::from_fn(|_| next(-3.0, 3.0)),
-                    a: [0.0; 6],
+                    ];
+                    BodyMotion::new(q, std::array::from_fn(|_| next(-3.0, 3.0)), [0.0; 6])
                 })
                 .collect(),
         );
@@ -487,4 +486,83 @@ fn joint_read_outs_are_the_joint_coordinates() {
             "Cylindrical.displacement_rate"
         ]
     );
+}
+
+/// A built-in joint with only its residual: every derivative is the core's numeric default.
+struct ResidualOnly(Joint);
+
+impl mbd_core::constraint::Constraint for ResidualOnly {
+    fn name(&self) -> &str {
+        "residual_only"
+    }
+    fn n_equations(&self) -> usize {
+        self.0.n_equations()
+    }
+    fn markers(&self) -> &[mbd_core::MarkerId] {
+        self.0.markers()
+    }
+    fn position(&self, kin: &mbd_core::kinematics::Kinematics, phi: &mut [f64]) {
+        self.0.position(kin, phi);
+    }
+}
+
+/// The checker honours `BodyMotion::reference`: with a reference rotation far from the
+/// identity the residual changes (the bodies are turned), and every built-in joint still
+/// passes with its analytic derivatives. Bound 1e-8 absolute: the reference differences
+/// carry about 1e-10 (`Φ_q`) and up to 4e-9 (`γ`, measured 3.5e-9 for the translational,
+/// fixed and orientation joints at these rates of 3 rad/s and accelerations up to 6 rad/s²).
+#[test]
+fn joints_pass_at_a_reference_rotation() {
+    use mbd_core::kinematics::{BodyKin, Kinematics};
+    let r = Euler313::new(0.7, 2.9, -1.3).matrix();
+    // Only body a is turned (the same reference on both would leave relative angles alone).
+    let mut turned = motions();
+    turned[0] = turned[0].with_reference(r);
+    for kind in JointKind::ALL {
+        let model = fixture(false, |mb, i, j| {
+            mb.add_constraint(Joint::new("joint", kind, i, j));
+        });
+        let report = finite_differences(&model, 0, &turned, 0.0);
+        assert!(report.max_error() < 1e-8, "{kind:?}: {report:?}");
+        // The reference is used: Φ differs from that at the identity reference.
+        let c = &model.constraints()[0];
+        let phi_at = |states: &[BodyMotion]| {
+            let kin: Vec<BodyKin> = states
+                .iter()
+                .map(|b| BodyKin::new(&b.reference, &b.q, &b.u[..3], &b.u[3..]))
+                .collect();
+            let ground = BodyKin::ground();
+            let mut phi = vec![0.0; c.n_equations()];
+            c.position(&Kinematics::new(0.0, &model, &kin, &ground), &mut phi);
+            phi
+        };
+        let (a, b) = (phi_at(&motions()), phi_at(&turned));
+        let change = a
+            .iter()
+            .zip(&b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        assert!(
+            change > 1e-2,
+            "{kind:?}: reference rotation ignored ({change:e})"
+        );
+    }
+}
+
+/// A constraint that gives only its residual passes the checker with the documented
+/// tolerances: `Φ_q` to 1e-8 (numeric default: measured 1.3e-10) and `γ` to 1e-6 (numeric
+/// default, two second-difference estimates against each other: measured 1.6e-9 to 8.0e-9
+/// for the built-in joints' residuals here, and near 1e-7 for the rack of issue 21, so
+/// 1e-8 is not a safe bound for it).
+#[test]
+fn numeric_default_derivatives_pass_the_documented_bounds() {
+    for kind in JointKind::ALL {
+        let model = fixture(false, |mb, i, j| {
+            mb.add_constraint(ResidualOnly(Joint::new("joint", kind, i, j)));
+        });
+        let report = finite_differences(&model, 0, &motions(), 0.0);
+        assert!(report.jacobian < 1e-8, "{kind:?}: {report:?}");
+        assert!(report.gamma < 1e-6, "{kind:?}: {report:?}");
+        // The numeric Φ_t of a time-independent residual is exactly zero.
+        assert_eq!(report.phi_t, 0.0, "{kind:?}: {report:?}");
+    }
 }

@@ -105,7 +105,6 @@ fn fail(message: impl Into<String>, help: Option<String>) {
     });
 }
 
-/// The user-constraint types the command line knows.
 /// The `mbd` command line with the user constraints of `registry`: a crate that adds its
 /// own joint primitives builds its own `mbd` with a three-line `main` (see
 /// `docs/extending.md` and `examples/src/bin/mbd-user.rs`).

@@ -20,7 +20,23 @@
 //! The iteration matrix also needs the curvature terms `∂(Φ_qᵀλ)/∂q` and
 //! `∂(Φ_q u + Φ_t)/∂q`. A constraint may give them through [`Constraint::hessian`] (second
 //! derivatives of `Φ` and the gradient of `Φ_t`, per pair of markers in [`HessianBlocks`]);
-//! otherwise the core differences [`Constraint::jacobian`].
+//! otherwise the core differences [`Constraint::jacobian`] (with a step chosen by
+//! [`Constraint::analytic_jacobian`]: a constraint that overrides `jacobian` with an analytic
+//! one should return `true` there, see below).
+//!
+//! **Block buffers, side by side.** The two block types index differently, because a
+//! Jacobian row lives in one slot and a second derivative couples two:
+//!
+//! | call | arguments | adds |
+//! |---|---|---|
+//! | [`JacobianBlocks::add`]`(k, row, g)` | slot first, then row | `∂Φ_row/∂q_k = g` (6 values) |
+//! | [`JacobianBlocks::add_scaled`]`(k, row, g, s)` | same, then a factor | `s · g` |
+//! | [`HessianBlocks::add`]`(row, k, l, b)` | row first, then the slot pair | `∂²Φ_row/∂q_k∂q_l = b` (6×6) |
+//! | [`HessianBlocks::add_scaled`]`(row, k, l, b, s)` | same, then a factor | `s · b` |
+//! | [`HessianBlocks::add_phi_t_gradient`]`(row, l, g)` | row first, then the slot | `∂Φ_t,row/∂q_l = g` |
+//!
+//! (Slots are indices into [`Constraint::markers`]; coordinates are `(x, y, z, ψ, θ, φ)` of
+//! the slot's body, m and rad.)
 
 pub mod numeric;
 
@@ -37,7 +53,9 @@ use crate::kinematics::Kinematics;
 /// are given too, for speed, and so is the Hessian for the iteration matrix: with
 /// `p = r + A s'` linear in `r`, `∂²Φ/∂q∂q` is zero but for its angle block
 /// `e_z · ∂²(A s')/∂e_k∂e_l` (zero only if the marker sits at the centre of mass), and
-/// `Φ_t = 0` has a zero gradient. `docs/extending.md` walks through a complete user primitive.
+/// `Φ_t = 0` has a zero gradient. Because `jacobian` is analytic, `analytic_jacobian`
+/// returns `true` (it only matters without `hessian`, but say it whenever `jacobian` is
+/// yours). `docs/extending.md` walks through a complete user primitive.
 ///
 /// ```
 /// use mbd_core::constraint::{Constraint, HessianBlocks, JacobianBlocks};
@@ -55,8 +73,10 @@ use crate::kinematics::Kinematics;
 ///         phi[0] = kin.marker(self.marker[0]).origin().z - self.h;
 ///     }
 ///     fn jacobian(&self, kin: &Kinematics, jac: &mut JacobianBlocks) {
+///         // Slot 0, row 0.
 ///         jac.add(0, 0, &kin.marker(self.marker[0]).origin_gradient(&Vec3::z()));
 ///     }
+///     fn analytic_jacobian(&self) -> bool { true }
 ///     fn acceleration_rhs(&self, kin: &Kinematics, gamma: &mut [f64]) {
 ///         gamma[0] = -kin.marker(self.marker[0]).origin_bias().z;
 ///     }
@@ -82,6 +102,14 @@ pub trait Constraint: Send + Sync {
     fn position(&self, kin: &Kinematics, phi: &mut [f64]);
     /// `Φ_q`, added into the per-marker blocks (the blocks are zeroed before the call).
     /// Default: central differences ([`numeric::jacobian`]).
+    ///
+    /// **If you override this with an analytic Jacobian, also override
+    /// [`Constraint::analytic_jacobian`] to return `true`.** The core cannot tell an
+    /// overridden method from the default; without the flag, and without
+    /// [`Constraint::hessian`], the iteration matrix's curvature terms difference your exact
+    /// `Φ_q` with the coarse step (1e-4) meant for the numeric default: still correct (the
+    /// matrix only steers Newton), but with a truncation error near 1e-8 of the curvature
+    /// instead of round-off.
     fn jacobian(&self, kin: &Kinematics, jac: &mut JacobianBlocks) {
         numeric::jacobian(self, kin, jac);
     }
@@ -90,11 +118,14 @@ pub trait Constraint: Send + Sync {
     fn phi_t(&self, kin: &Kinematics, phi_t: &mut [f64]) {
         numeric::phi_t(self, kin, phi_t);
     }
-    /// Whether [`Constraint::jacobian`] is analytic (true for the built-in joints). For a
-    /// constraint without [`Constraint::hessian`], the sparse iteration matrix differentiates
-    /// `Φ_q` once more for its curvature terms, with a step near the square root of round-off
-    /// for an analytic `Φ_q` and a larger one (1e-4) for the finite-difference default, whose
-    /// own round-off would otherwise swamp them.
+    /// Whether [`Constraint::jacobian`] is analytic: return `true` whenever you override
+    /// `jacobian` with exact derivatives (the built-in joints all do); leave the default
+    /// `false` when `jacobian` is the numeric default. For a constraint without
+    /// [`Constraint::hessian`], the sparse iteration matrix differentiates `Φ_q` once more
+    /// for its curvature terms: forward, with a step near the square root of round-off (3e-8)
+    /// for an analytic `Φ_q`; centrally, with a larger step (1e-4), for the finite-difference
+    /// default, whose own round-off (about 1e-10) would otherwise swamp them. With a
+    /// [`Constraint::hessian`] the flag is not read.
     fn analytic_jacobian(&self) -> bool {
         false
     }
@@ -176,6 +207,8 @@ impl<'a> HessianBlocks<'a> {
     }
 
     /// Add `block[i][c] = ∂²Φ_row/∂q_k,i ∂q_l,c` to the block of row `row`, slots `(k, l)`.
+    /// Note the order: row first, then the slots (the reverse of
+    /// [`JacobianBlocks::add`]`(k, row, …)`; see the table in the [module docs](self)).
     pub fn add(&mut self, row: usize, k: usize, l: usize, block: &[[f64; 6]; 6]) {
         self.add_scaled(row, k, l, block, 1.0);
     }
@@ -246,20 +279,35 @@ impl<'a> JacobianBlocks<'a> {
         JacobianBlocks { n_equations, data }
     }
 
-    /// Add a 6-column gradient to row `row` of the block of marker slot `k`.
+    /// Add a 6-column gradient to row `row` of the block of marker slot `k`. Note the order:
+    /// slot first, then row (the reverse of [`HessianBlocks::add`]`(row, k, l, …)`; see the
+    /// table in the [module docs](self)).
     pub fn add(&mut self, k: usize, row: usize, gradient: &[f64; 6]) {
-        let start = (k * self.n_equations + row) * 6;
+        self.add_scaled(k, row, gradient, 1.0);
+    }
+
+    /// Add `scale · gradient` to row `row` of the block of marker slot `k` (a term `r s(q)`
+    /// of a sum, `r` the factor; arguments as in [`JacobianBlocks::add`]).
+    pub fn add_scaled(&mut self, k: usize, row: usize, gradient: &[f64; 6], scale: f64) {
+        let start = self.start(k, row);
         for (d, g) in self.data[start..start + 6].iter_mut().zip(gradient) {
-            *d += g;
+            *d += scale * g;
         }
     }
 
     /// Subtract a 6-column gradient from row `row` of the block of marker slot `k`.
     pub fn sub(&mut self, k: usize, row: usize, gradient: &[f64; 6]) {
-        let start = (k * self.n_equations + row) * 6;
-        for (d, g) in self.data[start..start + 6].iter_mut().zip(gradient) {
-            *d -= g;
-        }
+        self.add_scaled(k, row, gradient, -1.0);
+    }
+
+    fn start(&self, k: usize, row: usize) -> usize {
+        assert!(
+            row < self.n_equations && (k * self.n_equations + row + 1) * 6 <= self.data.len(),
+            "JacobianBlocks: slot {k}, row {row} outside {} rows and {} slots",
+            self.n_equations,
+            self.data.len() / (6 * self.n_equations.max(1))
+        );
+        (k * self.n_equations + row) * 6
     }
 
     /// Number of equations (rows of each block).
@@ -269,6 +317,47 @@ impl<'a> JacobianBlocks<'a> {
 
     /// The value at block `k`, row `row`, column `col`.
     pub fn get(&self, k: usize, row: usize, col: usize) -> f64 {
-        self.data[(k * self.n_equations + row) * 6 + col]
+        self.data[self.start(k, row) + col]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::JacobianBlocks;
+
+    /// `add_scaled(k, row, g, s)` adds `s·g` to exactly slot `k`, row `row`; `add` and `sub`
+    /// are its factors 1 and −1.
+    #[test]
+    fn jacobian_blocks_add_scaled_targets_one_row_of_one_slot() {
+        let g = [1.0, -2.0, 3.0, -4.0, 5.0, -6.0];
+        let mut data = vec![0.0; 2 * 3 * 6];
+        let mut jac = JacobianBlocks::new(3, &mut data);
+        jac.add_scaled(1, 2, &g, 0.5);
+        jac.add(1, 2, &g);
+        jac.sub(0, 1, &g);
+        for k in 0..2 {
+            for row in 0..3 {
+                for (col, gc) in g.iter().enumerate() {
+                    let expected = match (k, row) {
+                        (1, 2) => 1.5 * gc,
+                        (0, 1) => -gc,
+                        _ => 0.0,
+                    };
+                    assert_eq!(
+                        jac.get(k, row, col),
+                        expected,
+                        "slot {k} row {row} col {col}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// A row past the constraint's equations is refused, not written into the next slot.
+    #[test]
+    #[should_panic(expected = "JacobianBlocks: slot 0, row 3 outside 3 rows and 2 slots")]
+    fn jacobian_blocks_refuse_a_row_past_the_equations() {
+        let mut data = vec![0.0; 2 * 3 * 6];
+        JacobianBlocks::new(3, &mut data).add(0, 3, &[1.0; 6]);
     }
 }
