@@ -19,15 +19,15 @@
 //! *absolute* difference, in the units of `Φ` per unit of the coordinates (m, rad, s): scale
 //! a tolerance by your residual's size. The reference values are themselves differences:
 //! `Φ_q` and `Φ_t` central with a step 1e-6 (error near 1e-10 for a residual of order one),
-//! `γ` from Richardson-extrapolated second differences at 1e-3 s and 2e-3 s (error up to a
-//! few 1e-9: measured at most 3.7e-9 against the built-in joints' analytic `γ` at rates of
-//! 3 rad/s and accelerations up to 6 rad/s²). So an analytic `γ` passes
-//! `max_error() < 1e-8`, but **the numeric default
+//! `γ` from second differences at 0.5, 1 and 2 ms, Richardson-extrapolated twice (error
+//! `O(h⁶)`, a few 1e-9: measured at most 2.6e-9 against the analytic `γ` of the built-in
+//! joints and of [`crate::RotationAngle::bias`], at rates of 3 rad/s and accelerations up to
+//! 6 rad/s²). So an analytic `γ` passes `max_error() < 1e-8`, but **the numeric default
 //! [`mbd_core::constraint::numeric::acceleration_rhs`] is itself a second difference, and
-//! the two estimates differ by 1e-9 to 1e-7** (measured 1.6e-9 to 8e-9 for the built-in
-//! joints' residuals in those states, near 1e-7 for a rack on joint coordinates): test a
-//! constraint that leaves `γ` numeric with `report.jacobian < 1e-8` and
-//! `report.gamma < 1e-6`, not with `max_error() < 1e-8`.
+//! the two estimates differ by 1e-9 to 1e-6** (measured 0.9e-9 to 5e-9 for the built-in
+//! joints' residuals in those states, 2.0e-7 for a rotation angle whose pointer `x_j` lies
+//! 18° from the axis `z_i`): test a constraint that leaves `γ` numeric with
+//! `report.jacobian < 1e-8` and `report.gamma < 1e-6`, not with `max_error() < 1e-8`.
 //!
 //! **Where to check.** Euler angles with `θ` away from 0 and π (the 3-1-3 singularity,
 //! where the angle rates are undefined; the built-ins use `θ ∈ [0.3, π − 0.3]`), rates of a
@@ -212,8 +212,9 @@ pub fn finite_differences(model: &Model, index: usize, bodies: &[BodyMotion], t:
     let phi_t_err = (0..n)
         .map(|r| ((fp[r] - fm[r]) / (2.0 * h) - phi_t[r]).abs())
         .fold(0.0, f64::max);
-    // γ = Φ_q a − Φ'' along q(τ) = q + u τ + a τ²/2; Φ'' by Richardson-extrapolated
-    // second differences (error O(h⁴)).
+    // γ = Φ_q a − Φ'' along q(τ) = q + u τ + a τ²/2; Φ'' by second differences at three
+    // steps, Richardson-extrapolated twice (error O(h⁶)): one extrapolation (O(h⁴)) at
+    // 1e-3 s left 1.9e-5 on a strongly curved rotation angle (Φ'' = 60 rad/s²).
     let second = |h: f64| -> Vec<f64> {
         let (p, z, m) = (
             eval_phi(model, c, t, bodies, h),
@@ -224,12 +225,13 @@ pub fn finite_differences(model: &Model, index: usize, bodies: &[BodyMotion], t:
             .map(|r| (p[r] - 2.0 * z[r] + m[r]) / (h * h))
             .collect()
     };
-    let (d1, d2) = (second(2e-3), second(1e-3));
+    let (d4, d2, d1) = (second(2e-3), second(1e-3), second(5e-4));
     let mut gamma = vec![0.0; n];
     c.acceleration_rhs(&k, &mut gamma);
     let mut gamma_err: f64 = 0.0;
     for r in 0..n {
-        let phi_dd = (4.0 * d2[r] - d1[r]) / 3.0;
+        let (fine, coarse) = ((4.0 * d1[r] - d2[r]) / 3.0, (4.0 * d2[r] - d4[r]) / 3.0);
+        let phi_dd = (16.0 * fine - coarse) / 15.0;
         let phi_q_a: f64 = (0..bodies.len())
             .map(|b| {
                 (0..6)

@@ -11,7 +11,7 @@
 //!
 //! Rotation angles are continuous over many turns (see [`RotationAngle`]).
 
-use crate::measure::RotationAngle;
+use crate::measure::{RotationAngle, Translation};
 use mbd_core::MarkerId;
 use mbd_core::constraint::{Constraint, HessianBlocks, JacobianBlocks};
 use mbd_core::kinematics::Kinematics;
@@ -46,13 +46,14 @@ impl CouplerTerm {
         }
     }
 
+    fn translation(&self) -> Translation {
+        Translation::new(self.angle.i, self.angle.j)
+    }
+
     /// The joint coordinate at `kin` (rotation unwrapped against the last value).
     fn value(&self, kin: &Kinematics) -> f64 {
         match self.coordinate {
-            JointCoordinate::Translation => {
-                let (mi, mj) = (kin.marker(self.angle.i), kin.marker(self.angle.j));
-                mi.axis(2).dot(&(mj.origin() - mi.origin()))
-            }
+            JointCoordinate::Translation => self.translation().value(kin),
             JointCoordinate::Rotation => self.angle.value(kin),
         }
     }
@@ -60,17 +61,7 @@ impl CouplerTerm {
     /// Gradient of the coordinate with respect to the bodies of I (slot 0) and J (slot 1).
     fn gradient(&self, kin: &Kinematics) -> ([f64; 6], [f64; 6]) {
         match self.coordinate {
-            JointCoordinate::Translation => {
-                let (mi, mj) = (kin.marker(self.angle.i), kin.marker(self.angle.j));
-                let z = mi.axis(2);
-                let d = mj.origin() - mi.origin();
-                let gi = mi.axis_gradient(2, &d);
-                let oi = mi.origin_gradient(&z);
-                (
-                    std::array::from_fn(|k| gi[k] - oi[k]),
-                    mj.origin_gradient(&z),
-                )
-            }
+            JointCoordinate::Translation => self.translation().gradient(kin),
             JointCoordinate::Rotation => self.angle.gradient(kin),
         }
     }
@@ -79,12 +70,7 @@ impl CouplerTerm {
     /// the in-plane separation `z_i·d` for a translation, of the angle for a rotation.
     fn hessian(&self, kin: &Kinematics) -> crate::curvature::PairHessian {
         match self.coordinate {
-            JointCoordinate::Translation => {
-                use crate::curvature::MarkerVectors;
-                let mi = MarkerVectors::new(&kin.marker(self.angle.i));
-                let mj = MarkerVectors::new(&kin.marker(self.angle.j));
-                crate::Primitive::InPlane.hessian(&mi, &mj, 0)
-            }
+            JointCoordinate::Translation => self.translation().hessian(kin),
             JointCoordinate::Rotation => self.angle.hessian(kin),
         }
     }

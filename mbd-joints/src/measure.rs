@@ -1,7 +1,20 @@
 //! Joint coordinates measured between two markers, for couplers, motions and force elements
-//! that need them (a crank angle for a cylinder-pressure trace).
+//! that need them (a crank angle for a cylinder-pressure trace), and for a user's constraint
+//! on joint coordinates (a rack, a cam, a variable gear; see `docs/extending.md`).
+//!
+//! | measure | value `s` | unit |
+//! |---|---|---|
+//! | [`RotationAngle`] | angle from `x_i` to `x_j` about `z_i` (a revolute's angle) | rad |
+//! | [`Translation`] | `z_i·(p_j − p_i)`, the slide of J along `z_i` (a translational's travel) | m |
+//!
+//! Each gives the value, its rate `s'`, its gradient with respect to the coordinates
+//! `(x, y, z, ψ, θ, φ)` of the bodies of I (slot 0) and J (slot 1) and its second
+//! derivatives as a [`PairHessian`], to be placed on the constraint's marker slots with
+//! [`curvature::add_pair`]. [`Translation::bias`] gives the `q''`-free part of `s''` for an
+//! analytic `γ`; the rotation angle has none here (leave `γ` numeric, as the couplers do).
 
-use crate::curvature::{self, MarkerVector, PairHessian};
+use crate::Primitive;
+use crate::curvature::{self, MarkerVector, MarkerVectors, PairHessian};
 use mbd_core::MarkerId;
 use mbd_core::kinematics::Kinematics;
 use std::f64::consts::PI;
@@ -69,7 +82,9 @@ impl RotationAngle {
         angle
     }
 
-    /// The angular rate about `z_i`, rad/s: `(ω_j − ω_i)·z_i`.
+    /// The angular rate about `z_i`, rad/s: `(ω_j − ω_i)·z_i`. This is `θ'` when `z_j` stays
+    /// parallel to `z_i` (a revolute or cylindrical joint holds it); in general `θ'` is the
+    /// [`RotationAngle::gradient`] times the velocities.
     pub fn rate(&self, kin: &Kinematics) -> f64 {
         let (mi, mj) = (kin.marker(self.i), kin.marker(self.j));
         (mj.body.omega() - mi.body.omega()).dot(&mi.axis(2))
@@ -89,11 +104,32 @@ impl RotationAngle {
         (gi, gj)
     }
 
+    /// The part of `θ''` that does not multiply `q''`, rad/s² (a term `r θ` of a constraint
+    /// contributes `−r · bias` to `γ`). With `c = x_i·x_j`, `s = y_i·x_j`, `n = c² + s²`:
+    /// `θ' = (c s' − s c')/n` and
+    /// `θ''_bias = (c s_b − s c_b)/n − 2 (c s' − s c')(c c' + s s')/n²`, where
+    /// `s_b = y_i,b·x_j + 2 y_i'·x_j' + y_i·x_j,b` (and `c_b` likewise with `x_i`) are the
+    /// `q''`-free parts of `s''`, `c''`.
+    pub fn bias(&self, kin: &Kinematics) -> f64 {
+        let (mi, mj) = (kin.marker(self.i), kin.marker(self.j));
+        let (xi, yi, xj) = (mi.axis(0), mi.axis(1), mj.axis(0));
+        let (dxi, dyi, dxj) = (mi.axis_rate(0), mi.axis_rate(1), mj.axis_rate(0));
+        let (bxi, byi, bxj) = (mi.axis_bias(0), mi.axis_bias(1), mj.axis_bias(0));
+        let (c, s) = (xi.dot(&xj), yi.dot(&xj));
+        let (dc, ds) = (dxi.dot(&xj) + xi.dot(&dxj), dyi.dot(&xj) + yi.dot(&dxj));
+        let cb = bxi.dot(&xj) + 2.0 * dxi.dot(&dxj) + xi.dot(&bxj);
+        let sb = byi.dot(&xj) + 2.0 * dyi.dot(&dxj) + yi.dot(&bxj);
+        let n = c * c + s * s;
+        (c * sb - s * cb) / n - 2.0 * (c * ds - s * dc) * (c * dc + s * ds) / (n * n)
+    }
+
     /// Second derivatives with respect to the coordinates of the bodies of I (slot 0) and J
     /// (slot 1). With `n = c² + s²`, `g = ∇θ = (c∇s − s∇c)/n` and `a = (c∇c + s∇s)/n`
     /// (so that `∇c = c a − s g`, `∇s = s a + c g`):
     /// `∇²θ = (c ∇²s − s ∇²c)/n − g aᵀ − a gᵀ`.
-    pub(crate) fn hessian(&self, kin: &Kinematics) -> PairHessian {
+    ///
+    /// Units: rad per unit of the two coordinates (m or rad each).
+    pub fn hessian(&self, kin: &Kinematics) -> PairHessian {
         let (mi, mj) = (kin.marker(self.i), kin.marker(self.j));
         let (xi, yi, xj) = (
             MarkerVector::axis(&mi, 0),
@@ -131,5 +167,60 @@ impl RotationAngle {
                 })
             })
         })
+    }
+}
+
+/// The translation of marker J along the z axis of marker I, `s = z_i·(p_j − p_i)` (m): the
+/// travel of a translational (or cylindrical) joint between I and J, zero where the origins
+/// lie in I's xy plane.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Translation {
+    /// Marker I (its z axis is the direction of travel).
+    pub i: MarkerId,
+    /// Marker J (its origin is the point that travels).
+    pub j: MarkerId,
+}
+
+impl Translation {
+    /// The slide of the origin of `j` along the z axis of `i`.
+    pub fn new(i: MarkerId, j: MarkerId) -> Self {
+        Translation { i, j }
+    }
+
+    /// `s = z_i·(p_j − p_i)` at `kin`, m.
+    pub fn value(&self, kin: &Kinematics) -> f64 {
+        let (mi, mj) = (kin.marker(self.i), kin.marker(self.j));
+        mi.axis(2).dot(&(mj.origin() - mi.origin()))
+    }
+
+    /// `s' = z_i'·d + z_i·d'`, m/s, with `d = p_j − p_i`.
+    pub fn rate(&self, kin: &Kinematics) -> f64 {
+        let (mi, mj) = (kin.marker(self.i), kin.marker(self.j));
+        mi.axis_rate(2).dot(&(mj.origin() - mi.origin()))
+            + mi.axis(2).dot(&(mj.velocity() - mi.velocity()))
+    }
+
+    /// Gradient with respect to the coordinates of the bodies of I (first) and J (second):
+    /// `∇s = d·∇z_i + z_i·(∇p_j − ∇p_i)`, m per m or rad.
+    pub fn gradient(&self, kin: &Kinematics) -> ([f64; 6], [f64; 6]) {
+        Primitive::InPlane.gradient(&kin.marker(self.i), &kin.marker(self.j), 0)
+    }
+
+    /// The part of `s''` that does not multiply `q''`:
+    /// `z_i,bias·d + 2 z_i'·d' + z_i·d_bias`, m/s² (so a term `r s` of a constraint
+    /// contributes `−r · bias` to `γ`).
+    pub fn bias(&self, kin: &Kinematics) -> f64 {
+        let mut gamma = [0.0];
+        Primitive::InPlane.acceleration_rhs(&kin.marker(self.i), &kin.marker(self.j), &mut gamma);
+        -gamma[0]
+    }
+
+    /// Second derivatives with respect to the coordinates of the bodies of I (slot 0) and J
+    /// (slot 1): those of the in-plane separation `z_i·d`, m per unit of the two coordinates.
+    pub fn hessian(&self, kin: &Kinematics) -> PairHessian {
+        let (mi, mj) = (kin.marker(self.i), kin.marker(self.j));
+        let (ui, uj) = Primitive::InPlane.vectors_used();
+        let (vi, vj) = (MarkerVectors::used(&mi, ui), MarkerVectors::used(&mj, uj));
+        Primitive::InPlane.hessian(&vi, &vj, 0)
     }
 }

@@ -112,8 +112,9 @@ impl Primitive {
         }
     }
 
-    /// The marker vectors (origin, x, y, z) of I and of J that the primitive reads.
-    pub(crate) fn vectors_used(self) -> ([bool; 4], [bool; 4]) {
+    /// The marker vectors (origin, x, y, z) of I and of J that the primitive reads: pass
+    /// them to [`MarkerVectors::used`] to build only those for [`Primitive::hessian`].
+    pub fn vectors_used(self) -> ([bool; 4], [bool; 4]) {
         match self {
             Primitive::AtPoint => ([true, false, false, false], [true, false, false, false]),
             Primitive::InLine | Primitive::InPlane => {
@@ -133,8 +134,10 @@ impl Primitive {
     }
 
     /// Second derivatives of equation `row` with respect to the coordinates of the bodies
-    /// of I (slot 0) and J (slot 1), from the vectors of the two markers.
-    pub(crate) fn hessian(self, i: &MarkerVectors, j: &MarkerVectors, row: usize) -> PairHessian {
+    /// of I (slot 0) and J (slot 1), from the vectors of the two markers
+    /// ([`MarkerVectors::new`], or [`MarkerVectors::used`] with [`Primitive::vectors_used`]).
+    /// Write them into a constraint's blocks with [`curvature::add_pair`].
+    pub fn hessian(self, i: &MarkerVectors, j: &MarkerVectors, row: usize) -> PairHessian {
         let mut h = curvature::ZERO;
         match self {
             Primitive::AtPoint => {

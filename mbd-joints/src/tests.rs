@@ -509,8 +509,8 @@ impl mbd_core::constraint::Constraint for ResidualOnly {
 /// The checker honours `BodyMotion::reference`: with a reference rotation far from the
 /// identity the residual changes (the bodies are turned), and every built-in joint still
 /// passes with its analytic derivatives. Bound 1e-8 absolute: the reference differences
-/// carry about 1e-10 (`Φ_q`) and up to 4e-9 (`γ`, measured 3.5e-9 for the translational,
-/// fixed and orientation joints at these rates of 3 rad/s and accelerations up to 6 rad/s²).
+/// carry about 1e-10 (`Φ_q`, measured at most 8.3e-11) and a few 1e-9 (`γ`, measured at
+/// most 2.3e-9, at these rates of 3 rad/s and accelerations up to 6 rad/s²).
 #[test]
 fn joints_pass_at_a_reference_rotation() {
     use mbd_core::kinematics::{BodyKin, Kinematics};
@@ -523,6 +523,7 @@ fn joints_pass_at_a_reference_rotation() {
             mb.add_constraint(Joint::new("joint", kind, i, j));
         });
         let report = finite_differences(&model, 0, &turned, 0.0);
+        println!("turned {kind:?}: {report:?}");
         assert!(report.max_error() < 1e-8, "{kind:?}: {report:?}");
         // The reference is used: Φ differs from that at the identity reference.
         let c = &model.constraints()[0];
@@ -550,9 +551,9 @@ fn joints_pass_at_a_reference_rotation() {
 
 /// A constraint that gives only its residual passes the checker with the documented
 /// tolerances: `Φ_q` to 1e-8 (numeric default: measured 1.3e-10) and `γ` to 1e-6 (numeric
-/// default, two second-difference estimates against each other: measured 1.6e-9 to 8.0e-9
-/// for the built-in joints' residuals here, and near 1e-7 for the rack of issue 21, so
-/// 1e-8 is not a safe bound for it).
+/// default, two second-difference estimates against each other: measured 0.9e-9 to 5.1e-9
+/// for the built-in joints' residuals here, 2.0e-7 for a rotation angle in
+/// `public_measures_give_analytic_derivatives`, so 1e-8 is not a safe bound for it).
 #[test]
 fn numeric_default_derivatives_pass_the_documented_bounds() {
     for kind in JointKind::ALL {
@@ -560,9 +561,144 @@ fn numeric_default_derivatives_pass_the_documented_bounds() {
             mb.add_constraint(ResidualOnly(Joint::new("joint", kind, i, j)));
         });
         let report = finite_differences(&model, 0, &motions(), 0.0);
+        println!("numeric {kind:?}: {report:?}");
         assert!(report.jacobian < 1e-8, "{kind:?}: {report:?}");
         assert!(report.gamma < 1e-6, "{kind:?}: {report:?}");
         // The numeric Φ_t of a time-independent residual is exactly zero.
         assert_eq!(report.phi_t, 0.0, "{kind:?}: {report:?}");
+    }
+}
+
+/// `Φ = s(q) − 0.1` for a public joint-coordinate measure, written only with its public
+/// value, gradient, bias and Hessian, as a user's constraint would be.
+struct OnMeasure {
+    markers: [mbd_core::MarkerId; 2],
+    rotation: Option<crate::RotationAngle>,
+    /// For a rotation: `γ` from `RotationAngle::bias` instead of the numeric default.
+    analytic_angle_gamma: bool,
+}
+
+impl OnMeasure {
+    fn translation(&self) -> crate::Translation {
+        crate::Translation::new(self.markers[0], self.markers[1])
+    }
+}
+
+impl mbd_core::constraint::Constraint for OnMeasure {
+    fn name(&self) -> &str {
+        "on_measure"
+    }
+    fn n_equations(&self) -> usize {
+        1
+    }
+    fn markers(&self) -> &[mbd_core::MarkerId] {
+        &self.markers
+    }
+    fn position(&self, kin: &mbd_core::kinematics::Kinematics, phi: &mut [f64]) {
+        phi[0] = match &self.rotation {
+            Some(a) => a.value(kin),
+            None => self.translation().value(kin),
+        } - 0.1;
+    }
+    fn jacobian(
+        &self,
+        kin: &mbd_core::kinematics::Kinematics,
+        jac: &mut mbd_core::constraint::JacobianBlocks,
+    ) {
+        let (gi, gj) = match &self.rotation {
+            Some(a) => a.gradient(kin),
+            None => self.translation().gradient(kin),
+        };
+        jac.add(0, 0, &gi);
+        jac.add(1, 0, &gj);
+    }
+    fn analytic_jacobian(&self) -> bool {
+        true
+    }
+    fn phi_t(&self, _kin: &mbd_core::kinematics::Kinematics, phi_t: &mut [f64]) {
+        phi_t[0] = 0.0;
+    }
+    fn acceleration_rhs(&self, kin: &mbd_core::kinematics::Kinematics, gamma: &mut [f64]) {
+        match &self.rotation {
+            Some(a) if self.analytic_angle_gamma => gamma[0] = -a.bias(kin),
+            Some(_) => mbd_core::constraint::numeric::acceleration_rhs(self, kin, gamma),
+            None => gamma[0] = -self.translation().bias(kin),
+        }
+    }
+    fn hessian(
+        &self,
+        kin: &mbd_core::kinematics::Kinematics,
+        h: &mut mbd_core::constraint::HessianBlocks,
+    ) -> bool {
+        let pair = match &self.rotation {
+            Some(a) => a.hessian(kin),
+            None => self.translation().hessian(kin),
+        };
+        crate::curvature::add_pair(h, 0, [0, 1], &pair, 1.0);
+        true
+    }
+}
+
+/// The public measures give a constraint on joint coordinates its analytic derivatives:
+/// `Φ_q` to 1e-8 (measured 7.9e-11 translation, 3.7e-10 angle), `γ` to 1e-8 from
+/// `Translation::bias` and `RotationAngle::bias` (measured 1.3e-9, 2.6e-9) and to 1e-6 for
+/// the angle with the numeric default (see `check`), the second derivatives to the bound of
+/// the built-ins, and the translation's `rate` equal to `Φ_q u` to round-off (1e-12).
+#[test]
+fn public_measures_give_analytic_derivatives() {
+    for rotation in [false, true] {
+        let model = fixture(false, |mb, i, j| {
+            mb.add_constraint(OnMeasure {
+                markers: [i, j],
+                rotation: rotation.then(|| crate::RotationAngle::new(i, j)),
+                analytic_angle_gamma: false,
+            });
+        });
+        let report = finite_differences(&model, 0, &motions(), 0.0);
+        assert!(report.jacobian < 1e-8, "rotation {rotation}: {report:?}");
+        let gamma_bound = if rotation { 1e-6 } else { 1e-8 };
+        assert!(
+            report.gamma < gamma_bound,
+            "rotation {rotation}: {report:?}"
+        );
+        // The analytic angle bias: γ to 1e-8 as well.
+        let analytic = fixture(false, |mb, i, j| {
+            mb.add_constraint(OnMeasure {
+                markers: [i, j],
+                rotation: rotation.then(|| crate::RotationAngle::new(i, j)),
+                analytic_angle_gamma: true,
+            });
+        });
+        let exact = finite_differences(&analytic, 0, &motions(), 0.0);
+        assert!(exact.max_error() < 1e-8, "rotation {rotation}: {exact:?}");
+        let (h, g) = worst_hessian_error(&model, 0.0);
+        assert!(
+            h < HESSIAN_BOUND && g == 0.0,
+            "rotation {rotation}: {h:e} {g:e}"
+        );
+        // The translation's rate against Φ_q u (the angle's `rate` is θ' only for z_j ∥ z_i).
+        if !rotation {
+            let states = motions();
+            let kin: Vec<mbd_core::kinematics::BodyKin> = states
+                .iter()
+                .map(|b| {
+                    mbd_core::kinematics::BodyKin::new(&b.reference, &b.q, &b.u[..3], &b.u[3..])
+                })
+                .collect();
+            let ground = mbd_core::kinematics::BodyKin::ground();
+            let k = mbd_core::kinematics::Kinematics::new(0.0, &model, &kin, &ground);
+            let mut blocks = vec![0.0; 12];
+            let c = &model.constraints()[0];
+            c.jacobian(
+                &k,
+                &mut mbd_core::constraint::JacobianBlocks::new(1, &mut blocks),
+            );
+            let phi_q_u: f64 = (0..6)
+                .map(|col| blocks[col] * states[0].u[col] + blocks[6 + col] * states[1].u[col])
+                .sum();
+            let rate = crate::Translation::new(c.markers()[0], c.markers()[1]).rate(&k);
+            assert!((rate - phi_q_u).abs() < 1e-12, "{rate} vs {phi_q_u}");
+        }
+        println!("rotation {rotation}: {report:?}, analytic {exact:?}, hessian {h:e}");
     }
 }
