@@ -646,14 +646,17 @@ impl mbd_core::constraint::Constraint for OnMeasure {
 /// the built-ins, and the translation's `rate` equal to `Φ_q u` to round-off (1e-12).
 #[test]
 fn public_measures_give_analytic_derivatives() {
-    for rotation in [false, true] {
-        let model = fixture(false, |mb, i, j| {
+    let on = |rotation: bool, analytic_angle_gamma: bool| {
+        fixture(false, |mb, i, j| {
             mb.add_constraint(OnMeasure {
                 markers: [i, j],
                 rotation: rotation.then(|| crate::RotationAngle::new(i, j)),
-                analytic_angle_gamma: false,
+                analytic_angle_gamma,
             });
-        });
+        })
+    };
+    for rotation in [false, true] {
+        let model = on(rotation, false);
         let report = finite_differences(&model, 0, &motions(), 0.0);
         assert!(report.jacobian < 1e-8, "rotation {rotation}: {report:?}");
         let gamma_bound = if rotation { 1e-6 } else { 1e-8 };
@@ -662,14 +665,7 @@ fn public_measures_give_analytic_derivatives() {
             "rotation {rotation}: {report:?}"
         );
         // The analytic angle bias: γ to 1e-8 as well.
-        let analytic = fixture(false, |mb, i, j| {
-            mb.add_constraint(OnMeasure {
-                markers: [i, j],
-                rotation: rotation.then(|| crate::RotationAngle::new(i, j)),
-                analytic_angle_gamma: true,
-            });
-        });
-        let exact = finite_differences(&analytic, 0, &motions(), 0.0);
+        let exact = finite_differences(&on(rotation, true), 0, &motions(), 0.0);
         assert!(exact.max_error() < 1e-8, "rotation {rotation}: {exact:?}");
         let (h, g) = worst_hessian_error(&model, 0.0);
         assert!(
