@@ -187,6 +187,11 @@ impl ModelBuilder {
         &self.bodies[b.0]
     }
 
+    /// Marker `m` as added so far.
+    pub fn marker(&self, m: MarkerId) -> &Marker {
+        &self.markers[m.0]
+    }
+
     /// Number of bodies added so far.
     pub fn n_bodies(&self) -> usize {
         self.bodies.len()

@@ -6,7 +6,7 @@
 use crate::error::{ErrorKind, Problem, closest};
 use crate::loader::{MAX_MAGNITUDE, MAX_RTOL, MIN_RTOL, MIN_TIME_STEP};
 use crate::locate::SpecPath;
-use crate::registry::{Registry, UserConstraintArgs};
+use crate::registry::Registry;
 use crate::spec::*;
 use mbd_beams::{Argument, FunctionLoad};
 use mbd_core::body::{Body, BodyRef, body_defect};
@@ -17,11 +17,11 @@ use mbd_core::math::{Euler313, Frame, Mat3, Rot3, Vec3};
 use mbd_core::{MarkerId, Model, ModelBuilder, ModelError, RotationTolerance, SimulationOptions};
 use mbd_joints::{AngleMotion, Axis, DisplacementMotion, Joint, JointKind, Primitive};
 use std::collections::HashMap;
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
 
 mod couplers;
 mod elements;
+mod user;
 
 type Result<T> = std::result::Result<T, Box<Problem>>;
 
@@ -1021,6 +1021,8 @@ pub(crate) fn compile(spec: &ModelSpec, registry: &Registry) -> Result<Compiled>
         )
     };
 
+    // Every marker's frame, for user constructors (built at the first user constraint).
+    let (mut frames, n_markers) = (None, spec.markers.len());
     for (k, js) in spec.joints.iter().enumerate() {
         let p = jp.index(k);
         let constraint: Box<dyn Constraint> = match js {
@@ -1029,88 +1031,21 @@ pub(crate) fn compile(spec: &ModelSpec, registry: &Registry) -> Result<Compiled>
                 name,
                 i,
                 j,
+                markers: listed,
+                joints,
                 params,
             } => {
-                let element = format!("user constraint \"{name}\"");
-                let Some(constructor) = registry.get(type_name) else {
-                    let names: Vec<String> = registry.names().map(|n| format!("\"{n}\"")).collect();
-                    let listed = if names.is_empty() {
-                        "no user constraint types are registered".to_string()
-                    } else {
-                        format!("registered types: {}", names.join(", "))
-                    };
-                    let help = match closest(type_name, registry.names()) {
-                        Some(g) => format!("did you mean \"{g}\"? ({listed})"),
-                        None => listed,
-                    };
-                    return Err(Box::new(
-                        Problem::new(
-                            ErrorKind::UnknownUserType,
-                            p.field("type"),
-                            format!("{element} has unknown type \"{type_name}\""),
-                            "not registered",
-                        )
-                        .help(help),
-                    ));
-                };
-                let mi = marker(&mb, marker_names, p.field("i"), &element, i)?;
-                let mj = match j {
-                    Some(j) => Some(marker(&mb, marker_names, p.field("j"), &element, j)?),
-                    None => None,
-                };
-                for (key, v) in params {
-                    finite(
-                        &p.field("params").key(key),
-                        &element,
-                        &format!("parameter \"{key}\""),
-                        *v,
-                    )?;
-                }
-                let args = UserConstraintArgs {
-                    name,
+                let frames = frames.get_or_insert_with(|| user::marker_frames(&mb, n_markers));
+                let entry = user::UserEntry {
                     type_name,
-                    i: mi,
-                    j: mj,
+                    name,
+                    i: i.as_deref(),
+                    j: j.as_deref(),
+                    markers: listed,
+                    joints,
                     params,
                 };
-                let built = catch_unwind(AssertUnwindSafe(|| constructor(&args)))
-                    .unwrap_or_else(|_| Err("its constructor panicked".to_string()));
-                let c = built.map_err(|reason| {
-                    Box::new(
-                        Problem::new(
-                            ErrorKind::UserConstraint,
-                            p.clone(),
-                            format!("{element} (type \"{type_name}\"): {reason}"),
-                            "refused by its constructor",
-                        )
-                        .help(format!(
-                            "see the documentation of the \"{type_name}\" constraint for its markers and parameters"
-                        )),
-                    )
-                })?;
-                let n_markers = spec.markers.len();
-                if c.markers().is_empty() || c.markers().iter().any(|m| m.0 >= n_markers) {
-                    return Err(problem(
-                        ErrorKind::UserConstraint,
-                        p.clone(),
-                        format!(
-                            "{element} (type \"{type_name}\"): its constructor returned a constraint without valid markers"
-                        ),
-                        "refused",
-                    ));
-                }
-                if c.name() != name {
-                    return Err(problem(
-                        ErrorKind::UserConstraint,
-                        p.field("name"),
-                        format!(
-                            "{element} (type \"{type_name}\"): its constructor named it \"{}\"",
-                            c.name()
-                        ),
-                        "name not kept",
-                    ));
-                }
-                c
+                user::build(&mb, &markers, frames, spec, registry, &p, &entry)?
             }
             JointSpec::Custom {
                 name,

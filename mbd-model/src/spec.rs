@@ -288,11 +288,19 @@ pub enum JointSpec {
         type_name: String,
         /// Unique constraint name.
         name: String,
-        /// Marker I.
-        i: String,
+        /// Marker I, if the type needs one.
+        #[serde(default)]
+        i: Option<String>,
         /// Marker J, if the type needs one.
         #[serde(default)]
         j: Option<String>,
+        /// Further markers, in the order the type documents; none if omitted.
+        #[serde(default)]
+        markers: Vec<String>,
+        /// Joints by name (any entry of `joints` with markers I and J), for a constraint on
+        /// their coordinates; none if omitted.
+        #[serde(default)]
+        joints: Vec<String>,
         /// Numeric parameters by name, in the units the type documents; none if omitted.
         #[serde(default)]
         params: BTreeMap<String, f64>,
@@ -300,6 +308,30 @@ pub enum JointSpec {
 }
 
 impl JointSpec {
+    /// The RON type name and markers I and J of the entry, if it has both (a user
+    /// constraint may not).
+    pub fn kind_and_markers(&self) -> (&'static str, Option<(&str, &str)>) {
+        fn pair(m: &JointMarkers) -> Option<(&str, &str)> {
+            Some((m.i.as_str(), m.j.as_str()))
+        }
+        match self {
+            JointSpec::Spherical(m) => ("Spherical", pair(m)),
+            JointSpec::Universal(m) => ("Universal", pair(m)),
+            JointSpec::Revolute(m) => ("Revolute", pair(m)),
+            JointSpec::Cylindrical(m) => ("Cylindrical", pair(m)),
+            JointSpec::Translational(m) => ("Translational", pair(m)),
+            JointSpec::Planar(m) => ("Planar", pair(m)),
+            JointSpec::Fixed(m) => ("Fixed", pair(m)),
+            JointSpec::InLine(m) => ("InLine", pair(m)),
+            JointSpec::InPlane(m) => ("InPlane", pair(m)),
+            JointSpec::Orientation(m) => ("Orientation", pair(m)),
+            JointSpec::ParallelAxes(m) => ("ParallelAxes", pair(m)),
+            JointSpec::Distance { i, j, .. } => ("Distance", Some((i.as_str(), j.as_str()))),
+            JointSpec::Custom { i, j, .. } => ("Custom", Some((i.as_str(), j.as_str()))),
+            JointSpec::User { i, j, .. } => ("User", i.as_deref().zip(j.as_deref())),
+        }
+    }
+
     /// The constraint name.
     pub fn name(&self) -> &str {
         match self {

@@ -69,7 +69,9 @@ fn constructor_errors_and_panics_become_load_errors() {
             .contains("needs parameter \"height\" (params is empty)"),
         "{e}"
     );
-    assert_eq!((e.line(), e.column()), (Some(9), Some(14)));
+    // At the (empty) `params` map, where the parameter is missing.
+    assert_eq!((e.line(), e.column()), (Some(10), Some(27)));
+    assert_eq!(e.spec_path(), Some("joints[0].params"));
 
     let panicky = Registry::new().with("height", |_: &UserConstraintArgs| panic!("oops"));
     let e = load_str(PUCK, "puck.ron", &panicky).err().unwrap();
@@ -95,7 +97,7 @@ fn worked_fixed_distance_primitive_from_ron() {
     let registry = Registry::new().with("fixed_distance", |args: &UserConstraintArgs| {
         let length = args.param("length")?;
         let j = args.j()?;
-        let c = examples::fixed_distance::FixedDistance::new(args.name, args.i, j, length)?;
+        let c = examples::fixed_distance::FixedDistance::new(args.name, args.i()?, j, length)?;
         Ok(Box::new(c) as Box<dyn mbd_core::constraint::Constraint>)
     });
     let src = r#"(
@@ -125,4 +127,143 @@ fn worked_fixed_distance_primitive_from_ron() {
     }
     let period = crossings[1] - crossings[0];
     assert!((period / 1.925589641 - 1.0).abs() < 1e-6, "period {period}");
+}
+
+/// A slider on a rail and a wheel on a bearing, for constructors that read several markers
+/// and joints by name.
+const RAIL: &str = r#"(
+    format: 1,
+    gravity: (0.0, 0.0, 0.0),
+    bodies: [(name: "wheel", mass: 1.0, inertia: Diagonal(1e-3, 1e-3, 2e-3),
+              position: (0.0, 0.0, 0.0), orientation: Global),
+             (name: "slider", mass: 2.0, inertia: Diagonal(1e-3, 1e-3, 1e-3),
+              position: (0.5, 0.04, 0.0), orientation: Global)],
+    markers: [(name: "ground.axle", body: "ground", origin: (0.0, 0.0, 0.0)),
+              (name: "wheel.hub", body: "wheel", origin: (0.0, 0.0, 0.0)),
+              (name: "ground.rail", body: "ground", origin: (0.0, 0.04, 0.0),
+               z_axis: (1.0, 0.0, 0.0)),
+              (name: "slider.shoe", body: "slider", origin: (0.1, 0.0, 0.0),
+               z_axis: (1.0, 0.0, 0.0))],
+    joints: [Revolute(name: "bearing", i: "ground.axle", j: "wheel.hub"),
+             Translational(name: "slide", i: "ground.rail", j: "slider.shoe"),
+             User(type: "probe", name: "mesh", joints: ["bearing", "slide"],
+                  markers: ["wheel.hub", "slider.shoe", "ground.rail"],
+                  params: {"radius": 0.04})],
+    solver: (end_time: 0.1, output_step: 0.01),
+)"#;
+
+/// What the `probe` constructor saw, as text.
+fn probe_registry(seen: std::sync::Arc<std::sync::Mutex<String>>) -> Registry {
+    Registry::new().with("probe", move |args: &UserConstraintArgs| {
+        let (bearing, slide) = (args.joint(0)?, args.joint(1)?);
+        let shoe = args.frame(args.marker(1)?);
+        *seen.lock().unwrap() = format!(
+            "i {:?} j {:?}; markers {}; joints {} {} {:?}-{:?}, {} {}; radius {} ratio {}; shoe {} at ({:.3}, {:.3}, {:.3}) local x {:.3}, z axis x {:.3}",
+            args.i,
+            args.j,
+            args.markers.len(),
+            bearing.name,
+            bearing.kind,
+            bearing.i,
+            bearing.j,
+            slide.name,
+            slide.kind,
+            args.param("radius")?,
+            args.param_or("ratio", 1.5),
+            shoe.name,
+            shoe.initial.origin.x,
+            shoe.initial.origin.y,
+            shoe.initial.origin.z,
+            shoe.local.origin.x,
+            (shoe.initial.rotation * mbd_core::math::Vec3::z()).x,
+        );
+        args.only_params(&["radius", "ratio"])?;
+        let gear = mbd_joints::Coupler::new(
+            args.name,
+            vec![
+                mbd_joints::CouplerTerm::new(
+                    bearing.i,
+                    bearing.j,
+                    mbd_joints::JointCoordinate::Rotation,
+                    args.positive_param("radius", None)?,
+                ),
+                mbd_joints::CouplerTerm::new(
+                    slide.i,
+                    slide.j,
+                    mbd_joints::JointCoordinate::Translation,
+                    -1.0,
+                ),
+            ],
+            0.0,
+        )?;
+        Ok(Box::new(gear))
+    })
+}
+
+/// A user constructor gets the `joints` by name with their markers, the `markers` list, every
+/// marker's frame (on its body and at the stated initial position: the shoe 0.1 m ahead of
+/// the slider's centre of mass at x = 0.5 m, its z axis along global x), the parameters with
+/// a default for an absent one, and its constraint is built and assembled.
+#[test]
+fn constructors_read_joints_markers_frames_and_defaults() {
+    let seen = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
+    let loaded = load_str(RAIL, "rail.ron", &probe_registry(seen.clone())).unwrap();
+    assert_eq!(
+        *seen.lock().unwrap(),
+        "i None j None; markers 3; joints bearing Revolute MarkerId(0)-MarkerId(1), slide \
+         Translational; radius 0.04 ratio 1.5; shoe slider.shoe at (0.600, 0.040, 0.000) \
+         local x 0.100, z axis x 1.000"
+    );
+    let r = mbd_core::assembly::check(&loaded.model, 0.0);
+    assert!(r.outcome.is_ok(), "{:?}", r.outcome);
+    // Revolute 5 + translational 5 + the rack 1 of 12 coordinates: one freedom left.
+    assert_eq!((r.n_equations, r.dof), (11, 1));
+}
+
+/// A constructor's refusal points at the entry it is about: the parameter's value, the
+/// unknown parameter's key, the missing `joints` entry; an unknown joint name gets a
+/// did-you-mean.
+#[test]
+fn constructor_errors_point_at_the_offending_entry() {
+    let seen = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
+    let registry = probe_registry(seen);
+    let at = |src: &str| {
+        let e = load_str(src, "rail.ron", &registry).err().unwrap();
+        (
+            e.spec_path().map(str::to_string),
+            e.to_string(),
+            e.help_text().map(str::to_string),
+        )
+    };
+    let (path, msg, _) = at(&RAIL.replace("{\"radius\": 0.04}", "{\"radius\": -0.04}"));
+    assert_eq!(
+        path.as_deref(),
+        Some("joints[2].params{\"radius\"}"),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("parameter \"radius\" must be positive, got -0.04"),
+        "{msg}"
+    );
+    let (path, msg, _) =
+        at(&RAIL.replace("{\"radius\": 0.04}", "{\"radius\": 0.04, \"raito\": 2.0}"));
+    assert_eq!(
+        path.as_deref(),
+        Some("joints[2].params{\"raito\"}"),
+        "{msg}"
+    );
+    assert!(msg.contains("unknown parameter \"raito\""), "{msg}");
+    let (path, msg, _) = at(&RAIL.replace("[\"bearing\", \"slide\"]", "[\"bearing\"]"));
+    assert_eq!(path.as_deref(), Some("joints[2].joints"), "{msg}");
+    assert!(
+        msg.contains("needs at least 2 entries in `joints`, got 1"),
+        "{msg}"
+    );
+    let (path, msg, help) =
+        at(&RAIL.replace("[\"bearing\", \"slide\"]", "[\"bearing\", \"slyde\"]"));
+    assert_eq!(path.as_deref(), Some("joints[2].joints[1]"), "{msg}");
+    assert!(msg.contains("unknown joint \"slyde\""), "{msg}");
+    assert!(help.unwrap().contains("did you mean \"slide\"?"));
+    let (path, msg, _) = at(&RAIL.replace("\"ground.rail\"]", "\"ground.rial\"]"));
+    assert_eq!(path.as_deref(), Some("joints[2].markers[2]"), "{msg}");
 }

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 fn fixed_distance(args: &UserConstraintArgs) -> Result<Box<dyn Constraint>, String> {
     let length = args.param("length")?;
-    let c = examples::fixed_distance::FixedDistance::new(args.name, args.i, args.j()?, length)?;
+    let c = examples::fixed_distance::FixedDistance::new(args.name, args.i()?, args.j()?, length)?;
     Ok(Box::new(c))
 }
 

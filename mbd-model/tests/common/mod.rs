@@ -49,7 +49,7 @@ pub fn registry() -> Registry {
         let h = args.param("height")?;
         Ok(Box::new(Height {
             name: args.name.to_string(),
-            markers: [args.i, args.j()?],
+            markers: [args.i()?, args.j()?],
             h,
         }))
     })
