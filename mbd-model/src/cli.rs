@@ -600,6 +600,9 @@ fn modes(
         At::Equilibrium => format!("static equilibrium at t = {} s", report.operating_point.t_s),
         At::Time(_) => format!("running state at t = {} s", report.operating_point.t_s),
     };
+    for w in &report.warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
     println!(
         "{}: {} mode{} about the {point} ({} degree{} of freedom)",
         path.display(),

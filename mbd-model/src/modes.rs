@@ -3,9 +3,11 @@
 //! ([`mbd_core::linear`]), and the JSON report `mbd modes --json` writes.
 
 use crate::loader::LoadedModel;
+use mbd_core::kinematics::BodyKin;
 use mbd_core::layout::Layout;
 use mbd_core::linear::{self, LinearError, ModalAnalysis, OperatingPoint};
 use mbd_core::{Simulation, SimulationError};
+use mbd_joints::check::BodyMotion;
 use serde::Serialize;
 
 /// Where to linearize.
@@ -15,7 +17,9 @@ pub enum At {
     /// initial configuration.
     Equilibrium,
     /// The state of a run of the model at time `t` (s): a frozen-time linearization of the
-    /// running state, gyroscopic terms included.
+    /// running state, gyroscopic terms included. If a body moves there, the report carries
+    /// a warning saying so: the frozen-time modes are not those of a relative equilibrium
+    /// (a steadily spinning part), which this does not compute.
     Time(f64),
 }
 
@@ -107,8 +111,47 @@ pub struct PointReport {
     pub kind: &'static str,
     /// Time, s.
     pub t_s: f64,
+    /// True when a body moves there (a speed above [`MOVING_SPEED`] or an angular rate
+    /// above [`MOVING_RATE`]): the modes are then those of the frozen-time linearization.
+    pub moving: bool,
     /// Every body's position and velocity there.
     pub bodies: Vec<BodyAtPoint>,
+}
+
+/// A body faster than this (m/s) makes the operating point a moving state.
+pub const MOVING_SPEED: f64 = 1e-8;
+/// A body turning faster than this (rad/s) makes the operating point a moving state.
+pub const MOVING_RATE: f64 = 1e-8;
+
+/// The fastest body at `point`: its name, speed (m/s) and angular rate (rad/s), the body
+/// with the largest `max(|v| / MOVING_SPEED, |ω| / MOVING_RATE)`; `None` for a model
+/// without bodies.
+fn fastest_body(model: &mbd_core::Model, point: &OperatingPoint) -> Option<(String, f64, f64)> {
+    BodyMotion::from_operating_point(model, point)
+        .iter()
+        .zip(model.bodies())
+        .map(|(m, body)| {
+            let kin = BodyKin::new(&m.reference, &m.q, &m.u[..3], &m.u[3..]);
+            (body.name.clone(), kin.v.norm(), kin.omega().norm())
+        })
+        .max_by(|a, b| {
+            let score = |x: &(String, f64, f64)| (x.1 / MOVING_SPEED).max(x.2 / MOVING_RATE);
+            score(a).total_cmp(&score(b))
+        })
+}
+
+/// The warning for modes about a moving state: what they are (frozen-time), and what they
+/// are not (the small oscillations about a steady rotation).
+fn frozen_time_warning(t: f64, body: &str, speed: f64, rate: f64) -> String {
+    format!(
+        "the state at t = {t} s is moving (fastest body \"{body}\": {speed:.4e} m/s, \
+         {rate:.4e} rad/s): these are frozen-time modes, the linearization at that instant \
+         with the velocities held (gyroscopic terms included). They are exact for a linear \
+         system, but they are not the small oscillations about a steady rotation (a relative \
+         equilibrium, linearized in the co-rotating frame), which `mbd modes` does not \
+         compute: a bead on a hoop spun at 10 rad/s gets the spin rate 1.5915 Hz here \
+         instead of its 1.3869 Hz"
+    )
 }
 
 /// What `mbd modes --json` writes.
@@ -116,6 +159,9 @@ pub struct PointReport {
 pub struct ModesReport {
     /// The model file.
     pub model: String,
+    /// Warnings about what the modes are (a frozen-time linearization of a moving state);
+    /// `mbd modes` prints them on stderr.
+    pub warnings: Vec<String>,
     /// Where the model was linearized.
     pub operating_point: PointReport,
     /// Degrees of freedom (independent coordinates).
@@ -214,14 +260,24 @@ fn report(
             }
         })
         .collect();
+    let fastest = fastest_body(model, point);
+    let moving = fastest
+        .as_ref()
+        .is_some_and(|(_, v, w)| *v > MOVING_SPEED || *w > MOVING_RATE);
+    let warnings = match (&fastest, moving) {
+        (Some((body, v, w)), true) => vec![frozen_time_warning(point.t, body, *v, *w)],
+        _ => Vec::new(),
+    };
     ModesReport {
         model: model_name.to_string(),
+        warnings,
         operating_point: PointReport {
             kind: match at {
                 At::Equilibrium => "static equilibrium",
                 At::Time(_) => "running state",
             },
             t_s: point.t,
+            moving,
             bodies,
         },
         dof: analysis.dof,

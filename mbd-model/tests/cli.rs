@@ -786,3 +786,54 @@ fn sigint_and_sigterm_stop_a_run_cleanly() {
         );
     }
 }
+
+/// `mbd modes --at-time` about a moving state warns that its modes are frozen-time, not
+/// those of a relative equilibrium: on the spun hoop (a bead on a hoop spun at Ω = 10 rad/s,
+/// riding at its steady angle) the frozen-time mode is the spin rate Ω/2π = 1.591549 Hz, as
+/// the warning says, where the small oscillation about the steady rotation is
+/// `Ω sin θ0 / 2π` = 1.38694 Hz (`tests/tests/relative_equilibrium.rs`). A static equilibrium, and a
+/// running state at rest, get no warning.
+#[test]
+fn modes_about_a_moving_state_warn_that_they_are_frozen_time() {
+    let dir = scratch("modes-moving");
+    let hoop = test_model("models/spun_hoop.ron");
+    let o = mbd(
+        &["modes", &hoop, "--at-time", "0.5", "--json", "m.json"],
+        &dir,
+    );
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
+    assert!(err.contains("warning: "), "{err}");
+    assert!(err.contains("is moving (fastest body \"bead\""), "{err}");
+    assert!(err.contains("these are frozen-time modes"), "{err}");
+    assert!(
+        err.contains("not the small oscillations about a steady rotation"),
+        "{err}"
+    );
+    let j = json(&dir.join("m.json"));
+    assert_eq!(j["operating_point"]["moving"], true);
+    assert_eq!(j["warnings"].as_array().unwrap().len(), 1);
+    let f = j["modes"][0]["frequency_hz"].as_f64().unwrap();
+    let spin = 10.0 / (2.0 * std::f64::consts::PI);
+    assert!(
+        (f / spin - 1.0).abs() < 1e-6,
+        "frozen-time {f} Hz vs the spin rate {spin} Hz"
+    );
+    for args in [
+        vec!["modes", "SPRING", "--json", "s.json"],
+        vec!["modes", "SPRING", "--at-time", "0", "--json", "s.json"],
+    ] {
+        let spring = model("examples/models/spring_mass.ron");
+        let args: Vec<&str> = args
+            .iter()
+            .map(|a| if *a == "SPRING" { spring.as_str() } else { a })
+            .collect();
+        let o = mbd(&args, &dir);
+        let (out, err) = text(&o);
+        assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
+        assert!(!err.contains("warning"), "{args:?}: {err}");
+        let j = json(&dir.join("s.json"));
+        assert_eq!(j["operating_point"]["moving"], false, "{args:?}");
+        assert_eq!(j["warnings"].as_array().unwrap().len(), 0, "{args:?}");
+    }
+}
