@@ -61,3 +61,38 @@ fn spun_hoop_oscillates_at_the_relative_equilibrium_frequency() {
     );
     assert!(err < 1e-4, "{f} Hz vs {exact} Hz");
 }
+
+/// The hoop run to t = 0.5 s (turned 5 rad) and linearized in the frame spinning with it:
+/// the mode is the relative equilibrium's `Ω sin θ0 / 2π`. Bound 1e-6 relative: the bead's
+/// own rotational inertia (1e-9 kg m², turning with the arm) adds 2.5e-7 of `m R²`, the
+/// state carries the run's error (rtol 1e-10) and the map's central differences about
+/// 1e-10 (measured 1.3e-7).
+#[test]
+fn spun_hoop_modes_in_the_co_rotating_frame_match_the_closed_form() {
+    let (g, r, omega) = (9.81f64, 0.2f64, 10.0f64);
+    let theta0 = (g / (r * omega * omega)).acos();
+    let exact = omega * theta0.sin() / (2.0 * std::f64::consts::PI);
+    let src = hoop(theta0, omega, r);
+    let loaded = mbd_model::load_str(&src, "hoop.ron", &mbd_model::Registry::new()).unwrap();
+    let mut sim = Simulation::new(&loaded.model, &loaded.options).unwrap();
+    sim.advance_to(0.5).unwrap();
+    let point = sim.operating_point();
+    let spin = mbd_core::linear::Spin {
+        axis: mbd_core::math::Vec3::z(),
+        point: mbd_core::math::Vec3::zeros(),
+        rate: omega,
+    };
+    let lin = mbd_core::linear::linearize_rotating(&loaded.model, &point, &spin).unwrap();
+    let modes = lin.modes(&loaded.model).unwrap();
+    assert_eq!(modes.dof, 1);
+    let f = modes.modes[0].frequency_hz;
+    let err = (f / exact - 1.0).abs();
+    println!(
+        "spun hoop, co-rotating modes: {f:.9} Hz, closed form {exact:.9} Hz, rel. error {err:.1e}"
+    );
+    assert!(err < 1e-6, "{f} Hz vs {exact} Hz");
+    // A wrong spin rate is not a relative equilibrium of this state.
+    let wrong = mbd_core::linear::Spin { rate: 9.0, ..spin };
+    let e = mbd_core::linear::linearize_rotating(&loaded.model, &point, &wrong).unwrap_err();
+    assert!(e.to_string().contains("not a relative equilibrium"), "{e}");
+}

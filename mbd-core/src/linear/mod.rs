@@ -45,8 +45,10 @@
 //! have tens to hundreds of freedoms.
 
 mod matrices;
+mod rotating;
 mod statics;
 
+pub use rotating::{Spin, linearize_rotating};
 pub use statics::{equilibrium_residual, static_equilibrium};
 
 use crate::assembly::AssemblyError;
@@ -123,6 +125,18 @@ pub enum LinearError {
     /// The model has no degrees of freedom.
     #[error("the model has no degrees of freedom: nothing to analyse")]
     NoFreedom,
+    /// The state is not steady in the frame of a [`Spin`]: a body does not turn rigidly
+    /// with it (see [`linearize_rotating`]).
+    #[error(
+        "not a relative equilibrium: body \"{body}\" does not turn rigidly with the spin \
+         (velocity and acceleration mismatch {mismatch:.3e} of the spin's own)"
+    )]
+    NotSteady {
+        /// The body furthest from the rigid rotation.
+        body: String,
+        /// Its mismatch, relative to `|Ω| L` and `Ω² L`.
+        mismatch: f64,
+    },
     /// The eigenvalue solver failed.
     #[error("the eigenvalue problem failed: {0}")]
     Eigen(String),
