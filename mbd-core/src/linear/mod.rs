@@ -232,30 +232,59 @@ fn null_space(phi_q: &DMatrix<f64>, length: f64) -> Result<DMatrix<f64>, LinearE
 /// Linearize `model` about `point` (module docs): a static equilibrium or any state of a run
 /// ([`crate::Simulation::operating_point`]).
 pub fn linearize(model: &Model, point: &OperatingPoint) -> Result<Linearization, LinearError> {
+    let (mut dae, y, yp) = solved_state(model, point)?;
+    let basis = freedoms(model, &mut dae)?;
+    let full = dae.second_order(point.t, &y, &yp);
+    Ok(reduced(
+        &dae,
+        basis,
+        &full.mass,
+        &full.damping,
+        &full.stiffness,
+    ))
+}
+
+/// The DAE of `model` at `point`, with the accelerations of its state solved: `(dae, y, y')`.
+fn solved_state<'m>(
+    model: &'m Model,
+    point: &OperatingPoint,
+) -> Result<(Dae<'m>, Vec<f64>, Vec<f64>), LinearError> {
     let mut dae = Dae::new(model, 0.5);
     dae.set_references(&point.reference);
-    let l = dae.layout;
-    let t = point.t;
     let mut y = point.y.clone();
     let mut yp = vec![0.0; y.len()];
-    dae.solve_accelerations(t, &mut y, &mut yp)?;
-    let phi_q = dae.dense_jacobian();
-    let basis = null_space(&phi_q, model.length_scale())?;
+    dae.solve_accelerations(point.t, &mut y, &mut yp)?;
+    Ok((dae, y, yp))
+}
+
+/// `N`, the independent coordinates at the DAE's state; refused if there are none.
+fn freedoms(model: &Model, dae: &mut Dae) -> Result<DMatrix<f64>, LinearError> {
+    let basis = null_space(&dae.dense_jacobian(), model.length_scale())?;
     if basis.ncols() == 0 {
         return Err(LinearError::NoFreedom);
     }
-    let full = dae.second_order(t, &y, &yp);
+    Ok(basis)
+}
+
+/// `M`, `C`, `K` projected on `basis`, with the bodies' maps at the DAE's state.
+fn reduced(
+    dae: &Dae,
+    basis: DMatrix<f64>,
+    mass: &DMatrix<f64>,
+    damping: &DMatrix<f64>,
+    stiffness: &DMatrix<f64>,
+) -> Linearization {
     let project = |m: &DMatrix<f64>| basis.transpose() * m * &basis;
-    let maps = (0..l.n_bodies)
+    let maps = (0..dae.layout.n_bodies)
         .map(|b| (dae.ws.bodies[b].a, dae.ws.bodies[b].b))
         .collect();
-    Ok(Linearization {
-        mass: project(&full.mass),
-        damping: project(&full.damping),
-        stiffness: project(&full.stiffness),
+    Linearization {
+        mass: project(mass),
+        damping: project(damping),
+        stiffness: project(stiffness),
         basis,
         maps,
-    })
+    }
 }
 
 /// Damped modes of `model` linearized about `point`: [`linearize`], then

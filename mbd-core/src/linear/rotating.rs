@@ -28,8 +28,7 @@
 //! checked first: its velocities and accelerations must be those of the rigid rotation
 //! (`q̃' = q̃'' = 0`).
 
-use super::{LinearError, Linearization, OperatingPoint, null_space};
-use crate::dae::Dae;
+use super::{LinearError, Linearization, OperatingPoint, freedoms, reduced, solved_state};
 use crate::kinematics::BodyKin;
 use crate::math::{Mat3, Vec3};
 use crate::model::Model;
@@ -85,13 +84,8 @@ pub fn linearize_rotating(
     point: &OperatingPoint,
     spin: &Spin,
 ) -> Result<Linearization, LinearError> {
-    let mut dae = Dae::new(model, 0.5);
-    dae.set_references(&point.reference);
+    let (mut dae, y, yp) = solved_state(model, point)?;
     let l = dae.layout;
-    let t = point.t;
-    let mut y = point.y.clone();
-    let mut yp = vec![0.0; y.len()];
-    dae.solve_accelerations(t, &mut y, &mut yp)?;
     let length = model.length_scale();
     // The state must be the rigid rotation: q̃' = q̃'' = 0.
     let zero = [0.0; 6];
@@ -116,12 +110,8 @@ pub fn linearize_rotating(
             mismatch: worst.0,
         });
     }
-    let phi_q = dae.dense_jacobian();
-    let basis = null_space(&phi_q, length)?;
-    if basis.ncols() == 0 {
-        return Err(LinearError::NoFreedom);
-    }
-    let full = dae.second_order(t, &y, &yp);
+    let basis = freedoms(model, &mut dae)?;
+    let full = dae.second_order(point.t, &y, &yp);
     // D₁ = ∂u/∂q̃, E₀ = ∂a/∂q̃, E₁ = ∂a/∂q̃' at q̃' = q̃'' = 0, per body (block diagonal).
     let n = 6 * l.n_bodies;
     let (mut d1, mut e0, mut e1) = (
@@ -155,15 +145,5 @@ pub fn linearize_rotating(
     }
     let stiffness = &full.stiffness + &full.damping * &d1 + &full.mass * &e0;
     let damping = &full.damping + &full.mass * &e1;
-    let project = |m: &DMatrix<f64>| basis.transpose() * m * &basis;
-    let maps = (0..l.n_bodies)
-        .map(|b| (dae.ws.bodies[b].a, dae.ws.bodies[b].b))
-        .collect();
-    Ok(Linearization {
-        mass: project(&full.mass),
-        damping: project(&damping),
-        stiffness: project(&stiffness),
-        basis,
-        maps,
-    })
+    Ok(reduced(&dae, basis, &full.mass, &damping, &stiffness))
 }
