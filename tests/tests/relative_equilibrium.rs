@@ -96,3 +96,53 @@ fn spun_hoop_modes_in_the_co_rotating_frame_match_the_closed_form() {
     let e = mbd_core::linear::linearize_rotating(&loaded.model, &point, &wrong).unwrap_err();
     assert!(e.to_string().contains("not a relative equilibrium"), "{e}");
 }
+
+/// A sleeping top: a symmetric top (mass m = 0.5 kg, centre of mass l = 0.04 m above the
+/// pivot, moments 1.5e-4 and I3 = 2e-4 kg m² about the centre of mass, so I1 = 1.5e-4 + m l²
+/// = 9.5e-4 kg m² about the pivot) spinning upright at ω3 = 150 rad/s. Its tilt
+/// `w = δx + i δy` obeys `I1 w'' − i I3 ω3 w' − m g l w = 0` (Goldstein §5.7): precession
+/// rates `μ± = (I3 ω3 ± sqrt(I3² ω3² − 4 I1 m g l)) / (2 I1)` = 22.329, 9.249 rad/s
+/// (inertial). In the frame turning with the top (Ω = ω3 about the vertical) the tilt turns
+/// at `μ± − Ω`: modes at `|μ± − ω3| / 2π` = 20.32 and 22.40 Hz, and the spin about the
+/// axis is a rigid-body freedom. Bound 1e-6 relative (round-off and the map's differences).
+#[test]
+fn sleeping_top_modes_in_the_co_rotating_frame_match_the_closed_form() {
+    let (m, l, i1, i3, w3, g) = (0.5f64, 0.04f64, 1.5e-4 + 0.5 * 0.04 * 0.04, 2e-4f64, 150.0f64, 9.81f64);
+    let src = format!(
+        r#"(
+        format: 1,
+        gravity: (0.0, 0.0, -{g}),
+        bodies: [(name: "top", mass: {m}, inertia: Diagonal(1.5e-4, 1.5e-4, {i3}),
+                  position: (0.0, 0.0, {l}), orientation: Global,
+                  angular_velocity: (x: 0.0, y: 0.0, z: {w3}))],
+        markers: [(name: "ground.pivot", body: "ground", origin: (0.0, 0.0, 0.0)),
+                  (name: "top.tip", body: "top", origin: (0.0, 0.0, -{l}))],
+        joints: [Spherical(name: "pivot", i: "ground.pivot", j: "top.tip")],
+        solver: (end_time: 0.1, output_step: 0.01, rtol: 1e-10),
+    )"#
+    );
+    let loaded = mbd_model::load_str(&src, "top.ron", &mbd_model::Registry::new()).unwrap();
+    let mut sim = Simulation::new(&loaded.model, &loaded.options).unwrap();
+    sim.advance_to(0.05).unwrap();
+    let point = sim.operating_point();
+    let spin = mbd_core::linear::Spin {
+        axis: mbd_core::math::Vec3::z(),
+        point: mbd_core::math::Vec3::zeros(),
+        rate: w3,
+    };
+    let lin = mbd_core::linear::linearize_rotating(&loaded.model, &point, &spin).unwrap();
+    let modes = lin.modes(&loaded.model).unwrap();
+    let root = (i3 * i3 * w3 * w3 - 4.0 * i1 * m * g * l).sqrt();
+    let mut exact: Vec<f64> = [(i3 * w3 + root) / (2.0 * i1), (i3 * w3 - root) / (2.0 * i1)]
+        .iter()
+        .map(|mu| (mu - w3).abs() / (2.0 * std::f64::consts::PI))
+        .collect();
+    exact.sort_by(f64::total_cmp);
+    let rigid = modes.modes.iter().filter(|m| m.rigid_body).count();
+    let got: Vec<f64> = modes.modes.iter().filter(|m| !m.rigid_body).map(|m| m.frequency_hz).collect();
+    println!("sleeping top, co-rotating modes: {got:?} Hz (rigid {rigid}), closed form {exact:?} Hz");
+    assert_eq!((modes.dof, rigid, got.len()), (3, 1, 2), "{:?}", modes.modes);
+    for (f, e) in got.iter().zip(&exact) {
+        assert!((f / e - 1.0).abs() < 1e-6, "{f} Hz vs {e} Hz");
+    }
+}
