@@ -3,7 +3,7 @@
 //! ```text
 //! mbd check MODEL.ron
 //! mbd run MODEL.ron [--t-end T] [--rtol R] [--max-step H] [--out results.csv] [--summary summary.json]
-//! mbd modes MODEL.ron [--at-time T] [--json modes.json]
+//! mbd modes MODEL.ron [--at-time T [--spin NAME]] [--json modes.json]
 //! ```
 //!
 //! Exit status: 0 success; 1 the model cannot be assembled (`check`), the simulation
@@ -73,6 +73,11 @@ enum Command {
         /// instead of the static equilibrium; 0 or later.
         #[arg(long, allow_hyphen_values = true, value_parser = flags::time)]
         at_time: Option<f64>,
+        /// With --at-time: the joint or motion (marker I on ground) that turns the model
+        /// steadily about its marker I's z axis; linearize about that relative equilibrium
+        /// in the co-rotating frame (Coriolis and centrifugal terms included).
+        #[arg(long, requires = "at_time")]
+        spin: Option<String>,
         /// JSON file with every mode: eigenvalue, frequencies, damping ratio, per-body shape
         /// and kinetic-energy fractions.
         #[arg(long)]
@@ -138,8 +143,9 @@ pub fn main_with(registry: Registry) -> ExitCode {
         Command::Modes {
             model,
             at_time,
+            spin,
             json,
-        } => modes(&model, &registry, at_time, json),
+        } => modes(&model, &registry, at_time, spin.as_deref(), json),
     }
 }
 
@@ -559,6 +565,7 @@ fn modes(
     path: &Path,
     registry: &Registry,
     at_time: Option<f64>,
+    spin: Option<&str>,
     json_path: Option<PathBuf>,
 ) -> ExitCode {
     let loaded = match load(path, registry) {
@@ -581,24 +588,35 @@ fn modes(
         },
         None => None,
     };
-    let report = match crate::modes::analyse(&loaded, &path.display().to_string(), at) {
-        Ok(r) => r,
-        Err(e) => {
-            let help = match at {
-                At::Equilibrium => Some(
-                    "the static equilibrium needs stiffness against every load; for a running \
+    let report =
+        match crate::modes::analyse_spinning(&loaded, &path.display().to_string(), at, spin) {
+            Ok(r) => r,
+            Err(e @ crate::modes::ModesError::Spin(_)) => {
+                fail(format!("{}: {e}", path.display()), None);
+                return ExitCode::from(BAD_INPUT);
+            }
+            Err(e) => {
+                let help = match at {
+                    At::Equilibrium => Some(
+                        "the static equilibrium needs stiffness against every load; for a running \
                      machine linearize about its motion with --at-time T"
-                        .to_string(),
-                ),
-                At::Time(_) => None,
-            };
-            fail(format!("{}: {e}", path.display()), help);
-            return ExitCode::from(FAILED);
+                            .to_string(),
+                    ),
+                    At::Time(_) => None,
+                };
+                fail(format!("{}: {e}", path.display()), help);
+                return ExitCode::from(FAILED);
+            }
+        };
+    let point = match (at, &report.operating_point.spin) {
+        (_, Some(s)) => format!(
+            "relative equilibrium at t = {} s, in the frame turning with \"{}\" at {} rad/s",
+            report.operating_point.t_s, s.name, s.rate_rad_s
+        ),
+        (At::Equilibrium, None) => {
+            format!("static equilibrium at t = {} s", report.operating_point.t_s)
         }
-    };
-    let point = match at {
-        At::Equilibrium => format!("static equilibrium at t = {} s", report.operating_point.t_s),
-        At::Time(_) => format!("running state at t = {} s", report.operating_point.t_s),
+        (At::Time(_), None) => format!("running state at t = {} s", report.operating_point.t_s),
     };
     for w in &report.warnings {
         eprintln!("warning: {}: {w}", path.display());

@@ -3,9 +3,11 @@
 //! ([`mbd_core::linear`]), and the JSON report `mbd modes --json` writes.
 
 use crate::loader::LoadedModel;
+use mbd_core::body::BodyRef;
 use mbd_core::kinematics::BodyKin;
 use mbd_core::layout::Layout;
 use mbd_core::linear::{self, LinearError, ModalAnalysis, OperatingPoint};
+use mbd_core::math::Vec3;
 use mbd_core::{Simulation, SimulationError};
 use mbd_joints::check::BodyMotion;
 use serde::Serialize;
@@ -26,6 +28,9 @@ pub enum At {
 /// Why no modes were computed.
 #[derive(Debug, thiserror::Error)]
 pub enum ModesError {
+    /// `--spin` names no joint or motion with a marker I on ground.
+    #[error("{0}")]
+    Spin(String),
     /// The run to the requested time failed.
     #[error("the run to the operating point failed: {0}")]
     Simulation(#[from] SimulationError),
@@ -104,16 +109,32 @@ pub struct BodyAtPoint {
     pub velocity: [f64; 3],
 }
 
+/// The steady rotation a relative equilibrium is linearized in (`mbd modes --spin`).
+#[derive(Debug, Clone, Serialize)]
+pub struct SpinReport {
+    /// The joint or motion that names it.
+    pub name: String,
+    /// Rate about the axis at the operating point, rad/s.
+    pub rate_rad_s: f64,
+    /// The axis (z of the joint's marker I, on ground), global.
+    pub axis: [f64; 3],
+    /// A point of the axis (the origin of marker I), global, m.
+    pub point: [f64; 3],
+}
+
 /// The operating point the modes are about.
 #[derive(Debug, Clone, Serialize)]
 pub struct PointReport {
-    /// `"static equilibrium"` or `"running state"`.
+    /// `"static equilibrium"`, `"running state"` or `"relative equilibrium"` (linearized
+    /// in the frame of `spin`).
     pub kind: &'static str,
     /// Time, s.
     pub t_s: f64,
     /// True when a body moves there (a speed above [`MOVING_SPEED`] or an angular rate
     /// above [`MOVING_RATE`]): the modes are then those of the frozen-time linearization.
     pub moving: bool,
+    /// The steady rotation of a relative equilibrium, if the modes are about one.
+    pub spin: Option<SpinReport>,
     /// Every body's position and velocity there.
     pub bodies: Vec<BodyAtPoint>,
 }
@@ -148,9 +169,9 @@ fn frozen_time_warning(t: f64, body: &str, speed: f64, rate: f64) -> String {
          {rate:.4e} rad/s): these are frozen-time modes, the linearization at that instant \
          with the velocities held (gyroscopic terms included). They are exact for a linear \
          system, but they are not the small oscillations about a steady rotation (a relative \
-         equilibrium, linearized in the co-rotating frame), which `mbd modes` does not \
-         compute: a bead on a hoop spun at 10 rad/s gets the spin rate 1.5915 Hz here \
-         instead of its 1.3869 Hz"
+         equilibrium): a bead on a hoop spun at 10 rad/s gets the spin rate 1.5915 Hz here \
+         instead of its 1.3869 Hz. For a part turning steadily about a fixed axis, name the \
+         joint or motion that turns it with --spin NAME to linearize in its co-rotating frame"
     )
 }
 
@@ -191,9 +212,102 @@ pub fn operating_point(loaded: &LoadedModel, at: At) -> Result<OperatingPoint, M
 
 /// Linearize `loaded` at `at` and report its modes; `model_name` goes into the report.
 pub fn analyse(loaded: &LoadedModel, model_name: &str, at: At) -> Result<ModesReport, ModesError> {
+    analyse_spinning(loaded, model_name, at, None)
+}
+
+/// The steady rotation named by the joint or motion `name`: the z axis of its marker I
+/// (which must be on ground) through that marker's origin, at the rate of the body of its
+/// marker J about that axis at `point`.
+fn spin_of(
+    loaded: &LoadedModel,
+    point: &OperatingPoint,
+    name: &str,
+) -> Result<(linear::Spin, SpinReport), ModesError> {
+    let model = &loaded.model;
+    let candidates = || {
+        model
+            .constraints()
+            .iter()
+            .filter(|c| {
+                c.markers()
+                    .first()
+                    .is_some_and(|m| model.markers()[m.0].body == BodyRef::Ground)
+                    && c.markers().len() >= 2
+            })
+            .map(|c| format!("\"{}\"", c.name()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let Some(c) = model.constraints().iter().find(|c| c.name() == name) else {
+        return Err(ModesError::Spin(format!(
+            "--spin: no joint or motion \"{name}\" (joints and motions with marker I on ground: {})",
+            candidates()
+        )));
+    };
+    let (i, j) = match c.markers() {
+        [i, j, ..] if model.markers()[i.0].body == BodyRef::Ground => (*i, *j),
+        _ => {
+            return Err(ModesError::Spin(format!(
+                "--spin: \"{name}\" needs markers I on ground and J on the spinning body, \
+                 as a revolute joint or an angle motion to ground has (candidates: {})",
+                candidates()
+            )));
+        }
+    };
+    let frame = model.markers()[i.0].frame;
+    let axis = frame.rotation * Vec3::z();
+    let omega = match model.markers()[j.0].body {
+        BodyRef::Body(b) => {
+            let m = BodyMotion::from_operating_point(model, point)[b.0];
+            BodyKin::new(&m.reference, &m.q, &m.u[..3], &m.u[3..]).omega()
+        }
+        BodyRef::Ground => Vec3::zeros(),
+    };
+    let rate = omega.dot(&axis);
+    let spin = linear::Spin {
+        axis,
+        point: frame.origin,
+        rate,
+    };
+    let report = SpinReport {
+        name: name.to_string(),
+        rate_rad_s: rate,
+        axis: axis.into(),
+        point: frame.origin.into(),
+    };
+    Ok((spin, report))
+}
+
+/// [`analyse`], about a relative equilibrium when `spin` names the joint or motion that
+/// turns the model steadily (`mbd modes --at-time T --spin NAME`): linearized in the frame
+/// turning with it ([`linear::linearize_rotating`]), refused if the state at `at` does not
+/// turn rigidly with it.
+pub fn analyse_spinning(
+    loaded: &LoadedModel,
+    model_name: &str,
+    at: At,
+    spin: Option<&str>,
+) -> Result<ModesReport, ModesError> {
     let point = operating_point(loaded, at)?;
-    let analysis = linear::modes(&loaded.model, &point)?;
-    Ok(report(loaded, model_name, at, &point, &analysis))
+    match spin {
+        None => {
+            let analysis = linear::modes(&loaded.model, &point)?;
+            Ok(report(loaded, model_name, at, &point, &analysis, None))
+        }
+        Some(name) => {
+            let (spin, spin_report) = spin_of(loaded, &point, name)?;
+            let analysis =
+                linear::linearize_rotating(&loaded.model, &point, &spin)?.modes(&loaded.model)?;
+            Ok(report(
+                loaded,
+                model_name,
+                at,
+                &point,
+                &analysis,
+                Some(spin_report),
+            ))
+        }
+    }
 }
 
 fn report(
@@ -202,6 +316,7 @@ fn report(
     at: At,
     point: &OperatingPoint,
     analysis: &ModalAnalysis,
+    spin: Option<SpinReport>,
 ) -> ModesReport {
     let model = &loaded.model;
     let layout = Layout {
@@ -264,20 +379,22 @@ fn report(
     let moving = fastest
         .as_ref()
         .is_some_and(|(_, v, w)| *v > MOVING_SPEED || *w > MOVING_RATE);
-    let warnings = match (&fastest, moving) {
-        (Some((body, v, w)), true) => vec![frozen_time_warning(point.t, body, *v, *w)],
+    let warnings = match (&fastest, moving, &spin) {
+        (Some((body, v, w)), true, None) => vec![frozen_time_warning(point.t, body, *v, *w)],
         _ => Vec::new(),
     };
     ModesReport {
         model: model_name.to_string(),
         warnings,
         operating_point: PointReport {
-            kind: match at {
-                At::Equilibrium => "static equilibrium",
-                At::Time(_) => "running state",
+            kind: match (at, &spin) {
+                (_, Some(_)) => "relative equilibrium",
+                (At::Equilibrium, None) => "static equilibrium",
+                (At::Time(_), None) => "running state",
             },
             t_s: point.t,
             moving,
+            spin,
             bodies,
         },
         dof: analysis.dof,

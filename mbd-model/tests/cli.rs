@@ -819,6 +819,54 @@ fn modes_about_a_moving_state_warn_that_they_are_frozen_time() {
         (f / spin - 1.0).abs() < 1e-6,
         "frozen-time {f} Hz vs the spin rate {spin} Hz"
     );
+    // Named, the spin's co-rotating frame gives the relative equilibrium's mode, without a
+    // warning. Bound 1e-6: the file's bead position has 8 digits (measured 4e-7).
+    let o = mbd(
+        &[
+            "modes",
+            &hoop,
+            "--at-time",
+            "0.5",
+            "--spin",
+            "spin",
+            "--json",
+            "r.json",
+        ],
+        &dir,
+    );
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
+    assert!(!err.contains("warning"), "{err}");
+    assert!(
+        out.contains(
+            "about the relative equilibrium at t = 0.5 s, in the frame turning with \"spin\" at 10"
+        ),
+        "{out}"
+    );
+    let j = json(&dir.join("r.json"));
+    assert_eq!(j["operating_point"]["kind"], "relative equilibrium");
+    assert_eq!(j["operating_point"]["spin"]["name"], "spin");
+    let theta0 = (9.81f64 / (0.2 * 100.0)).acos();
+    let exact = 10.0 * theta0.sin() / (2.0 * std::f64::consts::PI);
+    let f = j["modes"][0]["frequency_hz"].as_f64().unwrap();
+    assert!((f / exact - 1.0).abs() < 1e-6, "{f} Hz vs {exact} Hz");
+    // A joint without marker I on ground, an unknown name, --spin without --at-time: exit 2.
+    for (args, says) in [
+        (
+            vec!["modes", &hoop, "--at-time", "0.5", "--spin", "arm"],
+            "needs markers I on ground",
+        ),
+        (
+            vec!["modes", &hoop, "--at-time", "0.5", "--spin", "spn"],
+            "no joint or motion \"spn\"",
+        ),
+        (vec!["modes", &hoop, "--spin", "spin"], "--at-time"),
+    ] {
+        let o = mbd(&args, &dir);
+        let (out, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {out}\n{err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
     for args in [
         vec!["modes", "SPRING", "--json", "s.json"],
         vec!["modes", "SPRING", "--at-time", "0", "--json", "s.json"],

@@ -5,8 +5,9 @@
 //! `θ'' = Ω² sin θ cos θ − (g/R) sin θ` linearizes to
 //! `δθ'' = (Ω² cos 2θ0 − (g/R) cos θ0) δθ = −Ω² sin² θ0 δθ`, the stable branch's
 //! small-oscillation frequency `ω = Ω sin θ0`. With R = 0.2 m, g = 9.81 m/s², Ω = 10 rad/s:
-//! cos θ0 = 0.4905, ω = 8.71443 rad/s, 1.38694 Hz. (`mbd modes --at-time` about this steady
-//! rotation gives the frozen-time 1.5915 Hz and warns: `mbd-model/tests/cli.rs`.)
+//! cos θ0 = 0.4905, ω = 8.71443 rad/s, 1.38694 Hz. `mbd_core::linear::linearize_rotating`
+//! gives it in the co-rotating frame; the frozen-time linearization gives the spin rate
+//! 1.5915 Hz (`mbd modes --at-time` warns, `--spin` fixes it: `mbd-model/tests/cli.rs`).
 
 use mbd_core::Simulation;
 use tests::{mean_period, zero_crossings};
@@ -107,7 +108,14 @@ fn spun_hoop_modes_in_the_co_rotating_frame_match_the_closed_form() {
 /// axis is a rigid-body freedom. Bound 1e-6 relative (round-off and the map's differences).
 #[test]
 fn sleeping_top_modes_in_the_co_rotating_frame_match_the_closed_form() {
-    let (m, l, i1, i3, w3, g) = (0.5f64, 0.04f64, 1.5e-4 + 0.5 * 0.04 * 0.04, 2e-4f64, 150.0f64, 9.81f64);
+    let (m, l, i1, i3, w3, g) = (
+        0.5f64,
+        0.04f64,
+        1.5e-4 + 0.5 * 0.04 * 0.04,
+        2e-4f64,
+        150.0f64,
+        9.81f64,
+    );
     let src = format!(
         r#"(
         format: 1,
@@ -139,9 +147,21 @@ fn sleeping_top_modes_in_the_co_rotating_frame_match_the_closed_form() {
         .collect();
     exact.sort_by(f64::total_cmp);
     let rigid = modes.modes.iter().filter(|m| m.rigid_body).count();
-    let got: Vec<f64> = modes.modes.iter().filter(|m| !m.rigid_body).map(|m| m.frequency_hz).collect();
-    println!("sleeping top, co-rotating modes: {got:?} Hz (rigid {rigid}), closed form {exact:?} Hz");
-    assert_eq!((modes.dof, rigid, got.len()), (3, 1, 2), "{:?}", modes.modes);
+    let got: Vec<f64> = modes
+        .modes
+        .iter()
+        .filter(|m| !m.rigid_body)
+        .map(|m| m.frequency_hz)
+        .collect();
+    println!(
+        "sleeping top, co-rotating modes: {got:?} Hz (rigid {rigid}), closed form {exact:?} Hz"
+    );
+    assert_eq!(
+        (modes.dof, rigid, got.len()),
+        (3, 1, 2),
+        "{:?}",
+        modes.modes
+    );
     for (f, e) in got.iter().zip(&exact) {
         assert!((f / e - 1.0).abs() < 1e-6, "{f} Hz vs {e} Hz");
     }

@@ -26,7 +26,10 @@
 //! At a static equilibrium `K̃` is the Hessian of the potential on the constraint manifold
 //! (geometric stiffness `λ·Φ_qq` included: a pendulum's `m g l`). About a moving state it is
 //! the frozen-time linearization, gyroscopic terms included (the same as the index-1
-//! accelerations `f(q, u)` differentiated along `N`).
+//! accelerations `f(q, u)` differentiated along `N`): exact for a linear system, but not the
+//! small oscillations about a steady rotation, whose coefficients in the inertial frame
+//! turn with it. For those, [`linearize_rotating`] linearizes a relative equilibrium in the
+//! frame of a [`Spin`] (a spun hoop, a sleeping top).
 //!
 //! **Eigenproblem.** With `M̃ = LLᵀ` and `x = Lᵀz`: `x'' + C_n x' + K_n x = 0`,
 //! `K_n = L⁻¹K̃L⁻ᵀ`, `C_n = L⁻¹C̃L⁻ᵀ`. Undamped and symmetric (`C_n = 0`, `K_n` symmetric to
