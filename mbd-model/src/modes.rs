@@ -163,7 +163,7 @@ fn fastest_body(model: &mbd_core::Model, point: &OperatingPoint) -> Option<(Stri
 
 /// The warning for modes about a moving state: what they are (frozen-time), and what they
 /// are not (the small oscillations about a steady rotation).
-fn frozen_time_warning(t: f64, body: &str, speed: f64, rate: f64) -> String {
+fn frozen_time_warning(t: f64, body: &str, speed: f64, rate: f64, candidates: &str) -> String {
     format!(
         "the state at t = {t} s is moving (fastest body \"{body}\": {speed:.4e} m/s, \
          {rate:.4e} rad/s): these are frozen-time modes, the linearization at that instant \
@@ -171,7 +171,8 @@ fn frozen_time_warning(t: f64, body: &str, speed: f64, rate: f64) -> String {
          system, but they are not the small oscillations about a steady rotation (a relative \
          equilibrium): a bead on a hoop spun at 10 rad/s gets the spin rate 1.5915 Hz here \
          instead of its 1.3869 Hz. For a part turning steadily about a fixed axis, name the \
-         joint or motion that turns it with --spin NAME to linearize in its co-rotating frame"
+         joint or motion that turns it with --spin NAME to linearize in its co-rotating frame \
+         (joints and motions with marker I on ground: {candidates})"
     )
 }
 
@@ -215,6 +216,26 @@ pub fn analyse(loaded: &LoadedModel, model_name: &str, at: At) -> Result<ModesRe
     analyse_spinning(loaded, model_name, at, None)
 }
 
+/// The joints and motions `--spin` can name (marker I on ground, a second marker), quoted.
+fn spin_candidates(model: &mbd_core::Model) -> String {
+    let names: Vec<String> = model
+        .constraints()
+        .iter()
+        .filter(|c| {
+            c.markers()
+                .first()
+                .is_some_and(|m| model.markers()[m.0].body == BodyRef::Ground)
+                && c.markers().len() >= 2
+        })
+        .map(|c| format!("\"{}\"", c.name()))
+        .collect();
+    if names.is_empty() {
+        "none".to_string()
+    } else {
+        names.join(", ")
+    }
+}
+
 /// The steady rotation named by the joint or motion `name`: the z axis of its marker I
 /// (which must be on ground) through that marker's origin, at the rate of the body of its
 /// marker J about that axis at `point`.
@@ -224,20 +245,7 @@ fn spin_of(
     name: &str,
 ) -> Result<(linear::Spin, SpinReport), ModesError> {
     let model = &loaded.model;
-    let candidates = || {
-        model
-            .constraints()
-            .iter()
-            .filter(|c| {
-                c.markers()
-                    .first()
-                    .is_some_and(|m| model.markers()[m.0].body == BodyRef::Ground)
-                    && c.markers().len() >= 2
-            })
-            .map(|c| format!("\"{}\"", c.name()))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    let candidates = || spin_candidates(model);
     let Some(c) = model.constraints().iter().find(|c| c.name() == name) else {
         return Err(ModesError::Spin(format!(
             "--spin: no joint or motion \"{name}\" (joints and motions with marker I on ground: {})",
@@ -380,7 +388,13 @@ fn report(
         .as_ref()
         .is_some_and(|(_, v, w)| *v > MOVING_SPEED || *w > MOVING_RATE);
     let warnings = match (&fastest, moving, &spin) {
-        (Some((body, v, w)), true, None) => vec![frozen_time_warning(point.t, body, *v, *w)],
+        (Some((body, v, w)), true, None) => vec![frozen_time_warning(
+            point.t,
+            body,
+            *v,
+            *w,
+            &spin_candidates(model),
+        )],
         _ => Vec::new(),
     };
     ModesReport {

@@ -810,6 +810,10 @@ fn modes_about_a_moving_state_warn_that_they_are_frozen_time() {
         err.contains("not the small oscillations about a steady rotation"),
         "{err}"
     );
+    assert!(
+        err.contains("with marker I on ground: \"spindle\", \"spin\""),
+        "{err}"
+    );
     let j = json(&dir.join("m.json"));
     assert_eq!(j["operating_point"]["moving"], true);
     assert_eq!(j["warnings"].as_array().unwrap().len(), 1);
