@@ -864,3 +864,106 @@ fn a_signal_inside_a_long_output_interval_stops_the_run() {
     assert_eq!(summary["rows"].as_u64(), Some(1));
     assert_eq!(summary["t_end_s"].as_f64(), Some(0.0));
 }
+
+/// `mbd modes --at-time` about a moving state warns that its modes are frozen-time, not
+/// those of a relative equilibrium: on the spun hoop (a bead on a hoop spun at Ω = 10 rad/s,
+/// riding at its steady angle) the frozen-time mode is the spin rate Ω/2π = 1.591549 Hz, as
+/// the warning says, where the small oscillation about the steady rotation is
+/// `Ω sin θ0 / 2π` = 1.38694 Hz (`tests/tests/relative_equilibrium.rs`). A static equilibrium, and a
+/// running state at rest, get no warning.
+#[test]
+fn modes_about_a_moving_state_warn_that_they_are_frozen_time() {
+    let dir = scratch("modes-moving");
+    let hoop = test_model("models/spun_hoop.ron");
+    let o = mbd(
+        &["modes", &hoop, "--at-time", "0.5", "--json", "m.json"],
+        &dir,
+    );
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
+    assert!(err.contains("warning: "), "{err}");
+    assert!(err.contains("is moving (fastest body \"bead\""), "{err}");
+    assert!(err.contains("these are frozen-time modes"), "{err}");
+    assert!(
+        err.contains("not the small oscillations about a steady rotation"),
+        "{err}"
+    );
+    assert!(
+        err.contains("with marker I on ground: \"spindle\", \"spin\""),
+        "{err}"
+    );
+    let j = json(&dir.join("m.json"));
+    assert_eq!(j["operating_point"]["moving"], true);
+    assert_eq!(j["warnings"].as_array().unwrap().len(), 1);
+    let f = j["modes"][0]["frequency_hz"].as_f64().unwrap();
+    let spin = 10.0 / (2.0 * std::f64::consts::PI);
+    assert!(
+        (f / spin - 1.0).abs() < 1e-6,
+        "frozen-time {f} Hz vs the spin rate {spin} Hz"
+    );
+    // Named, the spin's co-rotating frame gives the relative equilibrium's mode, without a
+    // warning. Bound 1e-6: the file's bead position has 8 digits (measured 4e-7).
+    let o = mbd(
+        &[
+            "modes",
+            &hoop,
+            "--at-time",
+            "0.5",
+            "--spin",
+            "spin",
+            "--json",
+            "r.json",
+        ],
+        &dir,
+    );
+    let (out, err) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
+    assert!(!err.contains("warning"), "{err}");
+    assert!(
+        out.contains(
+            "about the relative equilibrium at t = 0.5 s, in the frame turning with \"spin\" at 10"
+        ),
+        "{out}"
+    );
+    let j = json(&dir.join("r.json"));
+    assert_eq!(j["operating_point"]["kind"], "relative equilibrium");
+    assert_eq!(j["operating_point"]["spin"]["name"], "spin");
+    let theta0 = (9.81f64 / (0.2 * 100.0)).acos();
+    let exact = 10.0 * theta0.sin() / (2.0 * std::f64::consts::PI);
+    let f = j["modes"][0]["frequency_hz"].as_f64().unwrap();
+    assert!((f / exact - 1.0).abs() < 1e-6, "{f} Hz vs {exact} Hz");
+    // A joint without marker I on ground, an unknown name, --spin without --at-time: exit 2.
+    for (args, says) in [
+        (
+            vec!["modes", &hoop, "--at-time", "0.5", "--spin", "arm"],
+            "needs markers I on ground",
+        ),
+        (
+            vec!["modes", &hoop, "--at-time", "0.5", "--spin", "spn"],
+            "no joint or motion \"spn\"",
+        ),
+        (vec!["modes", &hoop, "--spin", "spin"], "--at-time"),
+    ] {
+        let o = mbd(&args, &dir);
+        let (out, err) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {out}\n{err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+    for args in [
+        vec!["modes", "SPRING", "--json", "s.json"],
+        vec!["modes", "SPRING", "--at-time", "0", "--json", "s.json"],
+    ] {
+        let spring = model("examples/models/spring_mass.ron");
+        let args: Vec<&str> = args
+            .iter()
+            .map(|a| if *a == "SPRING" { spring.as_str() } else { a })
+            .collect();
+        let o = mbd(&args, &dir);
+        let (out, err) = text(&o);
+        assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
+        assert!(!err.contains("warning"), "{args:?}: {err}");
+        let j = json(&dir.join("s.json"));
+        assert_eq!(j["operating_point"]["moving"], false, "{args:?}");
+        assert_eq!(j["warnings"].as_array().unwrap().len(), 0, "{args:?}");
+    }
+}

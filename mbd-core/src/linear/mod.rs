@@ -26,7 +26,10 @@
 //! At a static equilibrium `K̃` is the Hessian of the potential on the constraint manifold
 //! (geometric stiffness `λ·Φ_qq` included: a pendulum's `m g l`). About a moving state it is
 //! the frozen-time linearization, gyroscopic terms included (the same as the index-1
-//! accelerations `f(q, u)` differentiated along `N`).
+//! accelerations `f(q, u)` differentiated along `N`): exact for a linear system, but not the
+//! small oscillations about a steady rotation, whose coefficients in the inertial frame
+//! turn with it. For those, [`linearize_rotating`] linearizes a relative equilibrium in the
+//! frame of a [`Spin`] (a spun hoop, a sleeping top).
 //!
 //! **Eigenproblem.** With `M̃ = LLᵀ` and `x = Lᵀz`: `x'' + C_n x' + K_n x = 0`,
 //! `K_n = L⁻¹K̃L⁻ᵀ`, `C_n = L⁻¹C̃L⁻ᵀ`. Undamped and symmetric (`C_n = 0`, `K_n` symmetric to
@@ -45,8 +48,10 @@
 //! have tens to hundreds of freedoms.
 
 mod matrices;
+mod rotating;
 mod statics;
 
+pub use rotating::{Spin, linearize_rotating};
 pub use statics::{equilibrium_residual, static_equilibrium};
 
 use crate::assembly::AssemblyError;
@@ -123,6 +128,18 @@ pub enum LinearError {
     /// The model has no degrees of freedom.
     #[error("the model has no degrees of freedom: nothing to analyse")]
     NoFreedom,
+    /// The state is not steady in the frame of a [`Spin`]: a body does not turn rigidly
+    /// with it (see [`linearize_rotating`]).
+    #[error(
+        "not a relative equilibrium: body \"{body}\" does not turn rigidly with the spin \
+         (velocity and acceleration mismatch {mismatch:.3e} of the spin's own)"
+    )]
+    NotSteady {
+        /// The body furthest from the rigid rotation.
+        body: String,
+        /// Its mismatch, relative to `|Ω| L` and `Ω² L`.
+        mismatch: f64,
+    },
     /// The eigenvalue solver failed.
     #[error("the eigenvalue problem failed: {0}")]
     Eigen(String),
@@ -218,30 +235,59 @@ fn null_space(phi_q: &DMatrix<f64>, length: f64) -> Result<DMatrix<f64>, LinearE
 /// Linearize `model` about `point` (module docs): a static equilibrium or any state of a run
 /// ([`crate::Simulation::operating_point`]).
 pub fn linearize(model: &Model, point: &OperatingPoint) -> Result<Linearization, LinearError> {
+    let (mut dae, y, yp) = solved_state(model, point)?;
+    let basis = freedoms(model, &mut dae)?;
+    let full = dae.second_order(point.t, &y, &yp);
+    Ok(reduced(
+        &dae,
+        basis,
+        &full.mass,
+        &full.damping,
+        &full.stiffness,
+    ))
+}
+
+/// The DAE of `model` at `point`, with the accelerations of its state solved: `(dae, y, y')`.
+fn solved_state<'m>(
+    model: &'m Model,
+    point: &OperatingPoint,
+) -> Result<(Dae<'m>, Vec<f64>, Vec<f64>), LinearError> {
     let mut dae = Dae::new(model, 0.5);
     dae.set_references(&point.reference);
-    let l = dae.layout;
-    let t = point.t;
     let mut y = point.y.clone();
     let mut yp = vec![0.0; y.len()];
-    dae.solve_accelerations(t, &mut y, &mut yp)?;
-    let phi_q = dae.dense_jacobian();
-    let basis = null_space(&phi_q, model.length_scale())?;
+    dae.solve_accelerations(point.t, &mut y, &mut yp)?;
+    Ok((dae, y, yp))
+}
+
+/// `N`, the independent coordinates at the DAE's state; refused if there are none.
+fn freedoms(model: &Model, dae: &mut Dae) -> Result<DMatrix<f64>, LinearError> {
+    let basis = null_space(&dae.dense_jacobian(), model.length_scale())?;
     if basis.ncols() == 0 {
         return Err(LinearError::NoFreedom);
     }
-    let full = dae.second_order(t, &y, &yp);
+    Ok(basis)
+}
+
+/// `M`, `C`, `K` projected on `basis`, with the bodies' maps at the DAE's state.
+fn reduced(
+    dae: &Dae,
+    basis: DMatrix<f64>,
+    mass: &DMatrix<f64>,
+    damping: &DMatrix<f64>,
+    stiffness: &DMatrix<f64>,
+) -> Linearization {
     let project = |m: &DMatrix<f64>| basis.transpose() * m * &basis;
-    let maps = (0..l.n_bodies)
+    let maps = (0..dae.layout.n_bodies)
         .map(|b| (dae.ws.bodies[b].a, dae.ws.bodies[b].b))
         .collect();
-    Ok(Linearization {
-        mass: project(&full.mass),
-        damping: project(&full.damping),
-        stiffness: project(&full.stiffness),
+    Linearization {
+        mass: project(mass),
+        damping: project(damping),
+        stiffness: project(stiffness),
         basis,
         maps,
-    })
+    }
 }
 
 /// Damped modes of `model` linearized about `point`: [`linearize`], then
