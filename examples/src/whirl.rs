@@ -86,8 +86,8 @@ pub struct Signals {
     /// The tilt seen in the flywheel's own (rotating) frame: the slope towards the body's x
     /// axis (cylinder 1's throw), rad.
     pub tilt_shaft_x: Vec<f64>,
-    /// The slope towards the body's y axis (90° behind cylinder 1's throw in the sense of
-    /// rotation), rad.
+    /// The slope towards the body's y axis (90° ahead of cylinder 1's throw in the sense of
+    /// rotation: the throw reaches it a quarter turn later), rad.
     pub tilt_shaft_y: Vec<f64>,
     /// The gas torque on the crank, `Σ_j −F_j v_j / ω` (the gas power on the pistons over the
     /// crank speed at journal 1), N m; empty if the model has no gas channels.
@@ -112,6 +112,9 @@ pub struct RunningState {
     pub journal_centres: Vec<mbd_core::math::Vec3>,
     /// Bearing `k`'s shell centre marker (`main_bearing{k+1}.shell.centre`), global, m.
     pub shell_centres: Vec<mbd_core::math::Vec3>,
+    /// Journal `k`'s centre marker velocity less its body's centre-of-mass velocity
+    /// (`ω × A s`, s the marker's offset from the centre of mass), global, m/s.
+    pub journal_offset_velocities: Vec<mbd_core::math::Vec3>,
 }
 
 /// A finished (or failed) run.
@@ -250,28 +253,34 @@ pub fn run_engine(
         }
         if !bearings.is_empty() {
             for (f, b) in s.bearing_force.iter_mut().zip(&bearings) {
-                f.push([channels[b.fx], channels[b.fx + 1]]);
+                f.push([channels[b.fx], channels[b.fy]]);
             }
             s.bearing_friction
                 .push(bearings.iter().map(|b| channels[b.torque]).sum());
             if sim.t() >= capture_from {
-                let centre = |m: mbd_core::MarkerId| {
+                // A marker's position and the part of its velocity its body's rotation adds.
+                let at = |m: mbd_core::MarkerId| {
                     let mk = &model.markers()[m.0];
                     match mk.body {
-                        mbd_core::body::BodyRef::Ground => mk.frame.origin,
+                        mbd_core::body::BodyRef::Ground => {
+                            (mk.frame.origin, mbd_core::math::Vec3::zeros())
+                        }
                         mbd_core::body::BodyRef::Body(b) => {
                             let st = sim.body(b);
-                            st.position + st.orientation * mk.frame.origin
+                            let arm = st.orientation * mk.frame.origin;
+                            (st.position + arm, st.angular_velocity.cross(&arm))
                         }
                     }
                 };
-                let journal_centres = bearings.iter().map(|b| centre(b.journal)).collect();
-                let shell_centres = bearings.iter().map(|b| centre(b.shell)).collect();
+                let journal_centres = bearings.iter().map(|b| at(b.journal).0).collect();
+                let journal_offset_velocities = bearings.iter().map(|b| at(b.journal).1).collect();
+                let shell_centres = bearings.iter().map(|b| at(b.shell).0).collect();
                 captured.push(RunningState {
                     crank_speed: j.angular_velocity.x,
                     op: sim.operating_point(),
                     journal_centres,
                     shell_centres,
+                    journal_offset_velocities,
                 });
             }
         }
@@ -302,8 +311,10 @@ pub fn run_engine(
 
 /// Where a hydrodynamic main bearing's channels and markers are.
 struct BearingChannels {
-    /// Index of `main_bearingK.fx` (`.fy` follows).
+    /// Index of `main_bearingK.fx`.
     fx: usize,
+    /// Index of `main_bearingK.fy`.
+    fy: usize,
     /// Index of `main_bearingK.friction_torque`.
     torque: usize,
     journal: mbd_core::MarkerId,
@@ -320,8 +331,9 @@ fn bearing_channels(model: &Model, names: &[String]) -> Vec<BearingChannels> {
                 .iter()
                 .position(|n| *n == format!("main_bearing{k}.{c}"))
         };
-        let (Some(fx), Some(torque), Some(journal), Some(shell)) = (
+        let (Some(fx), Some(fy), Some(torque), Some(journal), Some(shell)) = (
             at("fx"),
+            at("fy"),
             at("friction_torque"),
             model.marker_id(&format!("journal{k}.centre")),
             model.marker_id(&format!("main_bearing{k}.shell.centre")),
@@ -330,6 +342,7 @@ fn bearing_channels(model: &Model, names: &[String]) -> Vec<BearingChannels> {
         };
         out.push(BearingChannels {
             fx,
+            fy,
             torque,
             journal,
             shell,
@@ -701,9 +714,33 @@ pub fn engine_modes_running(
     running: &RunningState,
     mean_forces: &[mbd_core::math::Vec3],
 ) -> anyhow::Result<EngineModes> {
-    use mbd_core::body::BodyRef;
     let rpm = running.crank_speed * 30.0 / PI;
     let (model, parts) = flat_engine(spec, rpm)?;
+    let (op, eccentricity) = mean_load_state(spec, &model, running, mean_forces)?;
+    let analysis = mbd_core::linear::modes(&model, &op).context("the modal analysis")?;
+    Ok(classify_modes(
+        &analysis,
+        &parts,
+        format!(
+            "frozen: linearized about a running state of the fired steady window ({rpm:.0} rpm, t = {:.3} s), main bearings at their cycle-mean load eccentricity (steady film, no squeeze), cylinders at crankcase pressure",
+            op.t
+        ),
+        rpm,
+        eccentricity,
+    ))
+}
+
+/// The state [`engine_modes_running`] linearizes `model` (an engine of `spec`'s layout) at:
+/// `running`'s, with each journal's centre moved to the steady position of its film under
+/// `mean_forces[k]` (the shell's axes) and moving with its shell; and each bearing's
+/// eccentricity ratio there.
+pub fn mean_load_state(
+    spec: &EngineSpec,
+    model: &Model,
+    running: &RunningState,
+    mean_forces: &[mbd_core::math::Vec3],
+) -> anyhow::Result<(mbd_core::linear::OperatingPoint, Vec<f64>)> {
+    use mbd_core::body::BodyRef;
     let mut op = running.op.clone();
     anyhow::ensure!(
         mean_forces.len() == running.journal_centres.len()
@@ -741,24 +778,16 @@ pub fn engine_modes_running(
         for (i, d) in shift.iter().enumerate() {
             op.y[layout.q(jb.0).start + i] += d;
         }
-        // No squeeze: the journal moves in the bearing's plane with its shell.
+        // No squeeze: the journal centre moves in the bearing's plane with its shell (its
+        // centre of mass less the part its rotation adds at the marker).
         let (uj, us) = (layout.u(jb.0).start, layout.u(sb.0).start);
+        let offset = running.journal_offset_velocities[k];
         for i in 1..3 {
-            op.y[uj + i] = op.y[us + i];
+            op.y[uj + i] = op.y[us + i] - offset[i];
         }
         eccentricity.push(target.norm() / film.clearance);
     }
-    let analysis = mbd_core::linear::modes(&model, &op).context("the modal analysis")?;
-    Ok(classify_modes(
-        &analysis,
-        &parts,
-        format!(
-            "frozen: linearized about a running state of the fired steady window ({rpm:.0} rpm, t = {:.3} s), main bearings at their cycle-mean load eccentricity (steady film, no squeeze), cylinders at crankcase pressure",
-            op.t
-        ),
-        rpm,
-        eccentricity,
-    ))
+    Ok((op, eccentricity))
 }
 
 /// Classify the modes of an engine analysis by where their kinetic energy lies
@@ -993,8 +1022,9 @@ pub struct SensitivityRow {
 /// Run `spec` fired on `combustion` from 3660 rpm (its load's reference speed) for `t_end` s
 /// and measure the last two engine cycles; the mean speed is the balance's, the modes from
 /// [`modes_of_run`]; with `whoop`, a `clutch-whoop` run at the load's speed (4 cycles held,
-/// the whoop case's calibrated load and governor) for the whoop and its intensity. A
-/// failure is recorded in the row, not returned.
+/// the whoop case's calibrated load and governor on the bundled pressure trace, whatever
+/// `combustion` is) for the whoop and its intensity. A failure is recorded in the row, not
+/// returned.
 pub fn sensitivity_row(
     parameter: &str,
     value: &str,
@@ -1090,14 +1120,9 @@ pub fn sensitivity_row(
                 rtol: WHOOP_RTOL,
                 ..Default::default()
             };
-            let run = run_whoop(
-                &case.engine(spec, combustion)?,
-                case,
-                5e-5,
-                &options,
-                None,
-                |_| {},
-            )?;
+            // `build_whoop` holds the case's speed on the bundled trace (`WhoopCase::engine`):
+            // the row's combustion (a scaled trace) does not reach the whoop run.
+            let run = run_whoop(spec, case, 5e-5, &options, None, |_| {})?;
             if let Some(f) = &run.failure {
                 anyhow::bail!("{f}");
             }

@@ -667,3 +667,25 @@ pub fn orders_near(rpm: f64, f: f64, tolerance: f64) -> Vec<f64> {
         .filter(|o| ((o * rev) / f - 1.0).abs() <= tolerance)
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The intensity is the largest line within ±10 % of the lever mode, as the lines are
+    /// (already window-corrected: not scaled again).
+    #[test]
+    fn whoop_intensity_is_the_largest_true_line_near_the_mode() {
+        let est = WhoopEstimate {
+            frequency_hz: 260.0,
+            peak_line_hz: 260.0,
+            fit_lines: vec![],
+            lines_h: vec![],
+            mean_rpm: 3600.0,
+            response_lines: vec![(200.0, 9.0), (240.0, 1.0), (270.0, 2.5), (290.0, 7.0)],
+            excitation_lines: vec![],
+        };
+        assert_eq!(whoop_intensity(&est, 260.0), Some(2.5));
+        assert_eq!(whoop_intensity(&est, 500.0), None);
+    }
+}

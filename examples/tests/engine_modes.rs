@@ -1,11 +1,12 @@
 //! Issue 16 item 6: the seed engine's modes with the main bearings linearized at a given
 //! cycle-mean load. The journals are moved to the eccentricity at which their film carries
-//! that load steadily; the eccentricity must be the short-bearing closed form's (Hamrock,
-//! *Fundamentals of Fluid Film Lubrication*, ch. 10), and a heavier load must stiffen the film
-//! (the shaft's whirl on its films rises in frequency).
+//! that load steadily: read back from the state handed to the modal analysis, the journal
+//! centres must sit at the short-bearing closed form's eccentricity and attitude (Hamrock,
+//! *Fundamentals of Fluid Film Lubrication*, ch. 10) in each shell's frame and move with their
+//! shells; and a heavier load must stiffen the film (the shaft's whirl on its films rises).
 
 use engine_models::engine::EngineSpec;
-use examples::whirl::{engine_modes_running, flat_engine, run_engine};
+use examples::whirl::{engine_modes_running, flat_engine, mean_load_state, run_engine};
 use mbd_core::SimulationOptions;
 use mbd_core::math::Vec3;
 use std::f64::consts::PI;
@@ -73,14 +74,50 @@ fn modes_at_a_mean_load_put_the_journals_at_its_steady_eccentricity() {
     for w in [1000.0, 8000.0] {
         // The film pushes the journals up (the shell's +x is global +z) against a load down.
         let forces = vec![Vec3::new(w, 0.0, 0.0); n];
-        let m = engine_modes_running(&spec, state, &forces).unwrap();
         let expected = ocvirk_eccentricity(&spec, w, state.crank_speed);
-        for (k, e) in m.bearing_eccentricity.iter().enumerate() {
-            // Newton in `steady_position` stops at 1e-10 of the load; ∂ε/∂W·W/ε < 10 here.
+        let attitude = (PI * (1.0 - expected * expected).sqrt() / (4.0 * expected)).atan();
+        let (op, _) = mean_load_state(&spec, &model, state, &forces).unwrap();
+        let c = spec.bearings.clearance;
+        for k in 0..n {
+            // With web beams the journal body is the journal alone: its centre marker is its
+            // centre of mass (slots 0..3 of its coordinates, 6..9 of its velocities).
+            let jb = parts.journals[k].0;
+            let shell = model
+                .marker_id(&format!("main_bearing{}.shell.centre", k + 1))
+                .unwrap();
+            let mbd_core::body::BodyRef::Body(sb) = model.markers()[shell.0].body else {
+                panic!("a shell on ground")
+            };
+            let q = |b: usize| Vec3::new(op.y[15 * b], op.y[15 * b + 1], op.y[15 * b + 2]);
+            let u = |b: usize| Vec3::new(op.y[15 * b + 6], op.y[15 * b + 7], op.y[15 * b + 8]);
+            // The shell's frame: x = global z, y = −global y, z = global x.
+            let d = q(jb) - q(sb.0);
+            let e = Vec3::new(d.z, -d.y, d.x);
+            // The load on the film points down the shell's −x; the journal sits at the
+            // attitude angle from it, towards the sense of rotation (+z).
+            let load = Vec3::new(-1.0, 0.0, 0.0);
+            let phi = load.cross(&e).z.atan2(load.dot(&e));
+            let eps = e.x.hypot(e.y) / c;
+            // Newton in `steady_position` stops at 1e-10 of the load and `(W/ε) ∂ε/∂W` is at
+            // most 1 here; the positions are differences of coordinates of about 0.1 m (1e-17
+            // m of round-off, 1e-12 of c).
             assert!(
-                (e - expected).abs() < 1e-8,
-                "bearing {}: ε {e} against the closed form's {expected} at {w} N",
+                (eps - expected).abs() < 1e-9 && (phi - attitude).abs() < 1e-9,
+                "bearing {}: ε {eps}, attitude {phi} against the closed form's {expected}, {attitude} at {w} N",
                 k + 1
+            );
+            let v = u(jb) - u(sb.0);
+            assert!(
+                v.y.abs() < 1e-12 && v.z.abs() < 1e-12,
+                "bearing {}: the journal moves against its shell at {v:?} m/s",
+                k + 1
+            );
+        }
+        let m = engine_modes_running(&spec, state, &forces).unwrap();
+        for e in &m.bearing_eccentricity {
+            assert!(
+                (e - expected).abs() < 1e-9,
+                "reported ε {e} against {expected}"
             );
         }
         assert!(

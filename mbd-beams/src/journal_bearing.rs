@@ -437,13 +437,14 @@ impl JournalBearing {
     /// (`ė = 0`), pushes on the journal with `force` (J's x, y, N; the load it carries is
     /// `−force`). Newton on the film's own force and analytic `∂F/∂e`, each step held inside
     /// the film limit (ε < 0.99) and halved until the residual falls; converged when the
-    /// force residual is below 1e-10 of `|force|`. `None` for a non-finite input, zero spin
-    /// with a load (no wedge film), or no convergence in 200 iterations (a load the film
-    /// cannot carry below ε = 0.99).
+    /// force residual is below 1e-10 of `|force|`. The force includes the asperity contact
+    /// beyond its onset, as the element's load does. `None` for a non-finite input, zero
+    /// spin with a load (no wedge film), or no convergence in 200 iterations (a load that
+    /// film and contact cannot carry below ε = 0.99).
     pub fn steady_position(&self, force: &Vec3, omega: f64) -> Option<Vec3> {
         let target = Vec3::new(force.x, force.y, 0.0);
         let w = target.norm();
-        if !(w.is_finite() && omega.is_finite()) {
+        if !(w.is_finite() && force.z.is_finite() && omega.is_finite()) {
             return None;
         }
         if w == 0.0 {

@@ -470,8 +470,8 @@ fn unbalanced_journal_orbit_matches_linear_prediction() {
 /// The steady position under a given load inverts Hamrock's closed forms: at ε = 0.1 ... 0.9
 /// and both senses of rotation, the load `W = √(W_r² + W_t²)` applied in a direction gives
 /// back ε and the attitude angle (the line of centres `φ` from the load, towards the sense of
-/// rotation). Bound 1e-8: Newton stops at a force residual of 1e-10 |W|, and `∂ε/∂W` is
-/// at most ~`1/(W'(ε) ε)` ≈ 10 in relative terms over this range.
+/// rotation). Bound 1e-9: Newton stops at a force residual of 1e-10 |W|, and the relative
+/// sensitivity `(W/ε) ∂ε/∂W` is at most 1 over this range (W grows like ε or faster).
 #[test]
 fn steady_position_inverts_hamrock() {
     let b = element();
@@ -489,7 +489,7 @@ fn steady_position_inverts_hamrock() {
                 let phi_h = (PI * (1.0 - eps * eps).sqrt() / (4.0 * eps)).atan();
                 let phi = u.cross(&e).z.atan2(u.dot(&e)) * omega.signum();
                 assert!(
-                    (eps_found - eps).abs() < 1e-8 && (phi - phi_h).abs() < 1e-8,
+                    (eps_found - eps).abs() < 1e-9 && (phi - phi_h).abs() < 1e-9,
                     "ε {eps} ω {omega}: found ε {eps_found}, attitude {phi} vs {phi_h}"
                 );
                 let f = b.film(&e, &Vec3::zeros(), omega).force();

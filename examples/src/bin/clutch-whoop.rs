@@ -435,7 +435,7 @@ fn run_sweep(args: &Args, spec: &EngineSpec, speeds: &[f64]) -> anyhow::Result<(
             .filter_map(|p| p.lever_response_near_mode_mm.map(|a| (p.rpm, a)))
             .collect()
     };
-    // One panel each: the fix's response is 30-160 times smaller and would lie on the axis
+    // One panel each: the fix's response is 40-190 times smaller and would lie on the axis
     // of a shared linear scale.
     let (base, fixed) = (intensity_of(false), intensity_of(true));
     let base_series = [Series {

@@ -82,7 +82,8 @@ fn run_sensitivity(
         combustion.clone(),
     )];
     // Each row: one parameter at a value inside its documented range (the RON's comments and
-    // docs/seed-engine.md give the ranges and their sources).
+    // docs/seed-engine.md give the ranges and their sources), or an alternative model (rigid
+    // webs, the linear support) or reading (eq 8 taken literally), said so in the row's name.
     let mut vary = |name: &str,
                     values: &[f64],
                     set: &dyn Fn(&mut engine_models::engine::EngineSpec, f64),
@@ -394,6 +395,8 @@ struct Summary {
     modes: Vec<examples::whirl::EngineMode>,
     /// Where the modes were linearized.
     modes_state: Option<String>,
+    /// Why there are no modes, if the modal analysis failed.
+    modes_error: Option<String>,
     /// Each main bearing's eccentricity ratio at the modes' linearization (its cycle-mean
     /// load carried steadily).
     modes_bearing_eccentricity: Vec<f64>,
@@ -736,10 +739,19 @@ fn main() -> anyhow::Result<()> {
             &log,
         )?;
     }
+    let mut modes_error = None;
     let em = if args.rigid {
         None
     } else {
-        Some(examples::whirl::modes_of_run(&spec, &run, &st)?)
+        // A failed modal analysis is reported in the summary; the run's results stand.
+        match examples::whirl::modes_of_run(&spec, &run, &st) {
+            Ok(m) => Some(m),
+            Err(e) => {
+                modes_error = Some(format!("{e:#}"));
+                eprintln!("warning: the modal analysis failed: {e:#}");
+                None
+            }
+        }
     };
     let modes = em.as_ref().map_or(vec![], |m| m.modes.clone());
     let shown: Vec<examples::whirl::EngineMode> = modes
@@ -797,6 +809,7 @@ fn main() -> anyhow::Result<()> {
             * 1e3,
         modes,
         modes_state: em.as_ref().map(|m| m.state.clone()),
+        modes_error,
         modes_bearing_eccentricity: em
             .as_ref()
             .map_or(vec![], |m| m.bearing_eccentricity.clone()),
