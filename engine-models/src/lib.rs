@@ -13,3 +13,4 @@ pub mod engine;
 pub mod friction;
 pub mod gas;
 pub mod orders;
+pub mod torsion;
