@@ -168,21 +168,29 @@ fn genset_holzer_and_eigen_agree_island_and_grid() {
             (a.omega_rad_s - b.omega_rad_s).abs() / a.omega_rad_s.max(1e-300)
         );
     }
-    // The grid mode: the whole genset as one rigid inertia on the 2870 N m/rad synchronising
-    // spring, √(2870 / 3.97608) = 26.867 rad/s; the coupling's flexibility lowers it by the
-    // ratio of the spring to the coupling (2870 / 31000 of the rotor's share), under 2 %.
-    let rigid_estimate = (2870.0f64 / total).sqrt();
+    // The two lowest modes against a two-inertia estimate: the engine and flywheel
+    // (J1 = 2.55608 kg m²) rigid, the coupling (31e3 N m/rad) to the hub and rotor
+    // (J2 = 1.42 kg m²) on the grid spring (2870 N m/rad), the closed form of the grounded
+    // two discs above. The crank and generator shafts are 50 times stiffer than the coupling:
+    // the estimate is high by their compliance, under 0.2 % for the grid mode (measured
+    // 0.04 %) and 1 % for the coupling mode (measured 0.8 %).
+    let (j1, j2, k, kg) = (total - 1.42, 1.42, 31.0e3, 2870.0);
+    let (a, b, c) = (j1 * j2, j1 * (k + kg) + j2 * k, k * kg);
+    let disc = (b * b - 4.0 * a * c).sqrt();
+    let est = [
+        (2.0 * c / (b + disc)).sqrt(),
+        ((b + disc) / (2.0 * a)).sqrt(),
+    ];
+    let w = [e[0].omega_rad_s, e[1].omega_rad_s];
     assert!(
-        (e[0].omega_rad_s / rigid_estimate - 1.0).abs() < 0.02,
-        "{}",
-        e[0].omega_rad_s
+        w[0] < est[0] && est[0] / w[0] - 1.0 < 0.002,
+        "{w:?} {est:?}"
     );
-    // The coupling mode, where genset.md evaluates the coupling damping ("ω ≈ 182.7 rad/s"):
-    // the island's first elastic mode; the two-inertia estimate across the coupling
-    // (engine + flywheel 2.606 kg m², hub + rotor 1.42 kg m²) is 184 rad/s. 2 % covers the
-    // shafts' flexibility and checks the damping value in the RON file was taken there.
+    assert!(w[1] < est[1] && est[1] / w[1] - 1.0 < 0.01, "{w:?} {est:?}");
+    // The island's coupling mode is where genset.md evaluates the coupling's damping
+    // ("ω ≈ 182.7 rad/s", 4 figures: 0.05 %), so the RON file's c = 30.516 is taken there.
     assert!(
-        (ei[1].omega_rad_s / 182.7 - 1.0).abs() < 0.02,
+        (ei[1].omega_rad_s / 182.7 - 1.0).abs() < 5e-4,
         "{}",
         ei[1].omega_rad_s
     );
