@@ -344,3 +344,31 @@ fn the_thesis_frequencies_are_rad_per_s() {
         assert!((as_hz - rpm).abs() > 1000.0);
     }
 }
+
+#[test]
+fn genset_matrices_hold_the_springs_and_dampers_to_ground() {
+    // 1ᵀ K 1 is the total spring to ground (the shafts' terms cancel in a rigid rotation),
+    // 1ᵀ C 1 the total absolute damping: 2870 N m/rad; 6 × 0.166667 + 32.047 N m s/rad.
+    let m = TorsionSpec::genset().model();
+    let sum = |a: faer::Mat<f64>| {
+        let mut s = 0.0;
+        for i in 0..a.nrows() {
+            for j in 0..a.ncols() {
+                s += a[(i, j)];
+            }
+        }
+        s
+    };
+    assert!((sum(m.stiffness_matrix()) - 2870.0).abs() < 1e-6);
+    assert!(sum(m.island().stiffness_matrix()).abs() < 1e-6);
+    assert!((sum(m.damping_matrix()) - (6.0 * 0.166667 + 32.047)).abs() < 1e-9);
+    // The coupling's damping sits across stations 8 and 9 (flywheel, hub) only.
+    let c = m.damping_matrix();
+    assert_eq!((c[(7, 8)], c[(8, 7)]), (-30.516, -30.516));
+    assert!((sum(m.mass_matrix()) - 3.97608).abs() < 1e-12);
+    // The island's rigid mode turns every station alike: θ = 1/√ΣJ (mass-normalized).
+    let rigid = &m.island().natural_modes().unwrap()[0];
+    for &x in &rigid.shape {
+        assert!((x - 1.0 / 3.97608f64.sqrt()).abs() < 1e-9, "{x}");
+    }
+}
