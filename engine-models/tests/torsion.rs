@@ -372,3 +372,26 @@ fn genset_matrices_hold_the_springs_and_dampers_to_ground() {
         assert!((x - 1.0 / 3.97608f64.sqrt()).abs() < 1e-9, "{x}");
     }
 }
+
+fn twin_pairs(k_weak: f64) -> TorsionModel {
+    // Two identical two-disc rotors (1 kg m², 1e6 N m/rad) joined by a weak shaft: their
+    // modes near ω = √2e6 = 1414 rad/s split by about k_weak / (2 ω) rad/s.
+    model(&format!(
+        "(name: \"twins\", stations: [(name: \"a\", inertia: 1.0), (name: \"b\", inertia: 1.0),
+          (name: \"c\", inertia: 1.0), (name: \"d\", inertia: 1.0)],
+          shafts: [(stiffness: 1e6), (stiffness: {k_weak:e}), (stiffness: 1e6)])"
+    ))
+}
+
+#[test]
+fn close_roots_are_found_by_refining_the_scan_or_refused() {
+    // k_weak = 1e3: the pair 0.35 rad/s apart, inside one interval of the first grid
+    // (2020 rad/s / 4096 = 0.49 rad/s); the refined grid finds both, agreeing with eigen.
+    let m = twin_pairs(1e3);
+    let (e, _) = assert_agree(&m, "twins");
+    assert!(e[3].omega_rad_s - e[2].omega_rad_s < 0.49, "{e:?}");
+    // k_weak = 1e-3: 3.5e-7 rad/s apart, below the finest grid's 1.2e-4 rad/s: an error
+    // naming what was missed, not a wrong list.
+    let err = twin_pairs(1e-3).holzer().unwrap_err();
+    assert!(err.to_string().contains("found 1 of the 3"), "{err}");
+}
