@@ -750,6 +750,11 @@ pub fn mean_load_state(
     );
     let axes = engine_models::engine::shaft_axes();
     let film = spec.bearings.film(&spec.shaft);
+    // Only the bodies' slots are indexed (`q`, `u`), which do not depend on the rows.
+    let layout = mbd_core::layout::Layout {
+        n_bodies: model.bodies().len(),
+        n_rows: 0,
+    };
     let mut eccentricity = Vec::new();
     for (k, f) in mean_forces.iter().enumerate() {
         let name = format!("main_bearing{}", k + 1);
@@ -771,10 +776,6 @@ pub fn mean_load_state(
             .with_context(|| format!("{name}: no steady film carries the mean load {f:?} N"))?;
         let now = axes.inverse() * (running.journal_centres[k] - running.shell_centres[k]);
         let shift = axes * mbd_core::math::Vec3::new(target.x - now.x, target.y - now.y, 0.0);
-        let layout = mbd_core::layout::Layout {
-            n_bodies: model.bodies().len(),
-            n_rows: 0,
-        };
         for (i, d) in shift.iter().enumerate() {
             op.y[layout.q(jb.0).start + i] += d;
         }

@@ -107,7 +107,11 @@ fn run_sensitivity(
             SupportSpec::Linear { .. } => None,
         }
     }
-    if hydro(&mut spec.clone()).is_some() {
+    let hydrodynamic = match &spec.bearings.support {
+        SupportSpec::Hydrodynamic(h) => Some(*h),
+        SupportSpec::Linear { .. } => None,
+    };
+    if let Some(h0) = hydrodynamic {
         vary(
             "housing stiffness (shell, cap, block; 1e8-1e9)",
             &[1.0e8, 2.5e8, 1.0e9],
@@ -118,9 +122,11 @@ fn run_sensitivity(
             },
             "N/m",
         );
+        // 1 and 5 % of the critical damping 2 √(k m) of the shell node on the housing.
+        let critical = 2.0 * (h0.housing_stiffness * h0.node_mass).sqrt();
         vary(
             "housing damping (1-5 % of critical)",
-            &[240.0, 1200.0],
+            &[0.01 * critical, 0.05 * critical],
             &|e, v| {
                 if let Some(h) = hydro(e) {
                     h.housing_damping = v
@@ -175,7 +181,7 @@ fn run_sensitivity(
             combustion.clone(),
         ));
     }
-    if hydro(&mut spec.clone()).is_some() {
+    if hydrodynamic.is_some() {
         let mut e = spec.clone();
         e.bearings.support = SupportSpec::Linear {
             radial_stiffness: 5.0e8,
