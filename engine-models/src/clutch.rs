@@ -183,7 +183,8 @@ pub enum ClutchError {
 /// characteristic has a falling branch between its maximum and minimum, which is what a
 /// diaphragm clutch uses: the clamp load holds as the facings wear, and the release load falls
 /// as the pedal goes down.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct AlmenLaszlo {
     /// Young's modulus `E`, Pa.
     pub youngs_modulus: f64,
@@ -257,7 +258,8 @@ impl AlmenLaszlo {
 /// `p` is the travel of the cable's pedal end (m, positive pulling the cable: releasing the
 /// clutch), i.e. the foot-pad travel divided by the pedal ratio (about 6 for a 140 mm pedal
 /// stroke). An infinite hold time keeps the pedal down.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PedalProfile {
     /// Start of the depression `t₀`, s.
     pub depress_start: f64,
@@ -346,7 +348,8 @@ impl PedalProfile {
 }
 
 /// How the pivot stiffness `k_p` (N m/rad) is given.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub enum PivotStiffness {
     /// Directly, N m/rad.
     Given(f64),
@@ -359,7 +362,8 @@ pub enum PivotStiffness {
 
 /// The palliative of the seed: a mass on the lever and a rubber block across the pivot
 /// (module docs).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LeverFix {
     /// Added mass, kg (a point mass on the lever).
     pub added_mass: f64,
@@ -385,15 +389,77 @@ impl LeverFix {
     }
 }
 
+/// How the diaphragm spring is described (in a clutch file: `diaphragm: AlmenLaszlo(..)` or
+/// `diaphragm: Table(..)`); [`ClutchSpec::diaphragm_table`] and
+/// [`ClutchSpec::diaphragm_ratio`] are made from it.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum DiaphragmSpec {
+    /// A Belleville annulus by the Almén-László formula, tabulated.
+    AlmenLaszlo {
+        /// The annulus.
+        spring: AlmenLaszlo,
+        /// Diameter on which the release bearing loads the finger tips, m (sets the lever
+        /// ratio, [`AlmenLaszlo::lever_ratio`]).
+        release_diameter: f64,
+        /// The table runs from the free cone to this rim deflection, m.
+        tabulated_to: f64,
+        /// Equal intervals of the table (at least 1).
+        intervals: usize,
+    },
+    /// A measured characteristic.
+    Table {
+        /// `(rim deflection from the free cone (m), rim load (N))`, increasing deflections.
+        points: Vec<(f64, f64)>,
+        /// Lever ratio `i` (finger-tip travel over rim travel).
+        ratio: f64,
+    },
+}
+
+impl DiaphragmSpec {
+    /// The rim characteristic table and the lever ratio.
+    pub fn table_and_ratio(&self) -> (Vec<(f64, f64)>, f64) {
+        match self {
+            DiaphragmSpec::AlmenLaszlo {
+                spring,
+                release_diameter,
+                tabulated_to,
+                intervals,
+            } => (
+                spring.table(*tabulated_to, *intervals),
+                spring.lever_ratio(*release_diameter),
+            ),
+            DiaphragmSpec::Table { points, ratio } => (points.clone(), *ratio),
+        }
+    }
+}
+
+/// The most intervals a tabulated Almén-László diaphragm may have (the table is built in
+/// memory; the seed's has 32, and 10 000 resolve the curve far beyond its accuracy).
+pub const MAX_DIAPHRAGM_INTERVALS: usize = 10_000;
+
+/// The seed's clutch as a description file ([`ClutchSpec::from_ron`]): `engine-models/models/clutch_220mm.ron`.
+pub const SEED_CLUTCH_RON: &str = include_str!("../models/clutch_220mm.ron");
+
 /// The whole release system, SI units (module docs for the geometry and the equations).
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Read from RON ([`ClutchSpec::from_ron`], [`SEED_CLUTCH_RON`]) with every field below
+/// except the two the diaphragm description makes, `diaphragm_table` and `diaphragm_ratio`.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ClutchSpec {
     /// Prefix of every body, marker and element name (`"{name}.lever"`, ...).
     pub name: String,
+    /// The diaphragm spring as described; `diaphragm_table` and `diaphragm_ratio` are made
+    /// from it when the description is read (code that changes it afterwards calls
+    /// [`ClutchSpec::tabulate_diaphragm`]).
+    pub diaphragm: DiaphragmSpec,
     /// Diaphragm characteristic: `(rim deflection δ from the free cone (m), rim load (N))`,
     /// strictly increasing deflections, at least 2 points.
+    #[serde(skip)]
     pub diaphragm_table: Vec<(f64, f64)>,
     /// Diaphragm lever ratio `i` (finger-tip travel over rim travel).
+    #[serde(skip)]
     pub diaphragm_ratio: f64,
     /// Rim deflection `δ_0` at lift-off (the cushion spring just unloaded), m.
     pub lift_off_deflection: f64,
@@ -454,6 +520,27 @@ pub struct ClutchSpec {
     pub fix: Option<LeverFix>,
 }
 
+/// The path in a clutch file of the value a [`ClutchError`] names (its field's first words:
+/// `"pedal hold_time (s)"` is `pedal.hold_time`; a table field is the diaphragm).
+fn error_path(e: &ClutchError) -> mbd_model::locate::SpecPath {
+    let field = match e {
+        ClutchError::InvalidParameter { field, .. }
+        | ClutchError::InvalidTable { field, .. }
+        | ClutchError::Tuning { field, .. } => *field,
+        _ => "",
+    };
+    let words: Vec<&str> = field.split(" (").next().unwrap_or("").split(' ').collect();
+    let root = mbd_model::locate::SpecPath::root();
+    match words.as_slice() {
+        ["diaphragm_table" | "diaphragm_ratio"] => root.field("diaphragm"),
+        [group @ ("pedal" | "fix"), name] => root.field(group).field(name),
+        ["pivot", ..] => root.field("pivot"),
+        ["pedal"] => root.field("pedal"),
+        [name] if !name.is_empty() => root.field(name),
+        _ => root,
+    }
+}
+
 /// Section of the lever and fork arms, m: 8 mm (along the axis) by 25 mm (along the pivot).
 const ARM_SECTION: (f64, f64) = (0.008, 0.025);
 /// Axial distance of the diaphragm body's reference point in front of the finger tips, m.
@@ -484,12 +571,22 @@ impl ClutchSpec {
     ///   the bearing;
     /// - [`PedalProfile::seed_default`] (30 mm: rim lift 0.92 mm, release load 1.33 kN on the
     ///   falling branch); no fix.
+    ///
+    /// The same values are in [`SEED_CLUTCH_RON`] (a test keeps the two equal).
     pub fn seed_default() -> Self {
         let spring = AlmenLaszlo::seed_default();
+        let diaphragm = DiaphragmSpec::AlmenLaszlo {
+            spring,
+            release_diameter: 0.044,
+            tabulated_to: 8e-3,
+            intervals: 32,
+        };
+        let (diaphragm_table, diaphragm_ratio) = diaphragm.table_and_ratio();
         ClutchSpec {
             name: "clutch".into(),
-            diaphragm_table: spring.table(8e-3, 32),
-            diaphragm_ratio: spring.lever_ratio(0.044),
+            diaphragm,
+            diaphragm_table,
+            diaphragm_ratio,
             lift_off_deflection: 3.2e-3,
             diaphragm_damping: 10.0,
             pressure_plate_mass: 2.6,
@@ -521,6 +618,46 @@ impl ClutchSpec {
             pedal: PedalProfile::seed_default(),
             fix: None,
         }
+    }
+
+    /// Read and check a clutch description (RON, the fields of [`ClutchSpec`]); errors give
+    /// the file, line and column of the value at fault.
+    pub fn from_ron(src: &str, file: &str) -> Result<Self, mbd_model::LoadError> {
+        let mut spec: ClutchSpec = mbd_model::parse_ron(src, file)?;
+        let locate = |e: ClutchError| {
+            mbd_model::LoadError::invalid_value(
+                src,
+                file,
+                error_path(&e),
+                e.to_string(),
+                "out of range",
+            )
+        };
+        if let DiaphragmSpec::AlmenLaszlo { intervals, .. } = spec.diaphragm
+            && !(1..=MAX_DIAPHRAGM_INTERVALS).contains(&intervals)
+        {
+            let path = mbd_model::locate::SpecPath::root()
+                .field("diaphragm")
+                .field("intervals");
+            return Err(mbd_model::LoadError::invalid_value(
+                src,
+                file,
+                path,
+                format!(
+                    "clutch \"{}\": diaphragm intervals must be in 1..={MAX_DIAPHRAGM_INTERVALS}, got {intervals}",
+                    spec.name
+                ),
+                "out of range",
+            ));
+        }
+        spec.tabulate_diaphragm();
+        spec.validate().map_err(locate)?;
+        Ok(spec)
+    }
+
+    /// Remake `diaphragm_table` and `diaphragm_ratio` from `diaphragm`.
+    pub fn tabulate_diaphragm(&mut self) {
+        (self.diaphragm_table, self.diaphragm_ratio) = self.diaphragm.table_and_ratio();
     }
 
     /// The same clutch with the palliative [`LeverFix::seed_default`].
@@ -1616,6 +1753,61 @@ fn jacobi4(mut a: [[f64; 4]; 4]) -> ([f64; 4], [[f64; 4]; 4]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The bundled description is the seed clutch, field for field (the derived table too).
+    #[test]
+    fn the_bundled_clutch_file_is_the_seed_clutch() {
+        let read = ClutchSpec::from_ron(SEED_CLUTCH_RON, "clutch_220mm.ron").unwrap();
+        assert_eq!(read, ClutchSpec::seed_default());
+    }
+
+    /// A value out of range is located in the file; an unknown field is a located syntax
+    /// error naming the fields.
+    #[test]
+    fn a_bad_clutch_value_is_located_in_the_file() {
+        let src = SEED_CLUTCH_RON.replace("lever_mass: 0.17", "lever_mass: -0.17");
+        let e = ClutchSpec::from_ron(&src, "c.ron").unwrap_err();
+        assert!(e.message().contains("lever_mass"), "{e:?}");
+        let line = SEED_CLUTCH_RON
+            .lines()
+            .position(|l| l.contains("lever_mass:"))
+            .unwrap()
+            + 1;
+        assert_eq!(e.line(), Some(line), "{e:?}");
+        let src = SEED_CLUTCH_RON.replace("hold_time: 0.4", "hold_time: -1.0");
+        let e = ClutchSpec::from_ron(&src, "c.ron").unwrap_err();
+        assert!(e.message().contains("hold_time"), "{e:?}");
+        let line = SEED_CLUTCH_RON
+            .lines()
+            .position(|l| l.contains("hold_time:"))
+            .unwrap()
+            + 1;
+        assert_eq!(e.line(), Some(line), "{e:?}");
+        let src = SEED_CLUTCH_RON.replace("Tuned(frequency_hz:", "Tuned(frequencyhz:");
+        let e = ClutchSpec::from_ron(&src, "c.ron").unwrap_err();
+        assert!(e.message().contains("frequencyhz"), "{e:?}");
+        let src = SEED_CLUTCH_RON.replace("intervals: 32", "intervals: 100000000");
+        let e = ClutchSpec::from_ron(&src, "c.ron").unwrap_err();
+        assert!(e.message().contains("1..=10000"), "{e:?}");
+        let line = SEED_CLUTCH_RON
+            .lines()
+            .position(|l| l.contains("intervals:"))
+            .unwrap()
+            + 1;
+        assert_eq!(e.line(), Some(line), "{e:?}");
+        let src = SEED_CLUTCH_RON.replace("cable_length:", "cable_lenght:");
+        let e = ClutchSpec::from_ron(&src, "c.ron").unwrap_err();
+        assert!(
+            e.message().contains("unknown field `cable_lenght`"),
+            "{e:?}"
+        );
+        assert!(
+            e.help_text()
+                .unwrap()
+                .contains("did you mean `cable_length`"),
+            "{e:?}"
+        );
+    }
 
     #[test]
     fn det_and_jacobi_on_a_known_matrix() {

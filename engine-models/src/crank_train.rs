@@ -11,6 +11,7 @@
 //! end in-line (the conrod's small end on the gudgeon-pin axis: two lateral translations), piston
 //! translational along the cylinder axis. The crankshaft turns in one revolute main bearing.
 
+use crate::block::Block;
 use crate::gas::{GasForce, GaussianPressure, PressureTrace};
 use mbd_core::body::{Body, BodyRef};
 use mbd_core::force::{Applied, Direction};
@@ -69,6 +70,8 @@ pub struct CrankTrain {
     pub crankcase_pressure: f64,
     /// Which joints hold each conrod.
     pub conrod_joints: ConrodJoints,
+    /// Where the block-side markers go: ground, or the block body of a mounted engine.
+    pub block: Block,
 }
 
 /// How a conrod is joined to its crank pin and piston; both sets remove exactly the degrees
@@ -129,6 +132,7 @@ impl CrankTrain {
             load_damping: 0.16110,
             crankcase_pressure: 0.0,
             conrod_joints: ConrodJoints::BigEndRevolute,
+            block: Block::Ground,
         }
     }
 
@@ -216,7 +220,7 @@ impl CrankTrain {
             origin: Vec3::new(x, 0.0, 0.0),
             rotation: Self::base(),
         };
-        let block = mb.add_marker(format!("block.{name}"), BodyRef::Ground, frame);
+        let block = self.block.marker(mb, format!("block.{name}"), frame);
         let shaft = mb.add_marker_global(
             format!("{}.{name}", mb_body_name(mb, body)),
             BodyRef::Body(body),
@@ -301,7 +305,9 @@ impl CrankTrain {
         let gudgeon =
             mb.add_marker_global(format!("piston{c}.pin"), BodyRef::Body(piston), at(small));
         let bore_axis = Frame::at(Vec3::new(self.pin_x[k], 0.0, 0.0));
-        let cylinder = mb.add_marker(format!("block.cylinder{c}"), BodyRef::Ground, bore_axis);
+        let cylinder = self
+            .block
+            .marker(mb, format!("block.cylinder{c}"), bore_axis);
         let skirt = mb.add_marker_global(
             format!("piston{c}.skirt"),
             BodyRef::Body(piston),
@@ -380,7 +386,24 @@ impl CrankTrain {
         mb: &mut ModelBuilder,
         trace: Arc<dyn PressureTrace>,
     ) -> Result<CrankTrainParts, String> {
+        self.add_rigid_traces(mb, &vec![trace; self.n_cylinders()])
+    }
+
+    /// [`CrankTrain::add_rigid`] with cylinder `k`'s gas force from `traces[k]` (a weak
+    /// cylinder, a cylinder-to-cylinder spread); one trace per cylinder.
+    pub fn add_rigid_traces(
+        &self,
+        mb: &mut ModelBuilder,
+        traces: &[Arc<dyn PressureTrace>],
+    ) -> Result<CrankTrainParts, String> {
         self.check()?;
+        if traces.len() != self.n_cylinders() {
+            return Err(format!(
+                "{} pressure traces for {} cylinders",
+                traces.len(),
+                self.n_cylinders()
+            ));
+        }
         let (m, xc, inertia) = self.shaft_mass_properties();
         let crank = self.shaft_body(mb, "crankshaft".into(), m, xc, inertia);
         let (block, shaft) = self.main_bearing(mb, "main_bearing", crank, 0.0);
@@ -394,8 +417,8 @@ impl CrankTrain {
             elastic: vec![],
             cylinders: vec![],
         };
-        for k in 0..self.n_cylinders() {
-            self.add_cylinder(mb, k, crank, block, shaft, &trace, &|g| g, &mut parts);
+        for (k, trace) in traces.iter().enumerate() {
+            self.add_cylinder(mb, k, crank, block, shaft, trace, &|g| g, &mut parts);
         }
         Ok(parts)
     }
@@ -497,11 +520,9 @@ impl CrankTrain {
                 .position(|s| (s.x - self.pin_x[k]).abs() < 1e-9)
                 .ok_or(format!("no shaft segment at the pin of cylinder {}", k + 1))?;
             let body = bodies[seg];
-            let axis = mb.add_marker(
-                format!("block.angle{}", k + 1),
-                BodyRef::Ground,
-                frame_at(self.pin_x[k]),
-            );
+            let axis =
+                self.block
+                    .marker(mb, format!("block.angle{}", k + 1), frame_at(self.pin_x[k]));
             let pointer = mb.add_marker_global(
                 format!("shaft{}.angle{}", seg + 1, k + 1),
                 BodyRef::Body(body),

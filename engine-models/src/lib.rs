@@ -5,12 +5,17 @@
 #![warn(missing_docs)]
 
 pub mod bearing;
+pub mod block;
 pub mod clutch;
 pub mod combustion;
+pub mod correlation;
 pub mod crank_train;
 pub mod drive;
 pub mod engine;
 pub mod friction;
 pub mod gas;
+pub mod misfire;
+pub mod mounted;
+pub mod mounts;
 pub mod orders;
 pub mod torsion;

@@ -295,6 +295,16 @@ fn bad_models_give_located_errors() {
             "(name: \"cyl 1\", inertia: 0.05768)",
             "used twice",
         ),
+        (
+            "(station: \"cyl 4\", firing_deg: 600.0)",
+            "(station: \"cyl 4\", firing_deg: 720.0)",
+            "firing_deg must lie in [0, 720)",
+        ),
+        (
+            "speed_pickup: \"flywheel\"",
+            "speed_pickup: \"fly wheel\"",
+            "no station named",
+        ),
     ];
     for (good, bad, said) in cases {
         assert!(GENSET_RON.contains(good), "{good}");

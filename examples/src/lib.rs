@@ -6,6 +6,9 @@
 pub mod chain;
 pub mod fixed_distance;
 pub mod flags;
+pub mod genset_multibody;
+pub mod genset_plot;
+pub mod mounts;
 pub mod parallelogram;
 pub mod plot;
 pub mod report;

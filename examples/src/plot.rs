@@ -1351,3 +1351,17 @@ mod tests {
         assert!(spectrum_plot_with(&dir.join("d.png"), "t", "x", "y", &zero, &[], &log).is_err());
     }
 }
+
+/// Register the bundled font (for plots drawn with plotters outside this module, e.g. the
+/// engine-mounts 3×3 grids); they ask for it by [`FONT_FAMILY`].
+pub fn register_font() -> anyhow::Result<()> {
+    ensure_font()
+}
+
+/// The family name the bundled font is registered under.
+pub const FONT_FAMILY: &str = FAMILY;
+
+/// Colour `k mod 7` of the plots' colour-blind-safe palette.
+pub fn palette(k: usize) -> RGBColor {
+    PALETTE[k % PALETTE.len()]
+}

@@ -7,6 +7,7 @@ use engine_models::engine::{Combustion, Crankshaft, EngineParts, EngineSpec};
 use engine_models::orders::{OrderComponent, OrderSpectrum, order_spectrum};
 use mbd_core::results::{CsvSink, ResultSink};
 use mbd_core::{Model, ModelBuilder, Simulation, SimulationOptions};
+use mbd_model::Override;
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -157,10 +158,79 @@ pub fn build_engine(
 /// The engine of the RON file `path` (`engine-models/models/engine_1_8l.ron` is the seed's),
 /// or the seed engine when `None`.
 pub fn engine_spec(path: Option<&Path>) -> anyhow::Result<EngineSpec> {
+    engine_spec_with(path, &[])
+}
+
+/// The text of a description file, or the bundled one (with its name for errors).
+fn description(path: Option<&Path>, bundled: &str, name: &str) -> anyhow::Result<(String, String)> {
     match path {
-        Some(p) => EngineSpec::from_file(p).map_err(|e| anyhow::anyhow!("{e}")),
-        None => Ok(EngineSpec::seed()),
+        Some(p) => Ok((
+            mbd_model::read_model(p).map_err(located)?,
+            p.display().to_string(),
+        )),
+        None => Ok((bundled.to_string(), name.to_string())),
     }
+}
+
+/// A located description error: file:line:column, the message and its help.
+fn located(e: mbd_model::LoadError) -> anyhow::Error {
+    match e.help_text() {
+        Some(h) => anyhow::anyhow!("{e} ({h})"),
+        None => anyhow::anyhow!("{e}"),
+    }
+}
+
+/// [`engine_spec`] with parameter overrides ([`mbd_model::overrides`], paths into the
+/// engine description: `shaft.web_width`, `bearings.housing_stiffness`).
+pub fn engine_spec_with(path: Option<&Path>, overrides: &[Override]) -> anyhow::Result<EngineSpec> {
+    let (src, file) = description(
+        path,
+        engine_models::engine::SEED_ENGINE_RON,
+        "engine_1_8l.ron",
+    )?;
+    let src =
+        mbd_model::apply_overrides_as::<EngineSpec>(&src, &file, overrides).map_err(located)?;
+    EngineSpec::from_ron(&src, &file).map_err(located)
+}
+
+/// The clutch description `path` (the bundled `clutch_220mm.ron` by default,
+/// [`engine_models::clutch::SEED_CLUTCH_RON`]) with parameter overrides (`lever_mass`,
+/// `pivot.frequency_hz`, `pedal.travel`).
+pub fn clutch_spec_with(
+    path: Option<&Path>,
+    overrides: &[Override],
+) -> anyhow::Result<engine_models::clutch::ClutchSpec> {
+    use engine_models::clutch::{ClutchSpec, SEED_CLUTCH_RON};
+    let (src, file) = description(path, SEED_CLUTCH_RON, "clutch_220mm.ron")?;
+    let src =
+        mbd_model::apply_overrides_as::<ClutchSpec>(&src, &file, overrides).map_err(located)?;
+    ClutchSpec::from_ron(&src, &file).map_err(located)
+}
+
+/// `--set` of the engine examples split by the description it names: `engine.PATH=VALUE`
+/// and `clutch.PATH=VALUE` (the first step names the file; the rest is the path in it).
+/// Anything else is refused with the two prefixes.
+pub fn split_overrides(sets: &[Override]) -> anyhow::Result<(Vec<Override>, Vec<Override>)> {
+    let (mut engine, mut clutch) = (Vec::new(), Vec::new());
+    for o in sets {
+        let target = match o.path.split_once('.') {
+            Some(("engine", rest)) => Some((&mut engine, rest)),
+            Some(("clutch", rest)) => Some((&mut clutch, rest)),
+            _ => None,
+        };
+        let Some((list, rest)) = target else {
+            anyhow::bail!(
+                "--set {}: name the description first: `engine.PATH=VALUE` (the engine RON) or \
+                 `clutch.PATH=VALUE` (the clutch RON)",
+                o.path
+            );
+        };
+        let mut inner = Override::new(rest, o.value).map_err(anyhow::Error::msg)?;
+        // Messages name the path as the user wrote it, prefix included.
+        inner.path.clone_from(&o.path);
+        list.push(inner);
+    }
+    Ok((engine, clutch))
 }
 
 /// Integrate `model` to `t_end`, sampling every `output_step`; write every sample (with the
@@ -1116,14 +1186,15 @@ pub fn sensitivity_row(
             cycles: 4,
         };
         let measured = || -> anyhow::Result<(f64, f64, Option<f64>)> {
-            let (f_lever, _) = clutch_modes(&case.clutch(), spec)?;
+            let clutch = engine_models::clutch::ClutchSpec::seed_default();
+            let (f_lever, _) = clutch_modes(&case.clutch(&clutch), spec)?;
             let options = SimulationOptions {
                 rtol: WHOOP_RTOL,
                 ..Default::default()
             };
             // `build_whoop` holds the case's speed on the bundled trace (`WhoopCase::engine`):
             // the row's combustion (a scaled trace) does not reach the whoop run.
-            let run = run_whoop(spec, case, 5e-5, &options, None, |_| {})?;
+            let run = run_whoop(spec, &clutch, case, 5e-5, &options, None, |_| {})?;
             if let Some(f) = &run.failure {
                 anyhow::bail!("{f}");
             }

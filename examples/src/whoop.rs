@@ -74,9 +74,11 @@ impl WhoopCase {
         }
     }
 
-    /// The seed clutch (or its fix) with the pedal profile of [`WhoopCase::schedule`].
-    pub fn clutch(&self) -> ClutchSpec {
-        let base = ClutchSpec::seed_default();
+    /// The clutch `base` (the bundled one: [`ClutchSpec::seed_default`]) with the pedal
+    /// profile of [`WhoopCase::schedule`] (the travel is `base`'s) and, for a case with the
+    /// fix, `base`'s fix if it has one, else [`engine_models::clutch::LeverFix::seed_default`].
+    pub fn clutch(&self, base: &ClutchSpec) -> ClutchSpec {
+        let base = base.clone();
         let s = self.schedule();
         let pedal = PedalProfile {
             depress_start: s.depress,
@@ -85,8 +87,13 @@ impl WhoopCase {
             release_time: 0.06,
             travel: base.pedal.travel,
         };
+        let fix = base.fix;
         let spec = base.with_pedal(pedal);
-        if self.fix { spec.with_fix() } else { spec }
+        match (self.fix, fix) {
+            (false, _) => ClutchSpec { fix: None, ..spec },
+            (true, Some(_)) => spec,
+            (true, None) => spec.with_fix(),
+        }
     }
 
     /// The engine running at this case's speed: fired on the full trace from the start, no
@@ -176,11 +183,16 @@ pub struct WhoopModel {
     pub clutch: ClutchSpec,
 }
 
-/// Build the seed engine (from `engine`, held at the case's speed by [`WhoopCase::engine`]) with the clutch.
-pub fn build_whoop(engine: &EngineSpec, case: WhoopCase) -> anyhow::Result<WhoopModel> {
+/// Build the seed engine (from `engine`, held at the case's speed by [`WhoopCase::engine`]) with
+/// the clutch `clutch` (timed and fitted by [`WhoopCase::clutch`]).
+pub fn build_whoop(
+    engine: &EngineSpec,
+    clutch: &ClutchSpec,
+    case: WhoopCase,
+) -> anyhow::Result<WhoopModel> {
     let combustion = Combustion::seed(engine.n_cylinders()).map_err(anyhow::Error::msg)?;
     let spec = case.engine(engine, &combustion)?;
-    let clutch = case.clutch();
+    let clutch = case.clutch(clutch);
     let mut clutch_parts: Option<ClutchParts> = None;
     let (model, parts) = build_engine(
         &spec,
@@ -311,6 +323,7 @@ pub fn simulate_whoop(
 /// Build and run `case` ([`build_whoop`], [`simulate_whoop`]).
 pub fn run_whoop(
     engine: &EngineSpec,
+    clutch: &ClutchSpec,
     case: WhoopCase,
     output_step: f64,
     options: &SimulationOptions,
@@ -318,7 +331,7 @@ pub fn run_whoop(
     progress: impl FnMut(f64),
 ) -> anyhow::Result<WhoopRun> {
     simulate_whoop(
-        &build_whoop(engine, case)?,
+        &build_whoop(engine, clutch, case)?,
         output_step,
         options,
         csv,

@@ -1,9 +1,9 @@
 //! The `mbd` command line: check, run and analyse RON multibody models.
 //!
 //! ```text
-//! mbd check MODEL.ron
-//! mbd run MODEL.ron [--t-end T] [--rtol R] [--max-step H] [--out results.csv] [--summary summary.json]
-//! mbd modes MODEL.ron [--at-time T [--spin NAME]] [--json modes.json]
+//! mbd check MODEL.ron [--set PATH=VALUE ...]
+//! mbd run MODEL.ron [--set PATH=VALUE ...] [--t-end T] [--rtol R] [--max-step H] [--out results.csv] [--summary summary.json]
+//! mbd modes MODEL.ron [--set PATH=VALUE ...] [--at-time T [--spin NAME]] [--json modes.json]
 //! ```
 //!
 //! Exit status: 0 success; 1 the model cannot be assembled (`check`), the simulation
@@ -15,7 +15,7 @@
 
 use crate::modes::At;
 use crate::spec::{CouplerSpec, JointSpec, MotionSpec};
-use crate::{LoadError, LoadedModel, Registry, load_file};
+use crate::{LoadError, LoadedModel, Override, Registry, load_file_with};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mbd_core::results::CsvSink;
@@ -43,6 +43,11 @@ enum Command {
     Check {
         /// The model file.
         model: PathBuf,
+        /// Set a number of the model before it is checked and compiled, `PATH=VALUE`
+        /// (repeatable): `bodies[crank].mass=12.5`, `elements[mount].stiffness.z=2e6`,
+        /// `solver.rtol=1e-8` (docs/model-format.md, "Overrides").
+        #[arg(long = "set", value_name = "PATH=VALUE", value_parser = flags::set)]
+        set: Vec<Override>,
     },
     /// Simulate a model, writing CSV channels as it goes and optionally a JSON summary.
     Run {
@@ -51,10 +56,15 @@ enum Command {
         /// End time, s (overrides `solver.end_time`), positive.
         #[arg(long, allow_hyphen_values = true, value_parser = flags::end_time)]
         t_end: Option<f64>,
-        /// Relative tolerance (overrides `solver.rtol`), in [1e-13, 0.1).
+        /// Set a number of the model before it is checked and compiled, `PATH=VALUE`
+        /// (repeatable): `bodies[crank].mass=12.5`, `elements[mount].stiffness.z=2e6`,
+        /// `solver.rtol=1e-8` (docs/model-format.md, "Overrides").
+        #[arg(long = "set", value_name = "PATH=VALUE", value_parser = flags::set)]
+        set: Vec<Override>,
+        /// Relative tolerance, in [1e-13, 0.1): short for `--set solver.rtol=R`.
         #[arg(long, allow_hyphen_values = true, value_parser = flags::rtol)]
         rtol: Option<f64>,
-        /// Largest step, s (overrides `solver.max_step`), at least 1e-9 s.
+        /// Largest step, s, at least 1e-9 s: short for `--set solver.max_step=H`.
         #[arg(long, allow_hyphen_values = true, value_parser = flags::time_step)]
         max_step: Option<f64>,
         /// CSV file (overrides `output.csv`; default `results.csv`).
@@ -69,6 +79,11 @@ enum Command {
     Modes {
         /// The model file.
         model: PathBuf,
+        /// Set a number of the model before it is checked and compiled, `PATH=VALUE`
+        /// (repeatable): `bodies[crank].mass=12.5`, `elements[mount].stiffness.z=2e6`,
+        /// `solver.rtol=1e-8` (docs/model-format.md, "Overrides").
+        #[arg(long = "set", value_name = "PATH=VALUE", value_parser = flags::set)]
+        set: Vec<Override>,
         /// Run the model to this time (s) and linearize about the running state there,
         /// instead of the static equilibrium; 0 or later.
         #[arg(long, allow_hyphen_values = true, value_parser = flags::time)]
@@ -121,9 +136,10 @@ pub fn main_with(registry: Registry) -> ExitCode {
         Box::new(miette::MietteHandlerOpts::new().wrap_lines(wrap).build())
     }));
     match cli.command {
-        Command::Check { model } => check(&model, &registry),
+        Command::Check { model, set } => check(&model, &registry, &set),
         Command::Run {
             model,
+            mut set,
             t_end,
             rtol,
             max_step,
@@ -134,23 +150,32 @@ pub fn main_with(registry: Registry) -> ExitCode {
             &registry,
             Overrides {
                 t_end,
-                rtol,
-                max_step,
+                set: {
+                    // The shorthands are overrides like any other (a clash with a `--set`
+                    // of the same value is reported as such).
+                    let short = |path: &str, v: Option<f64>| {
+                        v.map(|v| Override::new(path, v).expect("a valid path"))
+                    };
+                    set.extend(short("solver.rtol", rtol));
+                    set.extend(short("solver.max_step", max_step));
+                    set
+                },
             },
             out,
             summary,
         ),
         Command::Modes {
             model,
+            set,
             at_time,
             spin,
             json,
-        } => modes(&model, &registry, at_time, spin.as_deref(), json),
+        } => modes(&model, &registry, &set, at_time, spin.as_deref(), json),
     }
 }
 
-fn load(path: &Path, registry: &Registry) -> Result<LoadedModel, ExitCode> {
-    load_file(path, registry).map_err(|e: LoadError| {
+fn load(path: &Path, registry: &Registry, set: &[Override]) -> Result<LoadedModel, ExitCode> {
+    load_file_with(path, registry, set).map_err(|e: LoadError| {
         report(e);
         ExitCode::from(BAD_INPUT)
     })
@@ -190,8 +215,8 @@ pub fn name_column_width<'a>(names: impl Iterator<Item = &'a str>) -> usize {
         .min(NAME_COLUMN_MAX)
 }
 
-fn check(path: &Path, registry: &Registry) -> ExitCode {
-    let loaded = match load(path, registry) {
+fn check(path: &Path, registry: &Registry, set: &[Override]) -> ExitCode {
+    let loaded = match load(path, registry, set) {
         Ok(l) => l,
         Err(code) => return code,
     };
@@ -401,11 +426,11 @@ fn create(path: &Path, what: &str) -> Result<std::fs::File, ExitCode> {
     })
 }
 
-/// `mbd run`'s overrides of the model's solver settings (checked when parsed).
+/// `mbd run`'s overrides: the end time, and the model's numbers (`--set`, `--rtol`,
+/// `--max-step`; checked when parsed and again as the model's own values).
 struct Overrides {
     t_end: Option<f64>,
-    rtol: Option<f64>,
-    max_step: Option<f64>,
+    set: Vec<Override>,
 }
 
 fn run(
@@ -415,7 +440,7 @@ fn run(
     out: Option<PathBuf>,
     summary_path: Option<PathBuf>,
 ) -> ExitCode {
-    let mut loaded = match load(path, registry) {
+    let loaded = match load(path, registry, &overrides.set) {
         Ok(l) => l,
         Err(code) => return code,
     };
@@ -432,12 +457,6 @@ fn run(
     ) {
         fail(message, None);
         return ExitCode::from(BAD_INPUT);
-    }
-    if let Some(r) = overrides.rtol {
-        loaded.options.rtol = r;
-    }
-    if let Some(h) = overrides.max_step {
-        loaded.options.max_step = Some(h);
     }
     let csv_path = out
         .or_else(|| loaded.output.csv.clone())
@@ -577,11 +596,12 @@ fn run(
 fn modes(
     path: &Path,
     registry: &Registry,
+    set: &[Override],
     at_time: Option<f64>,
     spin: Option<&str>,
     json_path: Option<PathBuf>,
 ) -> ExitCode {
-    let loaded = match load(path, registry) {
+    let loaded = match load(path, registry, set) {
         Ok(l) => l,
         Err(code) => return code,
     };
@@ -780,6 +800,11 @@ pub mod flags {
     /// A time ([`TIME`]).
     pub fn time(s: &str) -> Result<f64, String> {
         TIME.parse(s)
+    }
+
+    /// A parameter override `PATH=VALUE` ([`crate::overrides`]).
+    pub fn set(s: &str) -> Result<crate::Override, String> {
+        s.parse()
     }
 
     /// A relative tolerance ([`RTOL`]).

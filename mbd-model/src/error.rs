@@ -41,6 +41,8 @@ pub enum ErrorKind {
     UserConstraint,
     /// The core refused the model (see the message).
     Model,
+    /// A parameter override (`--set PATH=VALUE`) names nothing in the model, or no number.
+    Override,
 }
 
 /// A problem found after parsing, located by its spec path; resolved into a [`LoadError`].
@@ -280,6 +282,35 @@ impl LoadError {
         )
     }
 
+    /// A problem at byte range `span` of `src` (or the whole file without one), for errors
+    /// found in the text rather than in the parsed spec (overrides).
+    pub(crate) fn at_span(
+        src: &str,
+        file: &str,
+        kind: ErrorKind,
+        span: Option<Range<usize>>,
+        message: impl Into<String>,
+        label: impl Into<String>,
+        help: Option<String>,
+    ) -> Self {
+        let label: String = label.into();
+        let labels: Vec<_> = span.into_iter().map(|s| (s, label.clone())).collect();
+        let location = labels.first().map(|(s, _)| locate::line_col(src, s.start));
+        let mut err = LoadError(Box::new(Inner {
+            kind,
+            message: message.into(),
+            file: file.to_string(),
+            location,
+            spec_path: None,
+            labels,
+            help,
+            source_code: Some(RonSource::new(file, src)),
+            io: None,
+        }));
+        err.normalize(src);
+        err
+    }
+
     /// Keep every label inside the text and on character boundaries.
     fn normalize(&mut self, src: &str) {
         for (span, _) in &mut self.0.labels {
@@ -368,6 +399,7 @@ impl Diagnostic for LoadError {
             ErrorKind::InvalidValue => "mbd::invalid_value",
             ErrorKind::UserConstraint => "mbd::user_constraint",
             ErrorKind::Model => "mbd::model",
+            ErrorKind::Override => "mbd::override",
         };
         Some(Box::new(code))
     }

@@ -43,6 +43,7 @@ pub mod error;
 mod loader;
 pub mod locate;
 pub mod modes;
+pub mod overrides;
 pub mod registry;
 pub mod run;
 pub mod spec;
@@ -50,8 +51,10 @@ pub mod spec;
 pub use compile::FORMAT_VERSION;
 pub use error::{ErrorKind, LoadError};
 pub use loader::{
-    LoadedModel, OutputSettings, load_file, load_str, parse_ron, parse_str, ron_options,
+    LoadedModel, OutputSettings, load_file, load_file_with, load_str, load_str_with, parse_ron,
+    parse_str, ron_options,
 };
 pub use loader::{MAX_MAGNITUDE, MAX_MODEL_BYTES, MAX_RTOL, MIN_RTOL, MIN_TIME_STEP, read_model};
+pub use overrides::{Override, apply_overrides, apply_overrides_as};
 pub use registry::{Registry, UserConstraintArgs, UserConstructor};
 pub use spec::ModelSpec;

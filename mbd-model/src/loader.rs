@@ -3,6 +3,7 @@
 use crate::compile::{self, channel_matches};
 use crate::error::LoadError;
 use crate::locate;
+use crate::overrides::{Override, apply_overrides_as};
 use crate::registry::Registry;
 use crate::spec::ModelSpec;
 use mbd_core::{Model, SimulationOptions};
@@ -139,9 +140,33 @@ pub const MAX_MAGNITUDE: f64 = 1e150;
 
 /// Load a model file (see [`load_str`]): at most [`MAX_MODEL_BYTES`] bytes of UTF-8.
 pub fn load_file(path: impl AsRef<Path>, registry: &Registry) -> Result<LoadedModel, LoadError> {
+    load_file_with(path, registry, &[])
+}
+
+/// [`load_file`] with parameter overrides applied to the text first
+/// ([`crate::overrides`]); errors in an overridden value are located in the overridden text.
+pub fn load_file_with(
+    path: impl AsRef<Path>,
+    registry: &Registry,
+    overrides: &[Override],
+) -> Result<LoadedModel, LoadError> {
     let path = path.as_ref();
     let source = read_model(path)?;
-    load_str(&source, &path.display().to_string(), registry)
+    load_str_with(&source, &path.display().to_string(), registry, overrides)
+}
+
+/// [`load_str`] with parameter overrides applied to the text first ([`crate::overrides`]).
+pub fn load_str_with(
+    source: &str,
+    file_name: &str,
+    registry: &Registry,
+    overrides: &[Override],
+) -> Result<LoadedModel, LoadError> {
+    if overrides.is_empty() {
+        return load_str(source, file_name, registry);
+    }
+    let text = apply_overrides_as::<ModelSpec>(source, file_name, overrides)?;
+    load_str(&text, file_name, registry)
 }
 
 /// The text of the model file `path`: refused if its length (or, for a stream, what it

@@ -73,11 +73,11 @@ impl fmt::Display for SpecPath {
 pub struct Node {
     /// Byte range of the whole value (including a struct or variant name).
     pub span: Range<usize>,
-    kind: Kind,
+    pub(crate) kind: Kind,
 }
 
 #[derive(Debug, Clone)]
-enum Kind {
+pub(crate) enum Kind {
     /// `Name(a: .., b: ..)` or `(a: .., b: ..)`.
     Fields(Vec<(String, Node)>),
     /// `Name(x, y)`, `(x, y)`, `[x, y]`, `Some(x)`.

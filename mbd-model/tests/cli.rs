@@ -513,6 +513,70 @@ fn rtol_and_max_step_override_the_model() {
     assert!(steps >= 100, "{steps} steps of at most 1 ms for 0.1 s");
 }
 
+/// Issue 20 item 2: `--set PATH=VALUE` changes a number of the model before it is checked
+/// and compiled. The pendulum's bar with its mass doubled (inertia kept) has the small-
+/// oscillation frequency sqrt(m g (l/2) / (I_zz + m l²/4)) / 2π = 0.92278 Hz (0.86302 Hz as
+/// written), to 1e-9 relative (the eigenproblem's round-off is ~1e-15); a path that names
+/// nothing is exit 2 located in the file with the names it could mean; a clash of `--rtol`
+/// with `--set solver.rtol` and a malformed `--set` are exit 2.
+#[test]
+fn set_overrides_a_number_of_the_model() {
+    let dir = scratch("set");
+    let pendulum = model("examples/models/pendulum.ron");
+    let frequency = |extra: &[&str], name: &str| {
+        let mut args = vec!["modes", pendulum.as_str(), "--json", name];
+        args.extend_from_slice(extra);
+        let o = mbd(&args, &dir);
+        assert_eq!(o.status.code(), Some(0), "{:?}", text(&o));
+        json(&dir.join(name))["modes"][0]["frequency_hz"]
+            .as_f64()
+            .unwrap()
+    };
+    let f =
+        |m: f64| (m * 9.81 * 0.25 / (0.02509 + m * 0.0625)).sqrt() / (2.0 * std::f64::consts::PI);
+    let own = frequency(&[], "own.json");
+    let heavy = frequency(&["--set", "bodies[rod].mass=2.4"], "heavy.json");
+    assert!((own / f(1.2) - 1.0).abs() < 1e-9, "{own}");
+    assert!((heavy / f(2.4) - 1.0).abs() < 1e-9, "{heavy}");
+
+    let o = mbd(
+        &["check", pendulum.as_str(), "--set", "bodies[bar].mass=2"],
+        &dir,
+    );
+    let (_, err) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("pendulum.ron:8:13"), "{err}");
+    assert!(err.contains("no element named \"bar\""), "{err}");
+    assert!(err.contains("its names: \"rod\""), "{err}");
+
+    let o = mbd(
+        &[
+            "run",
+            pendulum.as_str(),
+            "--rtol",
+            "1e-9",
+            "--set",
+            "solver.rtol=1e-10",
+            "--out",
+            "x.csv",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).1.contains("name the same value"), "{:?}", text(&o));
+    let o = mbd(
+        &[
+            "check",
+            pendulum.as_str(),
+            "--set",
+            "bodies[rod].mass=heavy",
+        ],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).1.contains("is not a number"), "{:?}", text(&o));
+}
+
 /// Issue 17 item 11: an output that is the model file, or two outputs that are one file, are
 /// refused with exit 2 before anything is written, also through other spellings of the
 /// path, a symbolic link and a hard link.

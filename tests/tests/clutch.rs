@@ -355,3 +355,59 @@ fn bad_specs_name_the_field() {
         .unwrap_err();
     assert!(e.to_string().contains("flywheel"), "{e}");
 }
+
+/// Issue 20 item 2: the examples' descriptions take `--set` paths. `clutch.` and `engine.`
+/// name the file; the numbers set are the ones read, everything else is the bundled
+/// description; a path without a prefix, and an out-of-range value, are refused with the
+/// path and (for the value) the file, line and column.
+#[test]
+fn clutch_and_engine_numbers_are_set_by_path() {
+    use examples::whirl::{clutch_spec_with, engine_spec_with, split_overrides};
+    use mbd_model::Override;
+    let sets: Vec<Override> = [
+        "clutch.lever_mass=0.25",
+        "clutch.pivot.frequency_hz=250",
+        "clutch.diaphragm.spring.thickness=2.6e-3",
+        "engine.shaft.web_width=0.06",
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
+    let (engine_sets, clutch_sets) = split_overrides(&sets).unwrap();
+    let clutch = clutch_spec_with(None, &clutch_sets).unwrap();
+    let mut expected = ClutchSpec::seed_default();
+    expected.lever_mass = 0.25;
+    expected.pivot = PivotStiffness::Tuned {
+        frequency_hz: 250.0,
+    };
+    if let engine_models::clutch::DiaphragmSpec::AlmenLaszlo { spring, .. } =
+        &mut expected.diaphragm
+    {
+        spring.thickness = 2.6e-3;
+    }
+    expected.tabulate_diaphragm();
+    assert_eq!(clutch, expected);
+    assert_ne!(
+        clutch.diaphragm_table,
+        ClutchSpec::seed_default().diaphragm_table
+    );
+    let engine = engine_spec_with(None, &engine_sets).unwrap();
+    assert_eq!(engine.shaft.web_width, Some(0.06));
+
+    let bare: Override = "lever_mass=0.2".parse().unwrap();
+    let e = split_overrides(&[bare]).unwrap_err().to_string();
+    assert!(
+        e.contains("engine.PATH=VALUE") && e.contains("clutch.PATH=VALUE"),
+        "{e}"
+    );
+    let bad: Override = "clutch.pedal.travel=-0.01".parse().unwrap();
+    let (_, c) = split_overrides(&[bad]).unwrap();
+    let e = clutch_spec_with(None, &c).unwrap_err().to_string();
+    let line = engine_models::clutch::SEED_CLUTCH_RON
+        .lines()
+        .position(|l| l.trim_start().starts_with("pedal:"))
+        .unwrap()
+        + 1;
+    assert!(e.contains(&format!("clutch_220mm.ron:{line}:")), "{e}");
+    assert!(e.contains("pedal travel"), "{e}");
+}

@@ -17,12 +17,13 @@ fn whoop(rpm: f64, fix: bool) -> (f64, WhoopEstimate) {
         fix,
         cycles: 4,
     };
-    let (lever, _) = clutch_modes(&case.clutch(), &spec).unwrap();
+    let clutch = engine_models::clutch::ClutchSpec::seed_default();
+    let (lever, _) = clutch_modes(&case.clutch(&clutch), &spec).unwrap();
     let options = mbd_core::SimulationOptions {
         rtol: examples::whoop::WHOOP_RTOL,
         ..Default::default()
     };
-    let run = run_whoop(&spec, case, 5e-5, &options, None, |_| {}).unwrap();
+    let run = run_whoop(&spec, &clutch, case, 5e-5, &options, None, |_| {}).unwrap();
     assert!(run.failure.is_none(), "{:?}", run.failure);
     (lever, whoop_frequency(&run, WHOOP_BAND).unwrap())
 }

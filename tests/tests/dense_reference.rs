@@ -163,7 +163,12 @@ fn clutch_whoop_model_dense_and_sparse_agree() {
         fix: false,
         cycles: 4,
     };
-    let whoop = examples::whoop::build_whoop(&EngineSpec::seed(), case).unwrap();
+    let whoop = examples::whoop::build_whoop(
+        &EngineSpec::seed(),
+        &engine_models::clutch::ClutchSpec::seed_default(),
+        case,
+    )
+    .unwrap();
     compare("clutch-whoop model", &whoop.model, 0.002);
 }
 

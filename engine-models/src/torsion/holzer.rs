@@ -71,7 +71,7 @@ impl HolzerMode {
         let kind = if self.rigid { " (rigid-body mode)" } else { "" };
         let _ = writeln!(
             s,
-            "Natural frequency ω = {:.6} rad/s (f = {:.6} Hz){kind}; residual torque {:.3e} N m/rad\n",
+            "Natural frequency ω = {:.6} rad/s (f = {:.6} Hz){kind}; residual torque {:.3e} N m (θ₁ = 1 rad)\n",
             self.omega_rad_s, self.frequency_hz, self.residual
         );
         s.push_str(

@@ -24,7 +24,10 @@
 //! `f = ω / 2π` in Hz (`frequency_hz`). The thesis labels its circular frequencies "Hz"
 //! (`../shared/genset.md`); [`critical_speed_rpm`] shows the correction.
 
+pub mod excitation;
+pub mod forced;
 pub mod holzer;
+pub mod time_domain;
 
 pub use holzer::{HolzerError, HolzerMode, HolzerRow};
 
@@ -104,6 +107,55 @@ pub struct TorsionSpec {
     /// Springs to ground.
     #[serde(default)]
     pub ground_springs: Vec<GroundSpringSpec>,
+    /// The engine on the chain (cylinders, firing, speed pickup), for critical speeds,
+    /// forced response and misfire detection (optional).
+    #[serde(default)]
+    pub engine: Option<EngineSpec>,
+}
+
+/// One cylinder of [`EngineSpec`].
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderSpec {
+    /// The station its throw sits at.
+    pub station: String,
+    /// Its firing TDC after cylinder 1's, degrees of crank angle in [0, 720).
+    pub firing_deg: f64,
+}
+
+/// The engine on a torsional chain.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EngineSpec {
+    /// Cylinders, numbered from 1 in the order given (the first is cylinder 1, whose firing
+    /// TDC is the phase reference: its `firing_deg` must be 0).
+    pub cylinders: Vec<CylinderSpec>,
+    /// Operating speed, rpm (positive).
+    pub speed_rpm: f64,
+    /// Dynamic magnifier `M = 1/(2ζ)` of the crank modes (modal damping, positive).
+    pub crank_mode_magnifier: f64,
+    /// Index (from 0, ascending frequency, of the model as given) of the lowest crank mode:
+    /// modes from it up get the modal damping; the ones below are damped by the dampers.
+    pub first_crank_mode: usize,
+    /// The station carrying the toothed wheel of the speed pickup.
+    pub speed_pickup: String,
+}
+
+/// [`EngineSpec`] resolved to station indices, angles in rad.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EngineLayout {
+    /// Station of cylinder `j` (index 0 is cylinder 1).
+    pub cylinder_station: Vec<usize>,
+    /// Firing TDC of cylinder `j` after cylinder 1's, rad.
+    pub firing: Vec<f64>,
+    /// Operating speed, rad/s.
+    pub speed: f64,
+    /// Dynamic magnifier of the crank modes.
+    pub crank_mode_magnifier: f64,
+    /// First crank mode (see [`EngineSpec::first_crank_mode`]).
+    pub first_crank_mode: usize,
+    /// Station of the speed pickup.
+    pub pickup: usize,
 }
 
 fn check(ok: bool, path: SpecPath, msg: impl FnOnce() -> String) -> Result<(), (SpecPath, String)> {
@@ -239,7 +291,99 @@ impl TorsionSpec {
                 },
             )?;
         }
+        if let Some(e) = &self.engine {
+            self.validate_engine(e)?;
+        }
         Ok(())
+    }
+
+    fn validate_engine(&self, e: &EngineSpec) -> Result<(), (SpecPath, String)> {
+        let p = SpecPath::root().field("engine");
+        check(!e.cylinders.is_empty(), p.field("cylinders"), || {
+            "the engine has no cylinders".into()
+        })?;
+        for (i, c) in e.cylinders.iter().enumerate() {
+            let q = p.field("cylinders").index(i);
+            check(
+                self.station_index(&c.station).is_some(),
+                q.field("station"),
+                || format!("cylinder {}: no station named \"{}\"", i + 1, c.station),
+            )?;
+            check(
+                c.firing_deg.is_finite() && (0.0..720.0).contains(&c.firing_deg),
+                q.field("firing_deg"),
+                || {
+                    format!(
+                        "cylinder {}: firing_deg must lie in [0, 720) degrees, got {}",
+                        i + 1,
+                        c.firing_deg
+                    )
+                },
+            )?;
+        }
+        check(
+            e.cylinders[0].firing_deg == 0.0,
+            p.field("cylinders").index(0).field("firing_deg"),
+            || {
+                format!(
+                    "cylinder 1 is the phase reference: its firing_deg must be 0, got {}",
+                    e.cylinders[0].firing_deg
+                )
+            },
+        )?;
+        check(
+            e.speed_rpm.is_finite() && e.speed_rpm > 0.0,
+            p.field("speed_rpm"),
+            || format!("speed_rpm must be positive and finite, got {}", e.speed_rpm),
+        )?;
+        check(
+            e.crank_mode_magnifier.is_finite() && e.crank_mode_magnifier > 0.0,
+            p.field("crank_mode_magnifier"),
+            || {
+                format!(
+                    "crank_mode_magnifier must be positive and finite, got {}",
+                    e.crank_mode_magnifier
+                )
+            },
+        )?;
+        check(
+            e.first_crank_mode < self.stations.len(),
+            p.field("first_crank_mode"),
+            || {
+                format!(
+                    "first_crank_mode must be below the {} modes, got {}",
+                    self.stations.len(),
+                    e.first_crank_mode
+                )
+            },
+        )?;
+        check(
+            self.station_index(&e.speed_pickup).is_some(),
+            p.field("speed_pickup"),
+            || format!("speed_pickup: no station named \"{}\"", e.speed_pickup),
+        )?;
+        Ok(())
+    }
+
+    /// The engine resolved to station indices (None without an `engine` section).
+    pub fn engine_layout(&self) -> Option<EngineLayout> {
+        let e = self.engine.as_ref()?;
+        Some(EngineLayout {
+            cylinder_station: e
+                .cylinders
+                .iter()
+                .map(|c| self.station_index(&c.station).expect("validated"))
+                .collect(),
+            firing: e
+                .cylinders
+                .iter()
+                .map(|c| c.firing_deg.to_radians())
+                .collect(),
+            speed: e.speed_rpm * PI / 30.0,
+            crank_mode_magnifier: e.crank_mode_magnifier,
+            first_crank_mode: e.first_crank_mode,
+            pickup: self.station_index(&e.speed_pickup).expect("validated"),
+        })
     }
 
     fn shaft_name(&self, i: usize) -> String {

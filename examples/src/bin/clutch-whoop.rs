@@ -9,6 +9,7 @@
 
 use anyhow::Context;
 use clap::Parser;
+use engine_models::clutch::ClutchSpec;
 use engine_models::engine::EngineSpec;
 use examples::plot::{
     LineOptions, LineStyle, Series, SeriesStyle, SpectrumOptions, line_plot, line_plot_with,
@@ -34,6 +35,17 @@ struct Args {
     /// Engine description (RON); the bundled seed engine by default.
     #[arg(long)]
     engine: Option<PathBuf>,
+    /// Clutch description (RON); the bundled `engine-models/models/clutch_220mm.ron` by
+    /// default. A `fix` in it is fitted (and is the fix of the sweep's fixed half); `--fix`
+    /// fits the seed's palliative to a clutch without one. The pedal's timing comes from the
+    /// run's speed (only `pedal.travel` is the file's).
+    #[arg(long)]
+    clutch: Option<PathBuf>,
+    /// Set a number of the engine or clutch description, `engine.PATH=VALUE` or
+    /// `clutch.PATH=VALUE` (repeatable): `clutch.lever_mass=0.2`, `engine.shaft.web_width=0.06`
+    /// (docs/model-format.md, "Overrides").
+    #[arg(long = "set", value_name = "PREFIX.PATH=VALUE", value_parser = mbd_model::cli::flags::set)]
+    set: Vec<mbd_model::Override>,
     /// Governed engine speed, rpm.
     #[arg(long, default_value_t = 3660.0, allow_hyphen_values = true, value_parser = examples::flags::rpm)]
     rpm: f64,
@@ -263,16 +275,27 @@ fn main() -> anyhow::Result<()> {
     );
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let spec = examples::whirl::engine_spec(args.engine.as_deref())?;
+    let (engine_sets, clutch_sets) = examples::whirl::split_overrides(&args.set)?;
+    if let Some(o) = clutch_sets
+        .iter()
+        .find(|o| o.path.starts_with("clutch.pedal.") && o.path != "clutch.pedal.travel")
+    {
+        anyhow::bail!(
+            "--set {}: the whoop run times the pedal from its speed (examples::whoop::WhoopCase::schedule); of the pedal only `clutch.pedal.travel` can be set",
+            o.path
+        );
+    }
+    let spec = examples::whirl::engine_spec_with(args.engine.as_deref(), &engine_sets)?;
+    let clutch = examples::whirl::clutch_spec_with(args.clutch.as_deref(), &clutch_sets)?;
     if let Some(sweep) = &args.sweep {
-        return run_sweep(&args, &spec, &parse_sweep(sweep)?);
+        return run_sweep(&args, &spec, &clutch, &parse_sweep(sweep)?);
     }
     let case = WhoopCase {
         rpm: args.rpm,
-        fix: args.fix,
+        fix: args.fix || clutch.fix.is_some(),
         cycles: args.cycles,
     };
-    let (f_lever, modes) = clutch_modes(&case.clutch(), &spec)?;
+    let (f_lever, modes) = clutch_modes(&case.clutch(&clutch), &spec)?;
     let end = case.schedule().end;
     let bar = indicatif::ProgressBar::new((end * 1000.0).round() as u64);
     bar.set_style(indicatif::ProgressStyle::with_template(
@@ -281,6 +304,7 @@ fn main() -> anyhow::Result<()> {
     let csv = args.out.join("results.csv");
     let run = run_whoop(
         &spec,
+        &clutch,
         case,
         args.output_step,
         &options(&args),
@@ -300,7 +324,7 @@ fn main() -> anyhow::Result<()> {
     println!(
         "{} rpm{}: lever mode {:.1} Hz (linear analysis), whoop {:.1} Hz in the response ({:+.2} %), orders near it {:?}, contact force peak {:.0} N, {} separations ({} while held); {:.2} s wall, {} steps; plots, CSV and summary.json in {}",
         summary.mean_speed_rpm.round(),
-        if args.fix { " with the fix" } else { "" },
+        if case.fix { " with the fix" } else { "" },
         f_lever,
         summary.whoop_frequency_hz,
         100.0 * summary.whoop_error_relative,
@@ -328,7 +352,12 @@ struct SweepPoint {
 
 /// The sweep: every speed with the baseline clutch and with the fix (`--fix` is not needed
 /// here), the whoop frequency and intensity of each.
-fn run_sweep(args: &Args, spec: &EngineSpec, speeds: &[f64]) -> anyhow::Result<()> {
+fn run_sweep(
+    args: &Args,
+    spec: &EngineSpec,
+    clutch: &ClutchSpec,
+    speeds: &[f64],
+) -> anyhow::Result<()> {
     let cases: Vec<WhoopCase> = [false, true]
         .iter()
         .flat_map(|&fix| {
@@ -339,8 +368,8 @@ fn run_sweep(args: &Args, spec: &EngineSpec, speeds: &[f64]) -> anyhow::Result<(
             })
         })
         .collect();
-    let (f_lever, _) = clutch_modes(&cases[0].clutch(), spec)?;
-    let (f_fixed, _) = clutch_modes(&cases[cases.len() - 1].clutch(), spec)?;
+    let (f_lever, _) = clutch_modes(&cases[0].clutch(clutch), spec)?;
+    let (f_fixed, _) = clutch_modes(&cases[cases.len() - 1].clutch(clutch), spec)?;
     let lever_of = |fix: bool| if fix { f_fixed } else { f_lever };
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let next = std::sync::atomic::AtomicUsize::new(0);
@@ -352,34 +381,38 @@ fn run_sweep(args: &Args, spec: &EngineSpec, speeds: &[f64]) -> anyhow::Result<(
                 loop {
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     let Some(&case) = cases.get(k) else { break };
-                    let point =
-                        match run_whoop(spec, case, args.output_step, &options(args), None, |_| {})
-                            .and_then(|run| {
-                                if let Some(f) = &run.failure {
-                                    anyhow::bail!("{f}");
-                                }
-                                Ok((whoop_frequency(&run, WHOOP_BAND)?, run.wall_time_s))
-                            }) {
-                            Ok((est, wall)) => SweepPoint {
-                                rpm: est.mean_rpm,
-                                fix: case.fix,
-                                whoop_frequency_hz: Some(est.frequency_hz),
-                                lever_response_near_mode_mm: whoop_intensity(
-                                    &est,
-                                    lever_of(case.fix),
-                                ),
-                                error: None,
-                                wall_time_s: wall,
-                            },
-                            Err(e) => SweepPoint {
-                                rpm: case.rpm,
-                                fix: case.fix,
-                                whoop_frequency_hz: None,
-                                lever_response_near_mode_mm: None,
-                                error: Some(format!("{e:#}")),
-                                wall_time_s: 0.0,
-                            },
-                        };
+                    let point = match run_whoop(
+                        spec,
+                        clutch,
+                        case,
+                        args.output_step,
+                        &options(args),
+                        None,
+                        |_| {},
+                    )
+                    .and_then(|run| {
+                        if let Some(f) = &run.failure {
+                            anyhow::bail!("{f}");
+                        }
+                        Ok((whoop_frequency(&run, WHOOP_BAND)?, run.wall_time_s))
+                    }) {
+                        Ok((est, wall)) => SweepPoint {
+                            rpm: est.mean_rpm,
+                            fix: case.fix,
+                            whoop_frequency_hz: Some(est.frequency_hz),
+                            lever_response_near_mode_mm: whoop_intensity(&est, lever_of(case.fix)),
+                            error: None,
+                            wall_time_s: wall,
+                        },
+                        Err(e) => SweepPoint {
+                            rpm: case.rpm,
+                            fix: case.fix,
+                            whoop_frequency_hz: None,
+                            lever_response_near_mode_mm: None,
+                            error: Some(format!("{e:#}")),
+                            wall_time_s: 0.0,
+                        },
+                    };
                     results.lock().expect("no panics hold the lock").push(point);
                     bar.inc(1);
                 }

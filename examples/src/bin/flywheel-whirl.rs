@@ -31,6 +31,10 @@ struct Args {
     /// Engine description (RON); the bundled seed engine by default.
     #[arg(long)]
     engine: Option<PathBuf>,
+    /// Set a number of the engine description, `engine.PATH=VALUE` (repeatable):
+    /// `engine.shaft.web_width=0.06` (docs/model-format.md, "Overrides").
+    #[arg(long = "set", value_name = "engine.PATH=VALUE", value_parser = mbd_model::cli::flags::set)]
+    set: Vec<mbd_model::Override>,
     /// Rigid crankshaft instead of the elastic one.
     #[arg(long)]
     rigid: bool,
@@ -512,7 +516,14 @@ fn main() -> anyhow::Result<()> {
     examples::flags::check_output_step::<Args>(args.output_step, args.t_end);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let spec = examples::whirl::engine_spec(args.engine.as_deref())?;
+    let (engine_sets, clutch_sets) = examples::whirl::split_overrides(&args.set)?;
+    if let Some(o) = clutch_sets.first() {
+        anyhow::bail!(
+            "--set {}: flywheel-whirl runs no clutch (clutch-whoop does)",
+            o.path
+        );
+    }
+    let spec = examples::whirl::engine_spec_with(args.engine.as_deref(), &engine_sets)?;
     let shaft = if args.rigid {
         Crankshaft::Rigid
     } else {

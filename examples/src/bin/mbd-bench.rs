@@ -305,8 +305,9 @@ fn clutch_whoop(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
         fix: false,
         cycles: 4,
     };
-    let (lever, _) = clutch_modes(&case.clutch(), &spec)?;
-    let built = build_whoop(&spec, case)?;
+    let clutch = engine_models::clutch::ClutchSpec::seed_default();
+    let (lever, _) = clutch_modes(&case.clutch(&clutch), &spec)?;
+    let built = build_whoop(&spec, &clutch, case)?;
     let options = SimulationOptions {
         rtol: case_rtol(examples::whoop::WHOOP_RTOL),
         ..base.clone()

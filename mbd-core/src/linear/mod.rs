@@ -47,10 +47,15 @@
 //! their kinetic-energy distribution. Dense linear algebra (faer): the models this serves
 //! have tens to hundreds of freedoms.
 
+mod identify;
 mod matrices;
 mod rotating;
 mod statics;
 
+pub use identify::{
+    FitError, FitParameter, FrequencyFit, PENALTY, equilibrium_frequencies, fit_frequencies,
+    fit_modal_frequencies, lowest_frequencies, rms_fractional_error,
+};
 pub use rotating::{Spin, linearize_rotating};
 pub use statics::{equilibrium_residual, static_equilibrium};
 

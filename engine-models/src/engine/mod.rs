@@ -34,24 +34,28 @@
 //! (an option; the bundled description is hydrodynamic).
 //! The rigid crankshaft always runs in one revolute joint with Petroff friction.
 
-use crate::bearing::{BearingSupport, HydrodynamicSupport, MainBearing, SupportSpec};
+use crate::bearing::SupportSpec;
+use crate::block::Block;
 use crate::crank_train::{ConrodJoints, CrankTrain, CrankTrainParts, ShaftSegment};
-use crate::drive::{Film, JournalBearing, PetroffBearing, StarterMotor};
+use crate::drive::StarterMotor;
 use crate::gas::PressureTrace;
-use mbd_beams::{Beam, BeamSection, Bushing, BushingProperties, Impact, ImpactProperties};
 use mbd_core::body::{Body, BodyRef};
 use mbd_core::force::{Applied, Direction};
 use mbd_core::math::{Frame, Mat3, Rot3, Vec3};
 use mbd_core::{BodyId, MarkerId, ModelBuilder};
-use mbd_joints::{Axis, Coupler, Joint, Primitive};
+use mbd_joints::{Coupler, Joint};
 use mbd_model::LoadError;
 use mbd_model::locate::SpecPath;
 use serde::Deserialize;
 use std::f64::consts::PI;
 use std::sync::Arc;
 
+mod bearings;
+mod crankshaft;
+mod cylinder;
+
 /// The seed engine's description, bundled: `engine-models/models/engine_1_8l.ron`.
-pub const SEED_ENGINE_RON: &str = include_str!("../models/engine_1_8l.ron");
+pub const SEED_ENGINE_RON: &str = include_str!("../../models/engine_1_8l.ron");
 
 /// Mass and principal inertias of a part, in the axes of seed Table 1.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -535,6 +539,7 @@ impl EngineSpec {
             load_damping: 0.0,
             crankcase_pressure: 1.0e5,
             conrod_joints: ConrodJoints::SmallEndRevolute,
+            block: Block::Ground,
         }
     }
 
@@ -572,148 +577,6 @@ impl EngineSpec {
         self.journal_x(self.n_cylinders()) + self.shaft.flywheel_offset
     }
 
-    /// The `side` ("front" or "rear") web of crank pin `k` (0-based) as a body at `x` on the
-    /// axis (its centre of mass, counterweighted), joined to `journal` by the web beam from
-    /// the axis out to the pin's radius along the throw (J's x along the throw, z along the
-    /// crank axis, length the crank radius; module docs).
-    #[allow(clippy::too_many_arguments)]
-    fn add_web(
-        &self,
-        mb: &mut ModelBuilder,
-        ct: &CrankTrain,
-        journal: BodyId,
-        k: usize,
-        x: f64,
-        side: &str,
-        section: BeamSection,
-    ) -> Result<BodyId, String> {
-        let a = ct.throw[k];
-        let r = 0.5 * self.stroke;
-        let name = format!("web{}_{side}", k + 1);
-        let th = a - 0.5 * PI;
-        let body = ct.shaft_body(
-            mb,
-            name.clone(),
-            self.web.mass,
-            x,
-            part_inertia(&self.web, th),
-        );
-        let out = Vec3::new(0.0, -a.sin(), a.cos());
-        let axes = Rot3::from_matrix_unchecked(Mat3::from_columns(&[
-            out,
-            Vec3::x().cross(&out),
-            Vec3::x(),
-        ]));
-        let root = Vec3::new(x, 0.0, 0.0);
-        let jm = mb.add_marker_global(
-            format!("{}.{name}", mb.body(journal).name.clone()),
-            BodyRef::Body(journal),
-            Frame {
-                origin: root,
-                rotation: axes,
-            },
-        );
-        let wm = mb.add_marker_global(
-            format!("{name}.root"),
-            BodyRef::Body(body),
-            Frame {
-                origin: root + out * r,
-                rotation: axes,
-            },
-        );
-        mb.add_force(Beam::new(name, wm, jm, r, section).map_err(|e| e.to_string())?);
-        Ok(body)
-    }
-
-    /// The hydrodynamic main bearing of journal `k` (0-based; module docs): a shell node
-    /// guided in the bearing's plane without rotation, on the housing bushing to `block`, the
-    /// film between the journal marker `journal` and the node, and at the thrust journal the
-    /// two thrust faces (one-sided contacts along the axis, `end_float` apart).
-    fn add_hydrodynamic_bearing(
-        &self,
-        mb: &mut ModelBuilder,
-        k: usize,
-        journal: MarkerId,
-        block: MarkerId,
-        h: &HydrodynamicSupport,
-    ) -> Result<(), String> {
-        let b = &self.bearings;
-        let frame = Frame {
-            origin: Vec3::new(self.journal_x(k), 0.0, 0.0),
-            rotation: shaft_axes(),
-        };
-        let name = format!("main_bearing{}", k + 1);
-        // The node: a ring of the journal's bore radius (inertia only for its rotations, which
-        // the guide holds).
-        let r = 0.5 * self.shaft.journal_diameter;
-        let node = mb.add_body(
-            Body::new(
-                format!("{name}.shell"),
-                h.node_mass,
-                Mat3::from_diagonal(&Vec3::new(0.5, 0.5, 1.0)) * (h.node_mass * r * r),
-            )
-            .at(frame.origin)
-            .oriented(shaft_axes()),
-        );
-        let nm = mb.add_marker_global(format!("{name}.shell.centre"), BodyRef::Body(node), frame);
-        mb.add_constraint(Joint::from_primitives(
-            format!("{name}.guide"),
-            mbd_joints::JointKind::Planar,
-            block,
-            nm,
-            vec![
-                Primitive::InPlane,
-                Primitive::Perpendicular(Axis::Z, Axis::X),
-                Primitive::Perpendicular(Axis::Z, Axis::Y),
-                Primitive::Perpendicular(Axis::X, Axis::Y),
-            ],
-        ));
-        let housing = BushingProperties::new(
-            Vec3::new(h.housing_stiffness, h.housing_stiffness, 0.0),
-            Vec3::zeros(),
-        )
-        .with_damping(
-            Vec3::new(h.housing_damping, h.housing_damping, 0.0),
-            Vec3::zeros(),
-        );
-        mb.add_force(
-            Bushing::new(format!("{name}.housing"), nm, block, housing)
-                .map_err(|e| e.to_string())?,
-        );
-        mb.add_force(
-            mbd_beams::JournalBearing::new(name.clone(), journal, nm, b.film(&self.shaft))
-                .map_err(|e| e.to_string())?,
-        );
-        if k + 1 == b.thrust_journal {
-            // Thrust faces on the block: contact when the journal has moved half the end
-            // float forward (front face, z along +axis) or back (rear face, z along −axis).
-            let half = 0.5 * b.end_float.unwrap_or(0.0);
-            let contact = ImpactProperties {
-                stiffness: b.thrust_stiffness,
-                exponent: 1.0,
-                damping: b.thrust_damping,
-                penetration: 1e-5,
-                trigger: -half,
-            };
-            let flip = Rot3::from_axis_angle(&Vec3::x_axis(), PI);
-            for (face, rotation) in [("front", shaft_axes()), ("rear", shaft_axes() * flip)] {
-                let m = mb.add_marker(
-                    format!("block.thrust_{face}"),
-                    BodyRef::Ground,
-                    Frame {
-                        origin: frame.origin,
-                        rotation,
-                    },
-                );
-                mb.add_force(
-                    Impact::new(format!("thrust_{face}"), journal, m, contact)
-                        .map_err(|e| e.to_string())?,
-                );
-            }
-        }
-        Ok(())
-    }
-
     /// The nominal load torque at crank speed `omega` (rad/s), N m (positive: resisting).
     pub fn load_torque(&self, omega: f64) -> f64 {
         let w_ref = self.load.speed_rpm * PI / 30.0;
@@ -721,7 +584,10 @@ impl EngineSpec {
     }
 
     /// Add the engine to `mb`, cylinder 1 at its firing TDC, the crankshaft turning at
-    /// `initial_speed` (rad/s; 0: from rest, as the seed's run).
+    /// `initial_speed` (rad/s; 0: from rest, as the seed's run), on a fixed block (ground).
+    /// The parts, each in its file: the crankshaft ([`crankshaft`]: rigid, or elastic with
+    /// its bearing set, [`bearings`]), the Petroff friction of the bearing set, the cylinder
+    /// units ([`cylinder`]), then the starter, the load and the cam gear.
     pub fn build(
         &self,
         mb: &mut ModelBuilder,
@@ -729,6 +595,7 @@ impl EngineSpec {
         combustion: &Combustion,
         initial_speed: f64,
     ) -> Result<EngineParts, String> {
+        let on = Block::Ground;
         let spin = Vec3::new(initial_speed, 0.0, 0.0);
         let n = self.n_cylinders();
         if combustion.scale.len() != n {
@@ -739,6 +606,7 @@ impl EngineSpec {
         }
         let ct = CrankTrain {
             initial_speed,
+            block: on,
             ..self.crank_train()
         };
         let base = shaft_axes();
@@ -755,279 +623,32 @@ impl EngineSpec {
             elastic: vec![],
             cylinders: vec![],
         };
-        let (journals, pins, flywheel, pin_body): (Vec<BodyId>, Vec<BodyId>, BodyId, Vec<BodyId>);
         let fly_x = self.flywheel_x();
-        match shaft {
-            Crankshaft::Rigid => {
-                let (m, xc, inertia) = ct.shaft_mass_properties();
-                let body = ct.shaft_body(mb, "crankshaft".into(), m, xc, inertia);
-                let (block, sm) = ct.main_bearing(mb, "main_bearing", body, 0.0);
-                parts.crank_axis_block = block;
-                parts.crank_axis = sm;
-                journals = vec![body];
-                pins = vec![];
-                flywheel = body;
-                pin_body = vec![body; n];
-            }
+        let bodies = match shaft {
+            Crankshaft::Rigid => self.add_rigid_crankshaft(mb, &ct, &mut parts),
             Crankshaft::Elastic => {
-                let s = &self.shaft;
-                let r = 0.5 * self.stroke;
-                let d_web = 0.5 * (s.pin_length + s.web_thickness);
-                let webs = s.web_width.map(|b| web_section(s, b));
-                let mut js = Vec::new();
-                for k in 0..=n {
-                    // Journal k with the rear web of pin k−1 and the front web of pin k
-                    // (unless the webs are bodies of their own).
-                    let xj = self.journal_x(k);
-                    let mut members =
-                        vec![(xj, part_inertia(&self.journal, 0.0), self.journal.mass)];
-                    if k > 0 && webs.is_none() {
-                        let th = ct.throw[k - 1] - 0.5 * PI;
-                        members.push((
-                            self.pin_x(k - 1) + d_web,
-                            part_inertia(&self.web, th),
-                            self.web.mass,
-                        ));
-                    }
-                    if k < n && webs.is_none() {
-                        let th = ct.throw[k] - 0.5 * PI;
-                        members.push((
-                            self.pin_x(k) - d_web,
-                            part_inertia(&self.web, th),
-                            self.web.mass,
-                        ));
-                    }
-                    let (m, xc, inertia) = combine(&members);
-                    js.push(ct.shaft_body(mb, format!("journal{}", k + 1), m, xc, inertia));
-                }
-                let mut ps = Vec::new();
-                let section =
-                    BeamSection::circular(s.youngs_modulus, s.shear_modulus, s.pin_diameter)
-                        .with_shear_area_ratios(10.0 / 9.0, 10.0 / 9.0)
-                        .with_c_ratio(s.c_ratio);
-                for k in 0..n {
-                    let a = ct.throw[k];
-                    let pin = Vec3::new(self.pin_x(k), -r * a.sin(), r * a.cos());
-                    let body = mb.add_body(
-                        Body::new(
-                            format!("pin{}", k + 1),
-                            self.crankpin.mass,
-                            part_inertia(&self.crankpin, 0.0),
-                        )
-                        .at(pin)
-                        .oriented(base)
-                        .with_angular_velocity(spin),
-                    );
-                    // Beams along +x: front web → pin, pin → rear web.
-                    let beam_frame = |o: Vec3| Frame {
-                        origin: o,
-                        rotation: Rot3::identity(),
-                    };
-                    let front = pin - Vec3::new(d_web, 0.0, 0.0);
-                    let rear = pin + Vec3::new(d_web, 0.0, 0.0);
-                    // The pin beams' roots: on the journals (rigid webs) or on the webs.
-                    let (root_f, root_r) = match webs {
-                        None => (js[k], js[k + 1]),
-                        Some(ws) => (
-                            self.add_web(mb, &ct, js[k], k, front.x, "front", ws)?,
-                            self.add_web(mb, &ct, js[k + 1], k, rear.x, "rear", ws)?,
-                        ),
-                    };
-                    let jf = mb.add_marker_global(
-                        format!("{}.web_front{}", mb.body(root_f).name.clone(), k + 1),
-                        BodyRef::Body(root_f),
-                        beam_frame(front),
-                    );
-                    let pf = mb.add_marker_global(
-                        format!("pin{}.front", k + 1),
-                        BodyRef::Body(body),
-                        beam_frame(pin),
-                    );
-                    let pr = mb.add_marker_global(
-                        format!("pin{}.rear", k + 1),
-                        BodyRef::Body(body),
-                        beam_frame(pin),
-                    );
-                    let jr = mb.add_marker_global(
-                        format!("{}.web_rear{}", mb.body(root_r).name.clone(), k + 1),
-                        BodyRef::Body(root_r),
-                        beam_frame(rear),
-                    );
-                    mb.add_force(
-                        Beam::new(format!("crankpin{}.front", k + 1), pf, jf, d_web, section)
-                            .map_err(|e| e.to_string())?,
-                    );
-                    mb.add_force(
-                        Beam::new(format!("crankpin{}.rear", k + 1), jr, pr, d_web, section)
-                            .map_err(|e| e.to_string())?,
-                    );
-                    parts.elastic.push((root_f, body));
-                    parts.elastic.push((body, root_r));
-                    if webs.is_some() {
-                        parts.elastic.push((js[k], root_f));
-                        parts.elastic.push((root_r, js[k + 1]));
-                    }
-                    ps.push(body);
-                }
-                // The flywheel on the flange.
-                let fw = mb.add_body(
-                    Body::new(
-                        "flywheel",
-                        self.flywheel.mass,
-                        part_inertia(&self.flywheel, 0.0),
-                    )
-                    .at(Vec3::new(fly_x, 0.0, 0.0))
-                    .oriented(base)
-                    .with_angular_velocity(spin),
-                );
-                let root = self.journal_x(n) + 0.5 * s.journal_width;
-                let flange =
-                    BeamSection::circular(s.youngs_modulus, s.shear_modulus, s.flange_diameter)
-                        .with_shear_area_ratios(10.0 / 9.0, 10.0 / 9.0)
-                        .with_c_ratio(s.c_ratio);
-                let fr = |o: f64| Frame {
-                    origin: Vec3::new(o, 0.0, 0.0),
-                    rotation: Rot3::identity(),
-                };
-                let jm = mb.add_marker_global(
-                    format!("journal{}.flange", n + 1),
-                    BodyRef::Body(js[n]),
-                    fr(root),
-                );
-                let fm = mb.add_marker_global("flywheel.flange", BodyRef::Body(fw), fr(fly_x));
-                mb.add_force(
-                    Beam::new("flange", fm, jm, fly_x - root, flange).map_err(|e| e.to_string())?,
-                );
-                parts.elastic.push((js[n], fw));
-                // Main bearings.
-                let b = &self.bearings;
-                for (k, &body) in js.iter().enumerate() {
-                    let x = self.journal_x(k);
-                    let block = mb.add_marker(
-                        format!("block.main_bearing{}", k + 1),
-                        BodyRef::Ground,
-                        frame_at(x),
-                    );
-                    let jm = mb.add_marker_global(
-                        format!("journal{}.centre", k + 1),
-                        BodyRef::Body(body),
-                        frame_at(x),
-                    );
-                    match b.support {
-                        SupportSpec::Linear {
-                            radial_stiffness,
-                            radial_damping,
-                        } => {
-                            let mut support = BearingSupport {
-                                radial_stiffness,
-                                radial_damping,
-                                axial_stiffness: 0.0,
-                                axial_damping: 0.0,
-                            };
-                            if k + 1 == b.thrust_journal {
-                                support.axial_stiffness = b.thrust_stiffness;
-                                support.axial_damping = b.thrust_damping;
-                            }
-                            mb.add_force(MainBearing::new(
-                                format!("main_bearing{}", k + 1),
-                                jm,
-                                block,
-                                support,
-                            )?);
-                        }
-                        SupportSpec::Hydrodynamic(h) => {
-                            self.add_hydrodynamic_bearing(mb, k, jm, block, &h)?;
-                        }
-                    }
-                    if k == 0 {
-                        parts.crank_axis_block = block;
-                        parts.crank_axis = jm;
-                    }
-                }
-                journals = js;
-                pin_body = ps.clone();
-                pins = ps;
-                flywheel = fw;
+                let b = self.add_elastic_crankshaft(mb, &ct, &mut parts)?;
+                self.add_main_bearings(mb, on, &b.journals, &mut parts)?;
+                b
             }
-        }
+        };
+        let crankshaft::ShaftBodies {
+            journals,
+            pins,
+            flywheel,
+            pin_body,
+        } = bodies;
         parts.shaft = journals.clone();
         // Petroff friction in every main bearing (on the whole shaft when rigid), unless the
         // films give it.
         let films = shaft == Crankshaft::Elastic
             && matches!(self.bearings.support, SupportSpec::Hydrodynamic(_));
-        let jb = JournalBearing {
-            viscosity: self.bearings.viscosity,
-            radius: 0.5 * self.shaft.journal_diameter,
-            width: self.shaft.journal_width,
-            clearance: self.bearings.clearance,
-            film: Film::Half,
-        };
-        for k in (0..=n).filter(|_| !films) {
-            let body = if journals.len() == 1 {
-                journals[0]
-            } else {
-                journals[k]
-            };
-            let x = self.journal_x(k);
-            let block = mb.add_marker(
-                format!("block.journal{}", k + 1),
-                BodyRef::Ground,
-                frame_at(x),
-            );
-            let sm = mb.add_marker_global(
-                format!("{}.petroff{}", mb.body(body).name.clone(), k + 1),
-                BodyRef::Body(body),
-                frame_at(x),
-            );
-            mb.add_force(PetroffBearing::new(
-                format!("petroff{}", k + 1),
-                sm,
-                block,
-                &jb,
-            )?);
+        if !films {
+            self.add_petroff_friction(mb, on, &journals)?;
         }
-        // Cylinders: each pressure's crank angle from its own pin.
-        let governor = self
-            .governor
-            .map(|g| {
-                crate::gas::Governor::new(g.full_fuel_rpm * PI / 30.0, g.no_fuel_rpm * PI / 30.0)
-            })
-            .transpose()?;
-        for (k, &body) in pin_body.iter().enumerate() {
-            let axis = mb.add_marker(
-                format!("block.angle{}", k + 1),
-                BodyRef::Ground,
-                frame_at(self.pin_x(k)),
-            );
-            let pointer = mb.add_marker_global(
-                format!("{}.angle{}", mb.body(body).name.clone(), k + 1),
-                BodyRef::Body(body),
-                frame_at(self.pin_x(k)),
-            );
-            let fired: Arc<dyn PressureTrace> = scaled(&combustion.fired, combustion.scale[k]);
-            let decorate = |g: crate::gas::GasForce| {
-                let g = g.with_ignition(self.ignition_time, combustion.motored.clone());
-                match governor {
-                    Some(gov) => g.with_governor(gov),
-                    None => g,
-                }
-            };
-            ct.add_cylinder(mb, k, body, axis, pointer, &fired, &decorate, &mut parts);
-            let (skirt, cylinder) = parts.cylinders[k];
-            let friction = crate::friction::RingFriction::new(
-                format!("ring_friction{}", k + 1),
-                axis,
-                pointer,
-                skirt,
-                cylinder,
-                self.bore,
-                Arc::new(crate::friction::piston_assembly_fmep()),
-            )
-            .map_err(|e| e.to_string())?;
-            mb.add_force(friction);
-        }
+        self.add_cylinders(mb, on, &ct, combustion, &pin_body, &mut parts)?;
         // Starter and load on the flywheel (the ring gear, the clutch).
-        let fb = mb.add_marker("block.flywheel", BodyRef::Ground, frame_at(fly_x));
+        let fb = on.marker(mb, "block.flywheel", frame_at(fly_x));
         let fm = mb.add_marker_global(
             format!("{}.ring_gear", mb.body(flywheel).name.clone()),
             BodyRef::Body(flywheel),
@@ -1066,7 +687,7 @@ impl EngineSpec {
             origin: cam_at,
             rotation: base,
         };
-        let cb = mb.add_marker("block.cam_bearing", BodyRef::Ground, cf);
+        let cb = on.marker(mb, "block.cam_bearing", cf);
         let cm = mb.add_marker_global("cam_gear.bearing", BodyRef::Body(cam), cf);
         mb.add_constraint(Joint::revolute("cam_bearing", cb, cm));
         mb.add_constraint(Coupler::gear(
@@ -1223,47 +844,11 @@ pub fn shaft_axes() -> Rot3 {
     Rot3::from_matrix_unchecked(Mat3::from_columns(&[Vec3::z(), -Vec3::y(), Vec3::x()]))
 }
 
-/// The web beam's section (module docs): width `b` across the throw (J's y), the web's
-/// thickness `t` along the crank axis (J's z): `A = b t`, `Iyy = b t³/12` (the web bending
-/// that spreads the webs, the pin moving along the axis), `Izz = t b³/12`, the torsion
-/// constant `β b t³` with Roark's `β = 1/3 − 0.21 (t/b)(1 − (t/b)⁴/12)`, shear-area ratios
-/// 6/5 (a rectangle), the shaft's `c_ratio`.
-fn web_section(s: &ShaftGeometry, b: f64) -> BeamSection {
-    let t = s.web_thickness;
-    let q = t / b;
-    let beta = 1.0 / 3.0 - 0.21 * q * (1.0 - q.powi(4) / 12.0);
-    BeamSection {
-        e: s.youngs_modulus,
-        g: s.shear_modulus,
-        area: b * t,
-        ixx: beta * b * t.powi(3),
-        iyy: b * t.powi(3) / 12.0,
-        izz: t * b.powi(3) / 12.0,
-        c_ratio: s.c_ratio,
-        shear_area_y: 1.2,
-        shear_area_z: 1.2,
-    }
-}
-
 /// A part's inertia in the shaft body frame, its Table 1 axes turned by `angle` about z.
 fn part_inertia(p: &PartSpec, angle: f64) -> Mat3 {
     let d = Mat3::from_diagonal(&Vec3::new(p.inertia.0, p.inertia.1, p.inertia.2));
     let r = Rot3::from_axis_angle(&Vec3::z_axis(), angle);
     r.matrix() * d * r.matrix().transpose()
-}
-
-/// Mass, axial centre and inertia (shaft body frame, about the centre) of parts centred on
-/// the axis at `x` with inertia `I`.
-fn combine(members: &[(f64, Mat3, f64)]) -> (f64, f64, Mat3) {
-    let m: f64 = members.iter().map(|p| p.2).sum();
-    let xc = members.iter().map(|p| p.2 * p.0).sum::<f64>() / m;
-    let mut i = Mat3::zeros();
-    for (x, ii, mm) in members {
-        // Offset along the body z axis (the crank axis).
-        let d = (x - xc).powi(2) * mm;
-        i += ii + Mat3::from_diagonal(&Vec3::new(d, d, 0.0));
-    }
-    (m, xc, i)
 }
 
 impl Combustion {

@@ -1,0 +1,598 @@
+//! Running the mounted engine: the fully coupled model (FCM, one multibody model) and the
+//! one-way coupled model (OWCM: the crank train on a fixed block, its block reactions
+//! recorded, then the mounted block alone driven by them), the nine mount forces, and the
+//! energy balance of each.
+//!
+//! **Mount forces** are the forces the mounts transmit to the supporting structure (what the
+//! seed's load cells read), global axes: the negative of each bushing's force on the block
+//! ([`crate::block::mount_force_on_structure`]), static preload included.
+//!
+//! **Block reactions (OWCM).** On the fixed block, the loads of the crank train on the block
+//! are the reactions of the main bearing and of every cylinder's translational joint
+//! (constraint channels `NAME.fx .. NAME.tz`: on the block, whose marker is each joint's
+//! marker I, the torque about I's origin) and the gas force's reaction on the head, `+F z` at
+//! the piston; summed as one force and one moment about the reference point (the origin),
+//! global axes. The dynamometer acts between the crank and ground and is no block load.
+//! The OWCM block carries the whole engine's mass properties (Table 1, as the classical OWCM
+//! does): the moving parts ride with the block, and their motion relative to it is already in
+//! the recorded reactions. The reactions are applied at the reference point in the block's
+//! axes (they turn with it), interpolated in time by a natural cubic spline through the
+//! recorded samples.
+//!
+//! **Energy balance.** Over the analysis window `[t₀, t₁]`:
+//! `residual = ΔE − (W_gas + W_load − D)`, with `E` = kinetic energy of every body + the
+//! mounts' elastic energy (`½ k d² − f₀ d` per axis, `f₀` the preload), `W_gas = ∫ Σ f_k ·
+//! (v_piston − v_block(piston)) dt` the gas forces' work on the pair piston-block, `W_load =
+//! ∫ T ω dt` the dynamometer's, `D = ∫ Σ c v² dt` the mounts' dissipation; the integrals by
+//! composite Simpson over the output grid (an even number of steps). The FCM's residual,
+//! relative to `W_gas`, is at integration-error level (every force is in the balance). The
+//! OWCM's: the crank train's `ΔE` and works on the fixed block, plus the block's `ΔE` and
+//! its mounts' dissipation, against the same work in; the work the applied reactions do on
+//! the moving block has no source in the crank train, so it is the residual
+//! (`owcm_residual_relative`).
+
+use super::{Calibration, Drive, MountedEngineSpec, MountedParts, OperatingPoint, Params, Variant};
+use crate::block::{MountSpec, add_mounts};
+use mbd_core::body::{Body, BodyRef};
+use mbd_core::force::{Applied, Direction};
+use mbd_core::function::{CubicSpline, Extrapolation, ScalarFunction};
+use mbd_core::math::{Frame, Vec3};
+use mbd_core::{BodyId, Model, ModelBuilder, Simulation, SimulationOptions};
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+/// How long and how finely to run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOptions {
+    /// Engine cycles (720°) run before the analysis window, to let the start-up transient
+    /// of the mount modes decay.
+    pub settle_cycles: usize,
+    /// Engine cycles analysed.
+    pub cycles: usize,
+    /// Output points per cycle (even).
+    pub points_per_cycle: usize,
+    /// IDA's relative tolerance.
+    pub rtol: f64,
+}
+
+impl Default for RunOptions {
+    /// 20 cycles to settle (2 s at 1200 rpm: the slowest mount mode, 5.7 Hz at 6.6 % of
+    /// critical, decays by e^(−0.066 · 2π · 5.7 · 2) ≈ 1 %), 4 analysed, 1° output, rtol 1e-8
+    /// (the FCM's energy residual is then about 1e-5 of the gas work; 1e-4 at rtol 1e-7).
+    fn default() -> Self {
+        RunOptions {
+            settle_cycles: 20,
+            cycles: 4,
+            points_per_cycle: 720,
+            rtol: 1e-8,
+        }
+    }
+}
+
+/// The nine mount force channels and the crank's motion over the analysis window.
+#[derive(Debug, Clone, Default)]
+pub struct MountHistory {
+    /// Time, s.
+    pub time: Vec<f64>,
+    /// Unwrapped crank angle, rad (0: piston 1 at TDC at the start).
+    pub crank_angle: Vec<f64>,
+    /// Crank speed, rpm.
+    pub speed_rpm: Vec<f64>,
+    /// Mount forces on the structure, N: per mount `[fx, fy, fz]`, mounts in the order of the
+    /// parameter set.
+    pub forces: Vec<Vec<[f64; 3]>>,
+}
+
+/// The terms of an energy balance over the analysis window, J.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct EnergyBalance {
+    /// Work of the gas forces.
+    pub work_gas: f64,
+    /// Work of the dynamometer (negative: absorbed).
+    pub work_load: f64,
+    /// Energy dissipated in the mounts (positive).
+    pub dissipated: f64,
+    /// Change of the kinetic energy.
+    pub delta_kinetic: f64,
+    /// Change of the mounts' elastic energy.
+    pub delta_elastic: f64,
+    /// `ΔE − (W_gas + W_load − D)`.
+    pub residual: f64,
+    /// `residual / W_gas`.
+    pub residual_relative: f64,
+}
+
+impl EnergyBalance {
+    fn close(mut self) -> Self {
+        self.residual = self.delta_kinetic + self.delta_elastic
+            - (self.work_gas + self.work_load - self.dissipated);
+        self.residual_relative = self.residual / self.work_gas;
+        self
+    }
+}
+
+/// One run's result.
+#[derive(Debug, Clone)]
+pub struct MountRun {
+    /// Mount forces and crank motion.
+    pub history: MountHistory,
+    /// Energy balance over the window.
+    pub energy: EnergyBalance,
+    /// Simulated time, s.
+    pub simulated_s: f64,
+    /// IDA's counters at the end of the run (the OWCM: of the crank train's run).
+    pub statistics: mbd_core::ida::Statistics,
+    /// Wall time spent stepping and sampling, s.
+    pub wall_time_s: f64,
+}
+
+/// Composite Simpson over uniformly spaced samples `y` (odd count) with step `h`.
+fn simpson(y: &[f64], h: f64) -> f64 {
+    let n = y.len() - 1;
+    debug_assert!(n.is_multiple_of(2));
+    let mut s = y[0] + y[n];
+    for (i, v) in y.iter().enumerate().take(n).skip(1) {
+        s += if i % 2 == 1 { 4.0 * v } else { 2.0 * v };
+    }
+    s * h / 3.0
+}
+
+/// The crank angle of the crank body (its x axis is cylinder 1's throw), wrapped, rad.
+fn crank_angle_of(orientation: &mbd_core::math::Rot3) -> f64 {
+    let x = orientation * Vec3::x();
+    (-x.y).atan2(x.z)
+}
+
+/// What one output of a run yields for the balance and the histories.
+#[derive(Default)]
+struct Sample {
+    power_gas: f64,
+    power_load: f64,
+    dissipation: f64,
+    kinetic: f64,
+    elastic: f64,
+    forces: Vec<[f64; 3]>,
+    /// The crank train's loads on a fixed block about the origin (OWCM step 1).
+    block_wrench: [f64; 6],
+}
+
+/// Reads a [`Sample`] from the current state of a run of the model `parts` describes.
+struct Probe {
+    names: Vec<String>,
+    mounts: Vec<MountSpec>,
+    block: Option<BodyId>,
+    /// The block's centre of mass at the build configuration (its frame was the global one).
+    block_initial: Vec3,
+    crank: Option<BodyId>,
+    pistons: Vec<BodyId>,
+    cylinder_x: Vec<f64>,
+    point: Option<(f64, f64, f64)>,
+    row: Vec<f64>,
+    index: std::collections::HashMap<String, usize>,
+    /// On a fixed block and with pistons: the constraints whose reactions load the block
+    /// (the main bearing, then the cylinders in order).
+    reactions: Vec<usize>,
+}
+
+impl Probe {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        sim: &Simulation,
+        block: Option<BodyId>,
+        crank: Option<BodyId>,
+        pistons: Vec<BodyId>,
+        mounts: &[MountSpec],
+        cylinder_x: Vec<f64>,
+        point: Option<&OperatingPoint>,
+        dyno_gain: f64,
+    ) -> Self {
+        // The force elements' channels only (gas, mounts): no reactions or accelerations to
+        // solve for at every output; the block reactions are read from their constraints.
+        let names = sim.model().force_channel_names();
+        let index = names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.clone(), i))
+            .collect();
+        let constraint = |n: &str| sim.model().constraints().iter().position(|c| c.name() == n);
+        let reactions = match block {
+            Some(_) => vec![],
+            None => std::iter::once("main_bearing".to_string())
+                .chain((1..=pistons.len()).map(|c| format!("cylinder{c}")))
+                .filter_map(|n| constraint(&n))
+                .collect(),
+        };
+        Probe {
+            names,
+            mounts: mounts.to_vec(),
+            block,
+            block_initial: block
+                .map(|b| sim.model().bodies()[b.0].position)
+                .unwrap_or_default(),
+            crank,
+            pistons,
+            cylinder_x,
+            point: point.map(|p| (p.torque, p.omega(), dyno_gain)),
+            row: Vec::new(),
+            index,
+            reactions,
+        }
+    }
+
+    fn ch(&self, name: &str) -> f64 {
+        self.row[self.index[name]]
+    }
+
+    fn sample(&mut self, sim: &mut Simulation) -> Sample {
+        sim.force_channel_values(&mut self.row);
+        debug_assert_eq!(self.row.len(), self.names.len());
+        let block = self.block.map(|b| sim.body(b));
+        let block_point_velocity = |p: &Vec3| match &block {
+            Some(b) => b.velocity + b.angular_velocity.cross(&(p - b.position)),
+            None => Vec3::zeros(),
+        };
+        let z_block = match &block {
+            Some(b) => b.orientation * Vec3::z(),
+            None => Vec3::z(),
+        };
+        let mut power_gas = 0.0;
+        let mut wrench = [0.0; 6];
+        for (k, &pid) in self.pistons.iter().enumerate() {
+            let c = k + 1;
+            let piston = sim.body(pid);
+            let f_mag = self.ch(&format!("gas{c}.force"));
+            let f = -z_block * f_mag;
+            power_gas += f.dot(&(piston.velocity - block_point_velocity(&piston.position)));
+            if block.is_none() {
+                // The head's reaction +F z at the piston, and the cylinder joint's reaction.
+                let mut add = |force: Vec3, moment: Vec3| {
+                    for i in 0..3 {
+                        wrench[i] += force[i];
+                        wrench[3 + i] += moment[i];
+                    }
+                };
+                let head = -f;
+                add(head, piston.position.cross(&head));
+                let w = sim.reaction(self.reactions[1 + k]);
+                let at = Vec3::new(self.cylinder_x[k], 0.0, 0.0);
+                add(w.force, w.torque + at.cross(&w.force));
+            }
+        }
+        if block.is_none() {
+            // The main bearing's marker I is on the block at the origin.
+            let w = sim.reaction(self.reactions[0]);
+            for i in 0..3 {
+                wrench[i] += w.force[i];
+                wrench[3 + i] += w.torque[i];
+            }
+        }
+        let omega = self
+            .crank
+            .map(|c| sim.body(c).angular_velocity.x)
+            .unwrap_or(0.0);
+        let power_load = match self.point {
+            Some((t, w, g)) => -(t + g * (omega - w)) * omega,
+            None => 0.0,
+        };
+        let (mut dissipation, mut elastic) = (0.0, 0.0);
+        let mut forces = Vec::with_capacity(self.mounts.len());
+        for m in &self.mounts {
+            let mut f = [0.0; 3];
+            for (i, axis) in ["x", "y", "z"].iter().enumerate() {
+                let d = self.ch(&format!("{}.d{axis}", m.name));
+                elastic += 0.5 * m.stiffness[i] * d * d - m.preload[i] * d;
+                f[i] = -self.ch(&format!("{}.f{axis}", m.name));
+            }
+            if let Some(b) = &block {
+                let p = Vec3::from(m.position);
+                // The mount point on the block (at the build configuration, the block frame
+                // was the global one) and its velocity.
+                let r = b.orientation * (p - self.block_initial);
+                let v = b.velocity + b.angular_velocity.cross(&r);
+                for i in 0..3 {
+                    dissipation += m.damping[i] * v[i] * v[i];
+                }
+            }
+            forces.push(f);
+        }
+        Sample {
+            power_gas,
+            power_load,
+            dissipation,
+            kinetic: sim.kinetic_energy(),
+            elastic,
+            forces,
+            block_wrench: wrench,
+        }
+    }
+}
+
+/// Output step, the number of outputs, the first output of the analysis window and the
+/// number of window intervals for `options` at the set speed `omega`.
+fn grid(options: &RunOptions, omega: f64) -> Result<(f64, usize, usize, usize), String> {
+    let ppc = options.points_per_cycle;
+    if ppc < 8 || !ppc.is_multiple_of(2) || options.cycles == 0 {
+        return Err(format!(
+            "points_per_cycle must be even and at least 8 ({ppc}), cycles at least 1 ({})",
+            options.cycles
+        ));
+    }
+    let h = 4.0 * PI / omega / ppc as f64;
+    let first = options.settle_cycles * ppc;
+    let window = options.cycles * ppc;
+    // A margin of 1/20 cycle so the crank covers the whole cycles of the window.
+    let total = first + window + ppc / 20;
+    Ok((h, total, first, window))
+}
+
+fn options_of(options: &RunOptions) -> SimulationOptions {
+    SimulationOptions {
+        rtol: options.rtol,
+        ..Default::default()
+    }
+}
+
+/// The energy terms of samples `s[first..=first + window]` (step `h`); `power_extra` adds to
+/// the work in (the applied reactions of the OWCM block).
+fn balance(s: &[Sample], extra: &[f64], first: usize, window: usize, h: f64) -> EnergyBalance {
+    let w = &s[first..=first + window];
+    let int = |f: &dyn Fn(&Sample) -> f64| simpson(&w.iter().map(f).collect::<Vec<_>>(), h);
+    let (a, b) = (&w[0], &w[window]);
+    EnergyBalance {
+        work_gas: int(&|x| x.power_gas),
+        work_load: int(&|x| x.power_load) + simpson(&extra[first..=first + window], h),
+        dissipated: int(&|x| x.dissipation),
+        delta_kinetic: b.kinetic - a.kinetic,
+        delta_elastic: b.elastic - a.elastic,
+        ..Default::default()
+    }
+    .close()
+}
+
+/// Samples, extra powers, unwrapped crank angles (rad) and speeds (rpm) of a sweep.
+type Sweep = (Vec<Sample>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// Advance `sim` over the grid, sampling with `probe` at every output (`t = k h`), and
+/// `extra(sim)` too; also the unwrapped crank angle and speed of `crank` (or of the set
+/// speed when there is none).
+fn sweep(
+    sim: &mut Simulation,
+    probe: &mut Probe,
+    total: usize,
+    sample_from: usize,
+    h: f64,
+    mut extra: impl FnMut(&mut Simulation) -> f64,
+) -> Result<Sweep, String> {
+    let (mut samples, mut extras, mut angle, mut speed) = (vec![], vec![], vec![], vec![]);
+    let mut last = 0.0;
+    let mut turns = 0.0;
+    for k in 0..=total {
+        if k > 0 {
+            sim.advance_to(k as f64 * h)
+                .map_err(|e| format!("at t = {:.4} s: {e}", k as f64 * h))?;
+        }
+        if k >= sample_from {
+            samples.push(probe.sample(sim));
+            extras.push(extra(sim));
+        } else {
+            // Before the outputs that are used: only the crank angle is followed.
+            samples.push(Sample::default());
+            extras.push(0.0);
+        }
+        if let Some(c) = probe.crank {
+            let b = sim.body(c);
+            let a = crank_angle_of(&b.orientation);
+            if k > 0 && a < last - PI {
+                turns += 2.0 * PI;
+            }
+            last = a;
+            angle.push(a + turns);
+            speed.push(b.angular_velocity.x * 30.0 / PI);
+        }
+    }
+    Ok((samples, extras, angle, speed))
+}
+
+fn history(samples: &[Sample], angle: &[f64], speed: &[f64], first: usize, h: f64) -> MountHistory {
+    MountHistory {
+        time: (first..samples.len()).map(|k| k as f64 * h).collect(),
+        crank_angle: angle[first..].to_vec(),
+        speed_rpm: speed[first..].to_vec(),
+        forces: samples[first..].iter().map(|s| s.forces.clone()).collect(),
+    }
+}
+
+/// The engine running at `point` on its calibrated traces, mounted (the FCM) or on a fixed
+/// block (the OWCM's first step), built into a model.
+fn running_model(
+    spec: &MountedEngineSpec,
+    params: Params,
+    variant: Variant,
+    mounted: bool,
+    point: &OperatingPoint,
+    calibration: &Calibration,
+) -> Result<(Model, MountedParts), String> {
+    let drive = Drive::Running {
+        point: *point,
+        traces: calibration.traces.clone(),
+    };
+    let mut mb = ModelBuilder::new();
+    let parts = spec.build(&mut mb, params, variant, mounted, &drive)?;
+    let model = mb.build().map_err(|e| e.to_string())?;
+    Ok((model, parts))
+}
+
+/// The fully coupled model at `point` ([`MountedEngineSpec::build`], mounted): the nine mount
+/// forces over the analysis window and the energy balance (module docs).
+pub fn run_fcm(
+    spec: &MountedEngineSpec,
+    params: Params,
+    variant: Variant,
+    point: &OperatingPoint,
+    calibration: &Calibration,
+    options: &RunOptions,
+) -> Result<MountRun, String> {
+    let (h, total, first, window) = grid(options, point.omega())?;
+    let (model, parts) = running_model(spec, params, variant, true, point, calibration)?;
+    let mut sim = Simulation::new(&model, &options_of(options)).map_err(|e| e.to_string())?;
+    let mut probe = Probe::new(
+        &sim,
+        parts.block,
+        Some(parts.crank),
+        parts.crank_train.pistons.clone(),
+        &parts.mount_specs,
+        spec.cylinder_x(),
+        Some(point),
+        spec.dynamometer.speed_gain,
+    );
+    let clock = std::time::Instant::now();
+    let (samples, extra, angle, speed) = sweep(&mut sim, &mut probe, total, first, h, |_| 0.0)?;
+    Ok(MountRun {
+        energy: balance(&samples, &extra, first, window, h),
+        history: history(&samples, &angle, &speed, first, h),
+        simulated_s: total as f64 * h,
+        statistics: sim.statistics(),
+        wall_time_s: clock.elapsed().as_secs_f64(),
+    })
+}
+
+/// The OWCM's result: the mounted block's run and the crank train's on the fixed block.
+#[derive(Debug, Clone)]
+pub struct OwcmRun {
+    /// The mounted block driven by the recorded reactions (mount forces; the crank angle and
+    /// speed of the crank train's run); its energy balance is the whole OWCM's (module docs).
+    pub run: MountRun,
+    /// The crank train's balance on the fixed block (no mounts: its residual is at
+    /// integration-error level).
+    pub crank_train: EnergyBalance,
+    /// The work of the applied reactions on the moving block over the window, J: energy
+    /// with no source in the crank train.
+    pub reaction_work: f64,
+    /// The recorded block loads over the whole run: time (s) and `[fx fy fz mx my mz]`
+    /// about the reference point, global axes (N, N m).
+    pub reactions: (Vec<f64>, Vec<[f64; 6]>),
+}
+
+/// The one-way coupled model at `point` (module docs): the crank train on a fixed block, its
+/// block reactions, the mounted block (Table 1 of `params`, the whole engine) driven by them.
+pub fn run_owcm(
+    spec: &MountedEngineSpec,
+    params: Params,
+    variant: Variant,
+    point: &OperatingPoint,
+    calibration: &Calibration,
+    options: &RunOptions,
+) -> Result<OwcmRun, String> {
+    let (h, total, first, window) = grid(options, point.omega())?;
+    // Step 1: the crank train on ground.
+    let (model, parts) = running_model(spec, params, variant, false, point, calibration)?;
+    let mut sim = Simulation::new(&model, &options_of(options)).map_err(|e| e.to_string())?;
+    let mut probe = Probe::new(
+        &sim,
+        None,
+        Some(parts.crank),
+        parts.crank_train.pistons.clone(),
+        &[],
+        spec.cylinder_x(),
+        Some(point),
+        spec.dynamometer.speed_gain,
+    );
+    let clock = std::time::Instant::now();
+    // Every output: the reactions drive the block from t = 0.
+    let (s1, e1, angle, speed) = sweep(&mut sim, &mut probe, total, 0, h, |_| 0.0)?;
+    let statistics = sim.statistics();
+    let crank_train = balance(&s1, &e1, first, window, h);
+    let times: Vec<f64> = (0..=total).map(|k| k as f64 * h).collect();
+    let wrenches: Vec<[f64; 6]> = s1.iter().map(|s| s.block_wrench).collect();
+    let splines: Vec<Arc<CubicSpline>> = (0..6)
+        .map(|i| {
+            CubicSpline::natural(
+                times.clone(),
+                wrenches.iter().map(|w| w[i]).collect::<Vec<_>>(),
+                Extrapolation::Constant,
+            )
+            .map(Arc::new)
+            .map_err(|e| e.to_string())
+        })
+        .collect::<Result<_, _>>()?;
+    // Step 2: the block alone, the whole engine's mass properties, on the mounts.
+    let set = spec.params(params);
+    let mut mb = ModelBuilder::new();
+    let block = mb.add_body(
+        Body::new("block", spec.mass(), set.inertia.tensor())
+            .at(set.inertia.centre())
+            .with_velocity(Vec3::zeros())
+            .with_angular_velocity(Vec3::zeros()),
+    );
+    let mounts = super::preloaded(
+        &set.mounts,
+        Vec3::zeros(),
+        Vec3::new(-point.torque, 0.0, 0.0),
+    )?;
+    add_mounts(&mut mb, block, &mounts)?;
+    let at = mb.add_marker_global(
+        "block.reference",
+        BodyRef::Body(block),
+        Frame::at(Vec3::zeros()),
+    );
+    let (sf, st) = (splines.clone(), splines.clone());
+    mb.add_force(Applied::force(
+        "reaction_force",
+        at,
+        Direction::Marker,
+        move |t, _| Vec3::new(sf[0].value(t), sf[1].value(t), sf[2].value(t)),
+    ));
+    mb.add_force(Applied::torque(
+        "reaction_moment",
+        at,
+        Direction::Marker,
+        move |t, _| Vec3::new(st[3].value(t), st[4].value(t), st[5].value(t)),
+    ));
+    let model = mb.build().map_err(|e| e.to_string())?;
+    let mut sim = Simulation::new(&model, &options_of(options)).map_err(|e| e.to_string())?;
+    let mut probe = Probe::new(&sim, Some(block), None, vec![], &mounts, vec![], None, 0.0);
+    let c0 = set.inertia.centre();
+    let (s2, applied, _, _) = sweep(&mut sim, &mut probe, total, first, h, |sim| {
+        let t = sim.t();
+        let b = sim.body(block);
+        let r = b.orientation;
+        let f = r * Vec3::new(
+            splines[0].value(t),
+            splines[1].value(t),
+            splines[2].value(t),
+        );
+        let m = r * Vec3::new(
+            splines[3].value(t),
+            splines[4].value(t),
+            splines[5].value(t),
+        );
+        let arm = r * (Vec3::zeros() - c0);
+        let v = b.velocity + b.angular_velocity.cross(&arm);
+        f.dot(&v) + m.dot(&b.angular_velocity)
+    })?;
+    // The whole OWCM: the crank train's terms and the block's, the applied reactions' work
+    // not counted as work in (nothing pays for it).
+    let block_balance = balance(&s2, &vec![0.0; s2.len()], first, window, h);
+    let energy = EnergyBalance {
+        work_gas: crank_train.work_gas,
+        work_load: crank_train.work_load,
+        dissipated: block_balance.dissipated,
+        delta_kinetic: crank_train.delta_kinetic + block_balance.delta_kinetic,
+        delta_elastic: block_balance.delta_elastic,
+        ..Default::default()
+    }
+    .close();
+    let reaction_work = simpson(&applied[first..=first + window], h);
+    Ok(OwcmRun {
+        reaction_work,
+        run: MountRun {
+            history: history(&s2, &angle, &speed, first, h),
+            energy,
+            simulated_s: 2.0 * total as f64 * h,
+            statistics,
+            wall_time_s: clock.elapsed().as_secs_f64(),
+        },
+        crank_train,
+        reactions: (times, wrenches),
+    })
+}

@@ -1,0 +1,162 @@
+//! Quiescent modes of an engine on its mounts and their mount-force signatures.
+//!
+//! **The quiescent engine.** Piston 1 at top dead centre, no gas, the crank locked: every
+//! part moves with the block, so the assembly is one rigid body with the engine's whole
+//! mass, centre of mass and inertia (seed 000, Table 1), on the mounts' stiffness and
+//! damping (Table 2). [`rigid_engine_model`] builds exactly that; the full crank-train model
+//! with its crank locked must give the same six modes (a test of the builder).
+//!
+//! **Modes.** Linearized about the static equilibrium ([`mbd_core::linear`]), with or without
+//! gravity ([`rigid_engine_model`]; under gravity the geometric stiffness of the preloaded
+//! mounts lowers the roll mode by about 0.3 %; the running model and `engine-mounts` have
+//! none); six oscillating modes, each with its undamped natural frequency
+//! `f`, damping ratio `ζ` and `ζ f` (Hz), the form in which the seed's Table 4 reads best:
+//! its mode 1 "damping" 0.376 Hz at 5.68 Hz is ζ = 6.6 %, consistent with the text's
+//! "typically less than seven percent of critical damping".
+//!
+//! **Force signature.** The force each mount passes to the supporting structure in the
+//! mode, `K_j (δr_c + δθ × (P_j − c))` per axis (the stiffness part, from the real mode
+//! shape: the seed projected its measured signatures on the real axis too, "the relative
+//! phase … accounted for by positive or negative signs alone"), nine components normalized
+//! so that the largest is +1.
+
+use crate::block::{MountSpec, add_mounts};
+use crate::mounted::{MountedEngineSpec, Params, STANDARD_GRAVITY, preloaded};
+use mbd_core::linear::{LinearError, Mode, modes, static_equilibrium};
+use mbd_core::math::{Mat3, Vec3};
+use mbd_core::{Body, BodyId, Model, ModelBuilder};
+
+/// Measured quiescent-engine modal frequencies, Hz (seed 000, Table 3, "experimental").
+pub const MEASURED_FREQUENCIES_HZ: [f64; 6] = [5.68, 9.76, 12.84, 13.53, 20.98, 26.25];
+/// The seed's own optimized model's frequencies, Hz (Table 3; RMS fractional error 0.021).
+pub const SEED_MODEL_FREQUENCIES_HZ: [f64; 6] = [5.85, 9.48, 12.47, 13.38, 21.59, 26.01];
+/// Measured modal damping, Hz, read as `ζ f` (Table 4, "experimental"; module docs).
+pub const MEASURED_DAMPING_HZ: [f64; 6] = [0.37644, 0.53009, 0.67417, 0.59505, 0.72919, 0.91734];
+/// The seed's optimized model's damping, Hz (`ζ f`, Table 4; RMS fractional error 0.16).
+pub const SEED_MODEL_DAMPING_HZ: [f64; 6] = [0.3106, 0.4729, 0.7921, 0.4910, 0.6258, 0.7569];
+
+/// The assembled engine as one rigid body: mass, centre of mass and inertia.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigidEngine {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass, reference frame, m (Table 1's `a`).
+    pub centre_of_mass: Vec3,
+    /// Inertia tensor about the centre of mass, reference axes, kg m² (off-diagonal entries
+    /// are the tensor's, `−∫xy dm`).
+    pub inertia: Mat3,
+}
+
+impl RigidEngine {
+    /// The assembled engine of `spec` with the Table 1 set `params`.
+    pub fn of(spec: &MountedEngineSpec, params: Params) -> Self {
+        let inertia = &spec.params(params).inertia;
+        RigidEngine {
+            mass: spec.mass(),
+            centre_of_mass: inertia.centre(),
+            inertia: inertia.tensor(),
+        }
+    }
+}
+
+/// A mode of the mounted engine.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MountedMode {
+    /// Undamped natural frequency, Hz.
+    pub frequency_hz: f64,
+    /// Damping ratio.
+    pub damping_ratio: f64,
+    /// `ζ f`, Hz (the seed's Table 4 form).
+    pub damping_hz: f64,
+    /// Force on the supporting structure per mount, x, y, z, normalized: largest +1.
+    pub force_signature: Vec<[f64; 3]>,
+    /// Translation of the block's centre of mass and its rotation vector (global), the
+    /// real mode shape as [`mbd_core::linear::Mode::shape`] gives it.
+    pub shape: ([f64; 3], [f64; 3]),
+}
+
+/// Why a rigid-engine model could not be built.
+fn model_error(e: impl std::fmt::Display) -> String {
+    format!("mounted rigid engine: {e}")
+}
+
+/// The assembled engine as one body named `engine` on `mounts` (module docs), under gravity
+/// along −z if `gravity`, the mounts then preloaded so that the build configuration is the
+/// static equilibrium ([`crate::mounted::preloaded`], as the running engine's are: the same
+/// configuration and geometric stiffness as the full model's). The mounts are added by
+/// [`crate::block::add_mounts`]; a mount's own `preload` is replaced.
+pub fn rigid_engine_model(
+    engine: &RigidEngine,
+    mounts: &[MountSpec],
+    gravity: bool,
+) -> Result<(Model, BodyId), String> {
+    let mut mb = ModelBuilder::new();
+    let unloaded: Vec<MountSpec> = mounts
+        .iter()
+        .map(|m| MountSpec {
+            preload: [0.0; 3],
+            ..m.clone()
+        })
+        .collect();
+    let mounts = if gravity {
+        let g = Vec3::new(0.0, 0.0, -STANDARD_GRAVITY);
+        mb.gravity(g);
+        let f = engine.mass * g;
+        preloaded(&unloaded, f, engine.centre_of_mass.cross(&f)).map_err(model_error)?
+    } else {
+        unloaded
+    };
+    let body =
+        mb.add_body(Body::new("engine", engine.mass, engine.inertia).at(engine.centre_of_mass));
+    add_mounts(&mut mb, body, &mounts).map_err(model_error)?;
+    let model = mb.build().map_err(model_error)?;
+    Ok((model, body))
+}
+
+/// The oscillating modes of `model` about its static equilibrium at t = 0, lowest first,
+/// with the force signature at `mounts` computed from the motion of body `block` (module
+/// docs). Rigid-body modes (a crank left free) and overdamped modes are left out.
+pub fn quiescent_modes(
+    model: &Model,
+    block: BodyId,
+    mounts: &[MountSpec],
+) -> Result<Vec<MountedMode>, LinearError> {
+    let point = static_equilibrium(model, 0.0)?;
+    let analysis = modes(model, &point)?;
+    let centre = model.bodies()[block.0].position;
+    let mut out: Vec<MountedMode> = analysis
+        .modes
+        .iter()
+        .filter(|m| !m.rigid_body && m.damping_ratio < 1.0)
+        .map(|m| mounted_mode(m, block, centre, mounts))
+        .collect();
+    out.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+    Ok(out)
+}
+
+fn mounted_mode(m: &Mode, block: BodyId, centre: Vec3, mounts: &[MountSpec]) -> MountedMode {
+    let s = m.shape[block.0];
+    let mut sig: Vec<[f64; 3]> = mounts
+        .iter()
+        .map(|mt| {
+            let d = s.translation + s.rotation.cross(&(Vec3::from(mt.position) - centre));
+            let f = Vec3::from(mt.stiffness).component_mul(&d);
+            [f.x, f.y, f.z]
+        })
+        .collect();
+    let big = sig
+        .iter()
+        .flatten()
+        .copied()
+        .fold(0.0f64, |a, v| if v.abs() > a.abs() { v } else { a });
+    if big != 0.0 {
+        sig.iter_mut().flatten().for_each(|v| *v /= big);
+    }
+    MountedMode {
+        frequency_hz: m.frequency_hz,
+        damping_ratio: m.damping_ratio,
+        damping_hz: m.damping_ratio * m.frequency_hz,
+        force_signature: sig,
+        shape: (s.translation.into(), s.rotation.into()),
+    }
+}

@@ -1,0 +1,235 @@
+//! Quiescent modes of an engine on its mounts (seed 000, Hoffman and Dowling 2001, Part II,
+//! Tables 1-4) and the identification of the mount positions from the measured frequencies.
+
+use engine_models::block::MountSpec;
+use engine_models::mounted::{MountedEngineSpec, Params};
+use engine_models::mounts::identify::{PositionBounds, identify_mount_positions};
+use engine_models::mounts::modal::{
+    MEASURED_DAMPING_HZ, MEASURED_FREQUENCIES_HZ, MountedMode, RigidEngine, SEED_MODEL_DAMPING_HZ,
+    SEED_MODEL_FREQUENCIES_HZ, quiescent_modes, rigid_engine_model,
+};
+use mbd_core::linear::rms_fractional_error;
+use mbd_core::math::{Mat3, Vec3};
+use std::f64::consts::PI;
+
+/// A body at its centre of mass on four identical isotropic mounts at (±a, ±b, 0), no
+/// gravity, principal axes along x, y, z: six uncoupled modes in closed form,
+/// `f = sqrt(k_eff / m_eff) / 2π` with `4k` in translation, `4k b²` about x, `4k a²` about y,
+/// `4k (a² + b²)` about z. Tolerance 1e-9 relative: the eigenproblem is solved to round-off
+/// (~1e-14), the margin covers the conditioning of the 6x6 problem.
+#[test]
+fn a_body_on_four_symmetric_mounts_has_its_closed_form_modes() {
+    let (m, k, a, b) = (800.0, 1.5e6, 0.7, 0.3);
+    let inertia = Mat3::from_diagonal(&Vec3::new(90.0, 260.0, 300.0));
+    let engine = RigidEngine {
+        mass: m,
+        centre_of_mass: Vec3::zeros(),
+        inertia,
+    };
+    let mounts: Vec<MountSpec> = [(a, b), (a, -b), (-a, b), (-a, -b)]
+        .iter()
+        .enumerate()
+        .map(|(i, &(x, y))| MountSpec {
+            name: format!("m{i}"),
+            position: [x, y, 0.0],
+            stiffness: [k; 3],
+            damping: [0.0; 3],
+            preload: [0.0; 3],
+        })
+        .collect();
+    let (model, body) = rigid_engine_model(&engine, &mounts, false).unwrap();
+    let modes = quiescent_modes(&model, body, &mounts).unwrap();
+    let f = |stiff: f64, inertia: f64| (stiff / inertia).sqrt() / (2.0 * PI);
+    let mut expected = vec![
+        f(4.0 * k, m),
+        f(4.0 * k, m),
+        f(4.0 * k, m),
+        f(4.0 * k * b * b, 90.0),
+        f(4.0 * k * a * a, 260.0),
+        f(4.0 * k * (a * a + b * b), 300.0),
+    ];
+    expected.sort_by(f64::total_cmp);
+    assert_eq!(modes.len(), 6);
+    for (mode, e) in modes.iter().zip(&expected) {
+        assert!(
+            (mode.frequency_hz / e - 1.0).abs() < 1e-9,
+            "{} vs {e}",
+            mode.frequency_hz
+        );
+        assert_eq!(mode.damping_ratio, 0.0);
+    }
+    // Roll about x (the lowest, 4 k b² / 90): the mounts at +y push down on the structure
+    // as those at -y pull, equal in size, and nothing along x or y.
+    let roll = &modes[0];
+    assert!((roll.frequency_hz / f(4.0 * k * b * b, 90.0) - 1.0).abs() < 1e-9);
+    for (s, mt) in roll.force_signature.iter().zip(&mounts) {
+        assert!(s[0].abs() < 1e-9 && s[1].abs() < 1e-9, "{s:?}");
+        assert!((s[2].abs() - 1.0).abs() < 1e-9, "{s:?}");
+        assert_eq!(
+            s[2].signum(),
+            roll.force_signature[0][2].signum()
+                * mt.position[1].signum()
+                * mounts[0].position[1].signum()
+        );
+    }
+}
+
+/// The bundled engine's Table 1 and Table 2 set (with its chosen mount positions).
+fn seed(params: Params) -> (RigidEngine, Vec<MountSpec>) {
+    let spec = MountedEngineSpec::seed();
+    let set = spec.params(params);
+    (RigidEngine::of(&spec, params), set.mounts.clone())
+}
+
+fn modes_of(
+    engine: &RigidEngine,
+) -> impl Fn(&[MountSpec]) -> Result<Vec<MountedMode>, String> + '_ {
+    move |mounts: &[MountSpec]| {
+        let (model, body) = rigid_engine_model(engine, mounts, true)?;
+        quiescent_modes(&model, body, mounts).map_err(|e| e.to_string())
+    }
+}
+
+/// The seed's engine (Tables 1-2 optimized) at the chosen starting positions has six modes
+/// in the measured band, and the identification of the mount positions (rear pair mirrored)
+/// brings Table 3's RMS fractional error (eq 1) below the 0.021 that the paper reached by
+/// fitting inertia, centre of mass and mount stiffness as well: the positions alone, within
+/// installation bounds, can carry the fit. The threshold is the paper's figure (this fit,
+/// under gravity, gives 0.019); the damping it gives is a prediction, reported, not fitted (Table 4 read as
+/// ζ f), and only required to stay within the 0.5 that separates "the right modes" from
+/// "a mode mislaid".
+#[test]
+fn the_identified_mount_positions_reproduce_table_3() {
+    let (engine, mounts) = seed(Params::Optimized);
+    let start = modes_of(&engine)(&mounts).unwrap();
+    assert!(start.len() >= 6);
+    assert!(
+        start[0].frequency_hz > 4.0 && start[5].frequency_hz < 30.0,
+        "{start:?}"
+    );
+    let bounds = PositionBounds::heavy_duty_inline_six();
+    let fit = identify_mount_positions(
+        modes_of(&engine),
+        &mounts,
+        &bounds,
+        true,
+        &MEASURED_FREQUENCIES_HZ,
+        &[1.0; 6],
+    )
+    .unwrap();
+    assert!(fit.fit.rms_fractional_error < 0.021, "{:?}", fit.fit);
+    assert!(fit.fit.rms_fractional_error < fit.fit.initial_rms_fractional_error / 3.0);
+    for (p, (lo, hi)) in fit.positions.iter().zip(&bounds.boxes) {
+        for a in 0..3 {
+            assert!(p[a] >= lo[a] - 1e-12 && p[a] <= hi[a] + 1e-12, "{p:?}");
+        }
+    }
+    // Mirrored: the rear pair's x and z equal, y opposite.
+    assert_eq!(fit.positions[0][0], fit.positions[1][0]);
+    assert_eq!(fit.positions[0][1], -fit.positions[1][1]);
+    assert_eq!(fit.positions[0][2], fit.positions[1][2]);
+    let damping: Vec<f64> = fit.modes.iter().take(6).map(|m| m.damping_hz).collect();
+    let e = rms_fractional_error(&MEASURED_DAMPING_HZ, &damping);
+    assert!(e < 0.5, "damping RMS {e}: {damping:?}");
+    // Every mode's signature has its largest component +1.
+    for m in &fit.modes {
+        let big = m
+            .force_signature
+            .iter()
+            .flatten()
+            .fold(0.0f64, |a, v| a.max(v.abs()));
+        assert!((big - 1.0).abs() < 1e-12 && m.force_signature.iter().flatten().any(|&v| v == 1.0));
+    }
+}
+
+/// The other reading of Table 1's products (issue 18): with the opposite sign (`+∫xy dm`),
+/// the optimized set moves the quiescent frequencies by more than 1 % on some mode (so the
+/// reading matters at the level of the paper's 2 % fit). The reading about the reference
+/// point is `six_cylinder.rs`'s `table_1_about_the_reference_point_is_not_a_mass_distribution`.
+#[test]
+fn the_products_sign_moves_the_modes() {
+    let (engine, mounts) = seed(Params::Optimized);
+    let mut flipped = engine.clone();
+    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+        flipped.inertia[(i, j)] = -engine.inertia[(i, j)];
+        flipped.inertia[(j, i)] = -engine.inertia[(j, i)];
+    }
+    let f0 = modes_of(&engine)(&mounts).unwrap();
+    let f1 = modes_of(&flipped)(&mounts).unwrap();
+    let change = f0
+        .iter()
+        .zip(&f1)
+        .map(|(a, b)| (b.frequency_hz / a.frequency_hz - 1.0).abs())
+        .fold(0.0, f64::max);
+    eprintln!("largest frequency change with the products flipped: {change:.4}");
+    assert!(change > 0.01, "largest change {change}");
+}
+
+/// The quiescent full model (the crank train locked to the block,
+/// `MountedEngineSpec::quiescent_model`) and the assembled engine as one rigid body have the
+/// same six modes: the block is built as Table 1 less the moving parts, so the locked
+/// assembly is Table 1 again, on the same preloaded mounts in the same configuration.
+/// Tolerance 1e-6 relative on frequency and 1e-6 absolute on damping ratio: the two differ by
+/// the round-off of the block's parallel-axis subtraction and of the many-body null-space
+/// projection (about 1e-10); the margin covers the static-equilibrium search's tolerance.
+#[test]
+fn the_locked_crank_train_is_the_rigid_engine() {
+    for params in [Params::Optimized, Params::Original] {
+        let spec = MountedEngineSpec::seed();
+        let (model, names) = spec.quiescent_model(params).unwrap();
+        let block = model.body_id("block").expect("a body named block");
+        let (engine, mounts) = seed(params);
+        let own: Vec<String> = mounts.iter().map(|m| m.name.clone()).collect();
+        assert_eq!(names, own);
+        let full = quiescent_modes(&model, block, &mounts).unwrap();
+        // Under gravity if the full model is (the geometric stiffness of the preloaded mounts
+        // moves mode 1 by 0.3 %).
+        let gravity = model.gravity().norm() > 0.0;
+        let (rigid_model, body) = rigid_engine_model(&engine, &mounts, gravity).unwrap();
+        let rigid = quiescent_modes(&rigid_model, body, &mounts).unwrap();
+        assert_eq!(full.len(), 6, "{full:?}");
+        for (a, b) in full.iter().zip(&rigid) {
+            let df = (a.frequency_hz / b.frequency_hz - 1.0).abs();
+            assert!(df < 1e-6, "{params:?}: {a:?} vs {b:?}");
+            let dz = (a.damping_ratio - b.damping_ratio).abs();
+            assert!(dz < 1e-6, "{params:?}: {a:?} vs {b:?}");
+        }
+    }
+}
+
+/// The summary's modal comparison (without gravity, as the running model) is the same fit,
+/// reported: six modes with a
+/// nine-component signature each, eq 1 recomputed from the reported modes, the identified
+/// positions the ones the modes were computed at.
+#[test]
+fn the_modal_report_states_the_fit() {
+    use engine_models::mounts::report::modal_report;
+    let spec = MountedEngineSpec::seed();
+    let (report, identified) = modal_report(&spec, Params::Optimized, false).unwrap();
+    assert_eq!(report.modes.len(), 6);
+    for m in &report.modes {
+        assert_eq!(m.force_signature.len(), 3);
+    }
+    let f: Vec<f64> = report.modes.iter().map(|m| m.frequency_hz).collect();
+    assert_eq!(
+        report.modal_frequency_rms_error,
+        rms_fractional_error(&MEASURED_FREQUENCIES_HZ, &f)
+    );
+    assert!(report.modal_frequency_rms_error < 0.021, "{report:?}");
+    assert!(report.chosen_positions_frequency_rms_error > report.modal_frequency_rms_error);
+    for m in &identified {
+        assert_eq!(report.identified_mount_positions_m[&m.name], m.position);
+    }
+    let d: Vec<f64> = report.modes.iter().map(|m| m.damping_hz).collect();
+    assert_eq!(
+        report.modal_damping_rms_error,
+        rms_fractional_error(&MEASURED_DAMPING_HZ, &d)
+    );
+    // The seed's own model against its measurements: eq 1 gives the 0.021 and 0.16 it
+    // prints under Tables 3 and 4 (to their rounding), a check of eq 1 and of the tables.
+    let seed_f = rms_fractional_error(&MEASURED_FREQUENCIES_HZ, &SEED_MODEL_FREQUENCIES_HZ);
+    let seed_d = rms_fractional_error(&MEASURED_DAMPING_HZ, &SEED_MODEL_DAMPING_HZ);
+    assert!((seed_f - 0.021).abs() < 5e-4, "{seed_f}");
+    assert!((seed_d - 0.16).abs() < 5e-3, "{seed_d}");
+    assert_eq!(report.seed_model_hz.frequencies, SEED_MODEL_FREQUENCIES_HZ);
+}

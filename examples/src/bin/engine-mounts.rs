@@ -1,0 +1,616 @@
+//! The seed-000 inline six on its three mounts (Hoffman & Dowling 2001, Figs 1-4): the fully
+//! coupled model (FCM) and the one-way coupled model (OWCM), the perfect and the imperfect
+//! engine (Table 5), at one operating point; the nine mount forces' order spectra and their
+//! third-order low-passed time histories (also with the other parameter set), the FCM/OWCM
+//! difference per order, the perfect/imperfect ratio and both energy balances. Writes
+//! `summary.json`, `mount_forces.csv` and PNG plots.
+//!
+//! `cargo run --release --bin engine-mounts -- --out DIR [--rpm 1200 --load 2061]
+//! [--params optimized|original] [--plot fcm|owcm|perfect|imperfect]`
+
+use anyhow::Context;
+use clap::{Parser, ValueEnum};
+use engine_models::mounted::run::{MountRun, RunOptions, run_fcm, run_owcm};
+use engine_models::mounted::{MountedEngineSpec, OperatingPoint, Params, Variant};
+use engine_models::mounts::report::{ModalReport, ModeReport, modal_report};
+use engine_models::orders::{OrderComponent, OrderSpectrum};
+use examples::mounts::{
+    AXES, GridKind, grid_plot, max_relative_difference, order_cells, spectra, time_cells,
+};
+use mbd_model::cli::flags::Allowed;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Load torques, N m: 100 (a light part load) to 3000 (above the engine's 2100 N m peak
+/// torque, which the single-zone model reaches at a charge of 2.3 bar).
+const LOAD: Allowed = Allowed::closed(100.0, 3000.0, "N m");
+
+/// Engine speeds of this engine, rpm: 600 (a heavy-duty diesel's idle) to 2300 (above its
+/// 2100 rpm rated speed).
+const RPM: Allowed = Allowed::closed(600.0, 2300.0, "rpm");
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ParamsArg {
+    Optimized,
+    Original,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum PlotArg {
+    /// The FCM, imperfect engine.
+    Fcm,
+    /// The OWCM, imperfect engine.
+    Owcm,
+    /// The FCM, perfect engine.
+    Perfect,
+    /// The FCM, imperfect engine (as `fcm`).
+    Imperfect,
+}
+
+#[derive(Parser)]
+#[command(
+    about = "The seed 000 inline six on its mounts: FCM and OWCM mount forces, summary.json, CSV, PNG plots"
+)]
+struct Args {
+    /// Output directory.
+    #[arg(long, default_value = "out/engine-mounts")]
+    out: PathBuf,
+    /// Crank speed, rpm (the charge of the nearest operating point of the description).
+    #[arg(long, default_value_t = 1200.0, allow_hyphen_values = true, value_parser = |s: &str| RPM.parse(s))]
+    rpm: f64,
+    /// Load torque, N m (default: the operating point's, 2061 at 1200 rpm, 1640 at 2100).
+    #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| LOAD.parse(s))]
+    load: Option<f64>,
+    /// Table 1-2 parameter set.
+    #[arg(long, value_enum, default_value_t = ParamsArg::Optimized)]
+    params: ParamsArg,
+    /// Which case the single-case spectrum plot draws.
+    #[arg(long, value_enum, default_value_t = PlotArg::Fcm)]
+    plot: PlotArg,
+    /// Engine cycles run before the analysis window (the mount modes' start-up transient).
+    #[arg(long, default_value_t = 20, allow_hyphen_values = true, value_parser = examples::flags::count(0..=1000))]
+    settle_cycles: usize,
+    /// Engine cycles analysed.
+    #[arg(long, default_value_t = 4, allow_hyphen_values = true, value_parser = examples::flags::count(examples::flags::CYCLES))]
+    cycles: usize,
+    /// Output points per engine cycle (720°), even: the spectra's and the energy integrals'
+    /// sampling.
+    #[arg(long, default_value_t = 360, allow_hyphen_values = true, value_parser = examples::flags::count(8..=14_400))]
+    points_per_cycle: usize,
+    /// IDA's relative tolerance.
+    #[arg(long, default_value_t = 1e-8, allow_hyphen_values = true, value_parser = examples::flags::rtol)]
+    rtol: f64,
+    /// Mount positions of the running engine: identified from the measured modal
+    /// frequencies (Table 3; `engine_models::mounts::report`), or as chosen in the
+    /// description.
+    #[arg(long, value_enum, default_value_t = MountsArg::Identified)]
+    mounts: MountsArg,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum MountsArg {
+    Identified,
+    Chosen,
+}
+
+/// Eq 2 of seed 000 between two runs, mean removed, at the two bandwidths.
+#[derive(serde::Serialize)]
+struct Correlation {
+    /// Low-passed at the third order (the seed's Table 6 "≤ 3rd order").
+    order_3: f64,
+    /// Every order analysed (to the sixth).
+    order_6: f64,
+}
+
+fn correlation(a: &Case, b: &Case) -> anyhow::Result<Correlation> {
+    Ok(Correlation {
+        order_3: examples::mounts::correlation(&a.spectra, &b.spectra, 3.0)?,
+        order_6: examples::mounts::correlation(&a.spectra, &b.spectra, 6.0)?,
+    })
+}
+
+/// Per mount, direction and order: amplitude and phase, N and rad.
+type OrderTable = BTreeMap<String, BTreeMap<String, Vec<OrderComponent>>>;
+
+fn order_table(names: &[String], s: &[[OrderSpectrum; 3]]) -> OrderTable {
+    names
+        .iter()
+        .zip(s)
+        .map(|(n, m)| {
+            (
+                n.clone(),
+                AXES.iter()
+                    .zip(m)
+                    .map(|(a, sp)| (a.to_string(), sp.components()))
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+#[derive(serde::Serialize)]
+struct EnergySummary {
+    /// FCM (imperfect engine): residual relative to the gas work.
+    residual_relative: f64,
+    /// OWCM (imperfect engine): residual relative to the gas work.
+    owcm_residual_relative: f64,
+    /// The OWCM: work of the applied reactions on the moving block, J.
+    owcm_reaction_work_j: f64,
+    fcm: engine_models::mounted::run::EnergyBalance,
+    owcm: engine_models::mounted::run::EnergyBalance,
+    fcm_perfect: engine_models::mounted::run::EnergyBalance,
+}
+
+#[derive(serde::Serialize)]
+struct Calibrated {
+    fuel_mg_per_cycle: f64,
+    peak_pressure_mpa: f64,
+    peak_angle_deg: f64,
+    pressure_scale_imperfect: Vec<f64>,
+}
+
+#[derive(serde::Serialize)]
+struct Summary {
+    engine: String,
+    params: Params,
+    rpm: f64,
+    load_n_m: f64,
+    mean_speed_rpm: f64,
+    calibration: Calibrated,
+    /// The quiescent modes at the mount positions run (six: frequency, damping ratio,
+    /// force signature per mount).
+    modes: Vec<ModeReport>,
+    /// Eq 1 against Table 3's measured frequencies at the identified positions (a fit).
+    modal_frequency_rms_error: f64,
+    /// Eq 1 against Table 4's measured damping (`ζ f`) at the identified positions (a
+    /// prediction).
+    modal_damping_rms_error: f64,
+    /// Mount positions identified from Table 3 (the parameter set run), m.
+    identified_mount_positions_m: BTreeMap<String, [f64; 3]>,
+    /// Which positions the running engine used: "identified" or "chosen".
+    mount_positions_run: &'static str,
+    /// The modal comparison in full, for both parameter sets (chosen and identified
+    /// positions, bounds, coordinates on a bound).
+    modal: BTreeMap<String, ModalReport>,
+    /// Eq 2, FCM against OWCM (imperfect engine).
+    fcm_owcm_correlation: Correlation,
+    /// Eq 2, the parameter set run against the other (FCM, imperfect engine).
+    params_correlation: Correlation,
+    /// FCM, imperfect engine: per mount, direction, order (N, rad).
+    mount_force_orders: OrderTable,
+    /// Every case: `fcm_imperfect`, `fcm_perfect`, `owcm_imperfect`, `owcm_perfect`, and
+    /// `fcm_imperfect_<other set>`.
+    mount_force_orders_by_case: BTreeMap<String, OrderTable>,
+    /// Per order: `max |c_fcm − c_owcm| / max |c_fcm|` over the nine channels, imperfect
+    /// engine.
+    fcm_owcm_max_difference: BTreeMap<String, f64>,
+    /// The same for the perfect engine.
+    fcm_owcm_max_difference_perfect: BTreeMap<String, f64>,
+    /// FCM order 1: the perfect engine's amplitude over the imperfect's, per channel, and
+    /// the ratio of the RMS over the nine channels.
+    perfect_over_imperfect_order1: PerfectRatio,
+    energy_balance: EnergySummary,
+    wall_time_s: f64,
+    simulated_s: f64,
+}
+
+#[derive(serde::Serialize)]
+struct PerfectRatio {
+    rms: f64,
+    per_channel: BTreeMap<String, f64>,
+}
+
+/// A run's case and, for the OWCM, the work of the applied reactions, J.
+type JobResult = anyhow::Result<(Case, Option<f64>)>;
+
+struct Case {
+    key: String,
+    label: String,
+    run: MountRun,
+    spectra: Vec<[OrderSpectrum; 3]>,
+}
+
+fn write_csv(path: &Path, names: &[String], cases: &[&Case]) -> anyhow::Result<()> {
+    let mut f = std::io::BufWriter::new(
+        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
+    );
+    let mut header = vec![
+        "time_s".to_string(),
+        "crank_angle_deg".into(),
+        "speed_rpm".into(),
+    ];
+    for c in cases {
+        for n in names {
+            for a in AXES {
+                header.push(format!("{}.{n}.f{a}_n", c.key));
+            }
+        }
+    }
+    writeln!(f, "{}", header.join(","))?;
+    let h0 = &cases[0].run.history;
+    let rows = cases
+        .iter()
+        .map(|c| c.run.history.time.len())
+        .min()
+        .unwrap_or(0);
+    for k in 0..rows {
+        let mut row = vec![
+            format!("{:e}", h0.time[k]),
+            format!("{:e}", h0.crank_angle[k].to_degrees()),
+            format!("{:e}", h0.speed_rpm[k]),
+        ];
+        for c in cases {
+            for m in &c.run.history.forces[k] {
+                row.extend(m.iter().map(|v| format!("{v:e}")));
+            }
+        }
+        writeln!(f, "{}", row.join(","))?;
+    }
+    Ok(())
+}
+
+fn set_name(p: Params) -> &'static str {
+    match p {
+        Params::Optimized => "optimized",
+        Params::Original => "original",
+    }
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let start = std::time::Instant::now();
+    let mut spec = MountedEngineSpec::seed();
+    let (params, other) = match args.params {
+        ParamsArg::Optimized => (Params::Optimized, Params::Original),
+        ParamsArg::Original => (Params::Original, Params::Optimized),
+    };
+    // The quiescent modes and the identification of the mount positions, both sets; the
+    // model as run (no gravity: see docs/engine-mounts.md).
+    let mut modal = BTreeMap::new();
+    for set in [params, other] {
+        let (report, identified) = modal_report(&spec, set, false)
+            .map_err(anyhow::Error::msg)
+            .context("the quiescent modal analysis")?;
+        if let MountsArg::Identified = args.mounts {
+            spec.params_mut(set).mounts = identified;
+        }
+        modal.insert(set_name(set).to_string(), report);
+    }
+    let this_modal = &modal[set_name(params)];
+    let modes_run = match args.mounts {
+        MountsArg::Identified => this_modal.modes.clone(),
+        MountsArg::Chosen => this_modal.modes_at_chosen_positions.clone(),
+    };
+    // The charge of the nearest operating point; its torque unless --load.
+    let nearest = spec
+        .operating_points
+        .iter()
+        .min_by(|a, b| {
+            (a.rpm - args.rpm)
+                .abs()
+                .total_cmp(&(b.rpm - args.rpm).abs())
+        })
+        .context("the description has no operating point")?;
+    let torque = match args.load {
+        Some(t) => t,
+        None if nearest.rpm == args.rpm => nearest.torque,
+        // Refused like a bad value (exit 2, before any work): only the description knows its
+        // operating points.
+        None => <Args as clap::CommandFactory>::command()
+            .error(
+                clap::error::ErrorKind::MissingRequiredArgument,
+                format!(
+                    "--rpm {} is not an operating point of the description ({}): give --load",
+                    args.rpm,
+                    spec.operating_points
+                        .iter()
+                        .map(|p| format!("{} rpm", p.rpm))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )
+            .exit(),
+    };
+    let point = OperatingPoint {
+        rpm: args.rpm,
+        torque,
+        ..*nearest
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let opts = RunOptions {
+        settle_cycles: args.settle_cycles,
+        cycles: args.cycles,
+        rtol: args.rtol,
+        points_per_cycle: args.points_per_cycle,
+    };
+    let names: Vec<String> = spec
+        .params(params)
+        .mounts
+        .iter()
+        .map(|m| m.name.clone())
+        .collect();
+    // The calibrations, then the five runs in parallel (each builds its own model).
+    let cal_imperfect = spec
+        .calibrate(&point, Variant::Imperfect)
+        .map_err(anyhow::Error::msg)
+        .context("calibrating the cylinders")?;
+    let cal_perfect = spec
+        .calibrate(&point, Variant::Perfect)
+        .map_err(anyhow::Error::msg)
+        .context("calibrating the cylinders")?;
+    let jobs: Vec<(String, String, bool, Params, Variant)> = vec![
+        (
+            "fcm_imperfect".into(),
+            "FCM imperfect".into(),
+            true,
+            params,
+            Variant::Imperfect,
+        ),
+        (
+            "owcm_imperfect".into(),
+            "OWCM imperfect".into(),
+            false,
+            params,
+            Variant::Imperfect,
+        ),
+        (
+            "fcm_perfect".into(),
+            "FCM perfect".into(),
+            true,
+            params,
+            Variant::Perfect,
+        ),
+        (
+            "owcm_perfect".into(),
+            "OWCM perfect".into(),
+            false,
+            params,
+            Variant::Perfect,
+        ),
+        (
+            format!("fcm_imperfect_{}", set_name(other)),
+            format!("FCM imperfect, {} parameters", set_name(other)),
+            true,
+            other,
+            Variant::Imperfect,
+        ),
+    ];
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let queue = std::sync::Mutex::new(jobs.iter().enumerate());
+    let out = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..threads.min(jobs.len()) {
+            scope.spawn(|| {
+                loop {
+                    let Some((k, (key, label, fcm, set, variant))) =
+                        queue.lock().expect("queue").next()
+                    else {
+                        break;
+                    };
+                    let cal = match variant {
+                        Variant::Imperfect => &cal_imperfect,
+                        Variant::Perfect => &cal_perfect,
+                    };
+                    eprintln!("{label} ...");
+                    let r = (|| -> anyhow::Result<(Case, Option<f64>)> {
+                        let (run, work) = if *fcm {
+                            let r = run_fcm(&spec, *set, *variant, &point, cal, &opts)
+                                .map_err(anyhow::Error::msg)?;
+                            (r, None)
+                        } else {
+                            let r = run_owcm(&spec, *set, *variant, &point, cal, &opts)
+                                .map_err(anyhow::Error::msg)?;
+                            (r.run, Some(r.reaction_work))
+                        };
+                        let st = &run.statistics;
+                        eprintln!(
+                            "{label}: {:.2} s wall, {} steps, {} Jacobians, {} Newton iterations, {} error-test failures",
+                            run.wall_time_s,
+                            st.steps,
+                            st.jacobian_evals,
+                            st.newton_iterations,
+                            st.error_test_failures
+                        );
+                        let spectra = spectra(&run.history, args.cycles)?;
+                        Ok((
+                            Case {
+                                key: key.clone(),
+                                label: label.clone(),
+                                run,
+                                spectra,
+                            },
+                            work,
+                        ))
+                    })();
+                    out.lock().expect("results").push((k, r));
+                }
+            });
+        }
+    });
+    let mut results: Vec<(usize, JobResult)> = out.into_inner().expect("results");
+    results.sort_by_key(|(k, _)| *k);
+    let mut cases: Vec<Case> = Vec::new();
+    let mut energy = BTreeMap::new();
+    let mut reaction_work = 0.0;
+    let mut simulated = 0.0;
+    for (_, r) in results {
+        let (case, work) = r?;
+        simulated += case.run.simulated_s;
+        energy.insert(case.key.clone(), case.run.energy);
+        if case.key == "owcm_imperfect" {
+            reaction_work = work.unwrap_or(0.0);
+        }
+        cases.push(case);
+    }
+    let case = |key: &str| {
+        cases
+            .iter()
+            .find(|c| c.key == key)
+            .expect("every case is run")
+    };
+    let (fi, fp, oi, op) = (
+        case("fcm_imperfect"),
+        case("fcm_perfect"),
+        case("owcm_imperfect"),
+        case("owcm_perfect"),
+    );
+    let alt = case(&format!("fcm_imperfect_{}", set_name(other)));
+    let orders: Vec<f64> = fi.spectra[0][0].orders.clone();
+    let diff = |a: &Case, b: &Case| -> BTreeMap<String, f64> {
+        orders
+            .iter()
+            .map(|&o| {
+                (
+                    format!("{o}"),
+                    max_relative_difference(&a.spectra, &b.spectra, o),
+                )
+            })
+            .collect()
+    };
+    let mut per_channel = BTreeMap::new();
+    let (mut sp, mut si) = (0.0, 0.0);
+    for (m, n) in names.iter().enumerate() {
+        for (a, ax) in AXES.iter().enumerate() {
+            let p = fp.spectra[m][a].amplitude_at(1.0).unwrap_or(0.0);
+            let i = fi.spectra[m][a].amplitude_at(1.0).unwrap_or(0.0);
+            per_channel.insert(format!("{n}.{ax}"), p / i);
+            sp += p * p;
+            si += i * i;
+        }
+    }
+    let h = &fi.run.history;
+    let mean_speed = h.speed_rpm.iter().sum::<f64>() / h.speed_rpm.len() as f64;
+    let cal = &cal_imperfect;
+    let summary = Summary {
+        engine: spec.name.clone(),
+        params,
+        rpm: point.rpm,
+        load_n_m: point.torque,
+        mean_speed_rpm: mean_speed,
+        modes: modes_run,
+        modal_frequency_rms_error: this_modal.modal_frequency_rms_error,
+        modal_damping_rms_error: this_modal.modal_damping_rms_error,
+        identified_mount_positions_m: this_modal.identified_mount_positions_m.clone(),
+        mount_positions_run: match args.mounts {
+            MountsArg::Identified => "identified",
+            MountsArg::Chosen => "chosen",
+        },
+        fcm_owcm_correlation: correlation(fi, oi)?,
+        params_correlation: correlation(fi, alt)?,
+        modal: modal.clone(),
+        calibration: Calibrated {
+            fuel_mg_per_cycle: cal.fuel_mass * 1e6,
+            peak_pressure_mpa: cal.peak_pressure * 1e-6,
+            peak_angle_deg: cal.peak_angle_deg,
+            pressure_scale_imperfect: cal.scales.clone(),
+        },
+        mount_force_orders: order_table(&names, &fi.spectra),
+        mount_force_orders_by_case: cases
+            .iter()
+            .map(|c| (c.key.clone(), order_table(&names, &c.spectra)))
+            .collect(),
+        fcm_owcm_max_difference: diff(fi, oi),
+        fcm_owcm_max_difference_perfect: diff(fp, op),
+        perfect_over_imperfect_order1: PerfectRatio {
+            rms: (sp / si).sqrt(),
+            per_channel,
+        },
+        energy_balance: EnergySummary {
+            residual_relative: energy["fcm_imperfect"].residual_relative,
+            owcm_residual_relative: energy["owcm_imperfect"].residual_relative,
+            owcm_reaction_work_j: reaction_work,
+            fcm: energy["fcm_imperfect"],
+            owcm: energy["owcm_imperfect"],
+            fcm_perfect: energy["fcm_perfect"],
+        },
+        wall_time_s: 0.0,
+        simulated_s: simulated,
+    };
+    // Outputs.
+    write_csv(
+        &args.out.join("mount_forces.csv"),
+        &names,
+        &[fi, fp, oi, op, alt],
+    )?;
+    let rows: Vec<String> = names.clone();
+    let shown = match args.plot {
+        PlotArg::Fcm | PlotArg::Imperfect => fi,
+        PlotArg::Owcm => oi,
+        PlotArg::Perfect => fp,
+    };
+    let at = format!(
+        "{} rpm, {} N m, {} parameters",
+        point.rpm,
+        point.torque,
+        set_name(params)
+    );
+    let orders_kind = GridKind::Orders { decades: 4.0 };
+    grid_plot(
+        &args.out.join("mount_orders.png"),
+        &format!("Mount force orders, {}: {at} (seed Fig. 1/2)", shown.label),
+        &rows,
+        "engine order",
+        "amplitude (N)",
+        &order_cells(&[(shown.label.as_str(), &shown.spectra)]),
+        orders_kind,
+    )?;
+    grid_plot(
+        &args.out.join("mount_orders_perfect_vs_imperfect.png"),
+        &format!("Mount force orders, FCM perfect vs imperfect engine: {at}"),
+        &rows,
+        "engine order",
+        "amplitude (N)",
+        &order_cells(&[
+            (fi.label.as_str(), &fi.spectra),
+            (fp.label.as_str(), &fp.spectra),
+        ]),
+        GridKind::Orders { decades: 5.0 },
+    )?;
+    grid_plot(
+        &args.out.join("mount_orders_fcm_vs_owcm.png"),
+        &format!("Mount force orders, FCM vs OWCM, imperfect engine: {at}"),
+        &rows,
+        "engine order",
+        "amplitude (N)",
+        &order_cells(&[
+            (fi.label.as_str(), &fi.spectra),
+            (oi.label.as_str(), &oi.spectra),
+        ]),
+        orders_kind,
+    )?;
+    let this = format!("FCM imperfect, {} parameters", set_name(params));
+    grid_plot(
+        &args.out.join("mount_forces_time.png"),
+        &format!(
+            "Dynamic mount forces (mean removed), two revolutions, low-passed at order 3: {} rpm, {} N m (seed Fig. 3/4)",
+            point.rpm, point.torque
+        ),
+        &rows,
+        "crank angle after piston 1's TDC (deg)",
+        "force on the structure (kN)",
+        &time_cells(&[
+            (this.as_str(), &fi.spectra),
+            (alt.label.as_str(), &alt.spectra),
+        ]),
+        GridKind::Lines,
+    )?;
+    let summary = Summary {
+        wall_time_s: start.elapsed().as_secs_f64(),
+        ..summary
+    };
+    let json = serde_json::to_string_pretty(&summary)?;
+    std::fs::write(args.out.join("summary.json"), json + "\n")?;
+    println!(
+        "{}: FCM energy residual {:.2e}, OWCM {:.2e}; perfect/imperfect order 1 (RMS) {:.3}; wall time {:.2} s for {:.2} s simulated; wrote {}",
+        spec.name,
+        summary.energy_balance.residual_relative,
+        summary.energy_balance.owcm_residual_relative,
+        summary.perfect_over_imperfect_order1.rms,
+        summary.wall_time_s,
+        summary.simulated_s,
+        args.out.display()
+    );
+    Ok(())
+}

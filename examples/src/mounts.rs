@@ -1,0 +1,282 @@
+//! The engine-mounts example's analysis and plots (seed 000, Figs 1-4): order spectra of the
+//! nine mount forces at half and whole orders, their time histories over two revolutions
+//! low-passed at the third order, FCM against OWCM, perfect against imperfect, optimized
+//! against original parameters, drawn as 3×3 grids (rows: mounts; columns: x, y, z).
+
+use anyhow::{Context, bail};
+use engine_models::mounted::run::MountHistory;
+use engine_models::orders::{OrderSpectrum, order_spectrum};
+use plotters::prelude::*;
+use std::f64::consts::PI;
+use std::path::Path;
+
+use crate::plot::{FONT_FAMILY, palette, register_font};
+
+/// Highest order analysed (the seed's model predicts orders up to 6).
+pub const MAX_ORDER: f64 = 6.0;
+
+/// Direction labels of the columns.
+pub const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// The order spectra of a run's nine channels, `[mount][axis]`, over its whole cycles
+/// (`cycles` of 720° at the end of the record).
+pub fn spectra(h: &MountHistory, cycles: usize) -> anyhow::Result<Vec<[OrderSpectrum; 3]>> {
+    let n_mounts = h.forces.first().map_or(0, |f| f.len());
+    (0..n_mounts)
+        .map(|m| {
+            let one = |a: usize| -> anyhow::Result<OrderSpectrum> {
+                let v: Vec<f64> = h.forces.iter().map(|f| f[m][a]).collect();
+                order_spectrum(&h.crank_angle, &v, 4.0 * PI, cycles, MAX_ORDER)
+                    .with_context(|| format!("order spectrum of mount {m}, {}", AXES[a]))
+            };
+            Ok([one(0)?, one(1)?, one(2)?])
+        })
+        .collect()
+}
+
+/// A channel rebuilt from its spectrum up to `max_order` (the mean and the orders at or below
+/// it: an ideal low-pass in the order domain, as the seed's Figs 3-4 filter at the third
+/// order), at crank angles `angles` (rad).
+pub fn low_passed(s: &OrderSpectrum, max_order: f64, angles: &[f64]) -> Vec<f64> {
+    angles
+        .iter()
+        .map(|&a| {
+            s.mean
+                + s.components()
+                    .iter()
+                    .filter(|c| c.order <= max_order + 1e-9)
+                    .map(|c| c.amplitude * (c.order * a + c.phase).cos())
+                    .sum::<f64>()
+        })
+        .collect()
+}
+
+/// The correlation coefficient of eq 2 of seed 000 between two runs' nine channels, each
+/// rebuilt from its spectrum with the mean removed and low-passed at `max_order` (the
+/// seed's Table 6 compares at "≤ 3rd order" and "≤ 200 Hz"), over one whole 720° cycle
+/// sampled at 1440 points (the rebuilt channels repeat every cycle, so this is the
+/// whole-cycle average exactly).
+pub fn correlation(
+    a: &[[OrderSpectrum; 3]],
+    b: &[[OrderSpectrum; 3]],
+    max_order: f64,
+) -> anyhow::Result<f64> {
+    let angles: Vec<f64> = (0..1440).map(|k| 4.0 * PI * k as f64 / 1440.0).collect();
+    let channels = |s: &[[OrderSpectrum; 3]]| -> Vec<Vec<f64>> {
+        s.iter()
+            .flatten()
+            .map(|sp| {
+                low_passed(sp, max_order, &angles)
+                    .into_iter()
+                    .map(|v| v - sp.mean)
+                    .collect()
+            })
+            .collect()
+    };
+    Ok(engine_models::correlation::correlation_coefficient(
+        &channels(a),
+        &channels(b),
+    )?)
+}
+
+/// The largest difference of two sets of spectra at `order`, relative to the largest
+/// amplitude of the first set at that order: `max_ch |c_a − c_b| / max_ch |c_a|` (complex
+/// amplitudes, so phase differences count).
+pub fn max_relative_difference(
+    a: &[[OrderSpectrum; 3]],
+    b: &[[OrderSpectrum; 3]],
+    order: f64,
+) -> f64 {
+    let (mut diff, mut scale) = (0.0f64, 0.0f64);
+    for (ma, mb) in a.iter().zip(b) {
+        for (sa, sb) in ma.iter().zip(mb) {
+            let (pa, pb) = (sa.phasor_at(order), sb.phasor_at(order));
+            if let (Some(pa), Some(pb)) = (pa, pb) {
+                diff = diff.max((pa + pb * -1.0).amplitude());
+                scale = scale.max(pa.amplitude());
+            }
+        }
+    }
+    if scale > 0.0 { diff / scale } else { 0.0 }
+}
+
+/// One curve of a grid cell.
+pub struct GridSeries {
+    /// Legend label.
+    pub label: String,
+    /// `(x, y)` points.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// How a grid is drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GridKind {
+    /// Crosses at the points (the seed's × at half and whole orders), logarithmic y axis
+    /// spanning `decades` below the largest value.
+    Orders {
+        /// Decades shown below the peak.
+        decades: f64,
+    },
+    /// Lines, linear y axis.
+    Lines,
+}
+
+/// A 3×3 grid (rows: `rows`, columns: x, y, z) of `cells` (row-major, nine), every cell with
+/// the same axes (as the seed's figures: the mounts and directions compare at a glance), a
+/// legend above; PNG. Errors on a cell count other than nine or no finite point.
+pub fn grid_plot(
+    path: &Path,
+    title: &str,
+    rows: &[String],
+    x_label: &str,
+    y_label: &str,
+    cells: &[Vec<GridSeries>],
+    kind: GridKind,
+) -> anyhow::Result<()> {
+    if cells.len() != 9 || rows.len() != 3 {
+        bail!(
+            "grid plot {title:?}: need 3 rows and 9 cells, got {} and {}",
+            rows.len(),
+            cells.len()
+        );
+    }
+    register_font()?;
+    let pts = || {
+        cells
+            .iter()
+            .flatten()
+            .flat_map(|s| s.points.iter())
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+    };
+    let (x0, x1) = pts().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (y0, y1) = pts().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    if x0 > x1 {
+        bail!("grid plot {title:?}: no finite point");
+    }
+    let xr = match kind {
+        // Room for the crosses at the first and last order.
+        GridKind::Orders { .. } => x0 - 0.25..x1 + 0.25,
+        GridKind::Lines if x1 > x0 => x0..x1,
+        GridKind::Lines => x0 - 1.0..x0 + 1.0,
+    };
+    let root = BitMapBackend::new(path, (1500, 1050)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(title, (FONT_FAMILY, 24))?;
+    let (legend, body) = root.split_vertically(34);
+    let labels: Vec<&str> = cells[0].iter().map(|s| s.label.as_str()).collect();
+    for (k, l) in labels.iter().enumerate() {
+        let x = 80 + 480 * k as i32;
+        let c = palette(k);
+        legend.draw(&PathElement::new(
+            vec![(x, 16), (x + 30, 16)],
+            c.stroke_width(3),
+        ))?;
+        legend.draw(&Text::new(l.to_string(), (x + 38, 8), (FONT_FAMILY, 16)))?;
+    }
+    let areas = body.split_evenly((3, 3));
+    for (i, area) in areas.iter().enumerate() {
+        let caption = format!("{}, {}", rows[i / 3], AXES[i % 3]);
+        let mut b = ChartBuilder::on(area);
+        b.caption(caption, (FONT_FAMILY, 15))
+            .margin(8)
+            .x_label_area_size(34)
+            .y_label_area_size(64);
+        match kind {
+            GridKind::Orders { decades } => {
+                let top = y1.max(f64::MIN_POSITIVE);
+                let floor = top * 10f64.powf(-decades);
+                let lo = 10f64.powf(floor.log10().floor());
+                let hi = 10f64.powf(top.log10().ceil());
+                let mut chart = b.build_cartesian_2d(xr.clone(), (lo..hi).log_scale())?;
+                chart
+                    .configure_mesh()
+                    .x_desc(x_label)
+                    .y_desc(y_label)
+                    .label_style((FONT_FAMILY, 12))
+                    .light_line_style(RGBColor(238, 238, 238))
+                    .draw()?;
+                for (k, s) in cells[i].iter().enumerate() {
+                    let c = palette(k);
+                    chart.draw_series(
+                        s.points
+                            .iter()
+                            .filter(|p| p.1 >= lo)
+                            .map(|&p| Cross::new(p, 5, c.stroke_width(2))),
+                    )?;
+                }
+            }
+            GridKind::Lines => {
+                let pad = 0.05 * (y1 - y0).max(1e-9);
+                let mut chart = b.build_cartesian_2d(xr.clone(), (y0 - pad)..(y1 + pad))?;
+                chart
+                    .configure_mesh()
+                    .x_desc(x_label)
+                    .y_desc(y_label)
+                    .label_style((FONT_FAMILY, 12))
+                    .light_line_style(RGBColor(238, 238, 238))
+                    .draw()?;
+                for (k, s) in cells[i].iter().enumerate() {
+                    let c = palette(k);
+                    chart.draw_series(LineSeries::new(
+                        s.points.iter().copied(),
+                        c.stroke_width(1 + (k == 0) as u32),
+                    ))?;
+                }
+            }
+        }
+    }
+    root.present()
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
+
+/// The cells of an order grid: per channel, one series per `(label, spectra)` of `cases`
+/// (the amplitude at every half order, N).
+pub fn order_cells(cases: &[(&str, &[[OrderSpectrum; 3]])]) -> Vec<Vec<GridSeries>> {
+    let mut cells = Vec::new();
+    for m in 0..3 {
+        for a in 0..3 {
+            cells.push(
+                cases
+                    .iter()
+                    .map(|(label, s)| GridSeries {
+                        label: label.to_string(),
+                        points: s[m][a]
+                            .orders
+                            .iter()
+                            .zip(&s[m][a].amplitude)
+                            .map(|(o, v)| (*o, *v))
+                            .collect(),
+                    })
+                    .collect(),
+            );
+        }
+    }
+    cells
+}
+
+/// The cells of a time grid: per channel, one series per `(label, spectra)` of `cases`, the
+/// channel's dynamic part (its mean, the static load, removed) low-passed at the third order
+/// over the two revolutions from crank angle 0 (in degrees), kN.
+pub fn time_cells(cases: &[(&str, &[[OrderSpectrum; 3]])]) -> Vec<Vec<GridSeries>> {
+    let angles: Vec<f64> = (0..=720).map(|d| (d as f64).to_radians()).collect();
+    let mut cells = Vec::new();
+    for m in 0..3 {
+        for a in 0..3 {
+            cells.push(
+                cases
+                    .iter()
+                    .map(|(label, s)| GridSeries {
+                        label: label.to_string(),
+                        points: low_passed(&s[m][a], 3.0, &angles)
+                            .iter()
+                            .enumerate()
+                            .map(|(d, v)| (d as f64, (v - s[m][a].mean) * 1e-3))
+                            .collect(),
+                    })
+                    .collect(),
+            );
+        }
+    }
+    cells
+}
