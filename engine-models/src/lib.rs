@@ -18,4 +18,5 @@ pub mod misfire;
 pub mod mounted;
 pub mod mounts;
 pub mod orders;
+pub mod runs;
 pub mod torsion;

@@ -4,7 +4,7 @@
 //! `error: invalid value '-5' for '--rpm <RPM>': out of range: -5 is not in [300, 8000] rpm`.
 //! The ranges shared with `mbd` (tolerances, time steps) are [`mbd_model::cli::flags`]'s.
 
-use crate::whoop::WhoopCase;
+use engine_models::runs::whoop::WhoopCase;
 pub use mbd_model::cli::flags::{Allowed, number, rtol};
 use mbd_model::cli::flags::{TIME_STEP, time_step};
 

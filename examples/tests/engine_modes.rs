@@ -6,7 +6,7 @@
 //! shells; and a heavier load must stiffen the film (the shaft's whirl on its films rises).
 
 use engine_models::engine::EngineSpec;
-use examples::whirl::{engine_modes_running, flat_engine, mean_load_state, run_engine};
+use engine_models::runs::whirl::{engine_modes_running, flat_engine, mean_load_state, run_engine};
 use mbd_core::SimulationOptions;
 use mbd_core::math::Vec3;
 use std::f64::consts::PI;
@@ -36,7 +36,7 @@ fn ocvirk_eccentricity(spec: &EngineSpec, w: f64, omega: f64) -> f64 {
 }
 
 /// The lowest bending mode (the shaft whirling on its films, resonant or not).
-fn lowest_bending(m: &examples::whirl::EngineModes) -> f64 {
+fn lowest_bending(m: &engine_models::runs::whirl::EngineModes) -> f64 {
     m.modes
         .iter()
         .find(|m| m.kind == "bending" || m.kind == "film whirl")

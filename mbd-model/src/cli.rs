@@ -129,12 +129,38 @@ fn fail(message: impl Into<String>, help: Option<String>) {
 /// own joint primitives builds its own `mbd` with a three-line `main` (see
 /// `docs/extending.md` and `examples/src/bin/mbd-user.rs`).
 pub fn main_with(registry: Registry) -> ExitCode {
-    let cli = Cli::parse();
+    main_with_commands(registry, Vec::new())
+}
+
+/// A subcommand added to `mbd` by a crate above this one (`mbd sweep`, from `mbd-sweep`,
+/// which needs the engine examples that this crate cannot depend on): its clap command
+/// (name, arguments, help) and what runs it with the parsed arguments.
+pub struct ExtraCommand {
+    /// The subcommand, listed in `mbd --help` after `check`, `run` and `modes`.
+    pub command: clap::Command,
+    /// Runs the subcommand; its exit status is `mbd`'s.
+    pub run: Box<dyn Fn(&clap::ArgMatches) -> ExitCode>,
+}
+
+/// [`main_with`] with `extra` subcommands (the `mbd` binary of `mbd-cli` adds `sweep`).
+pub fn main_with_commands(registry: Registry, extra: Vec<ExtraCommand>) -> ExitCode {
+    use clap::{CommandFactory, FromArgMatches};
+    let mut command = Cli::command();
+    for e in &extra {
+        command = command.subcommand(e.command.clone());
+    }
+    let matches = command.get_matches();
     // Wrap reports to the terminal's width; unwrapped into files and pipes (logs, tests).
     let wrap = std::io::stderr().is_terminal();
     let _ = miette::set_hook(Box::new(move |_| {
         Box::new(miette::MietteHandlerOpts::new().wrap_lines(wrap).build())
     }));
+    if let Some((name, sub)) = matches.subcommand()
+        && let Some(e) = extra.iter().find(|e| e.command.get_name() == name)
+    {
+        return (e.run)(sub);
+    }
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     match cli.command {
         Command::Check { model, set } => check(&model, &registry, &set),
         Command::Run {

@@ -362,7 +362,7 @@ fn bad_specs_name_the_field() {
 /// path and (for the value) the file, line and column.
 #[test]
 fn clutch_and_engine_numbers_are_set_by_path() {
-    use examples::whirl::{clutch_spec_with, engine_spec_with, split_overrides};
+    use engine_models::runs::whirl::{clutch_spec_with, engine_spec_with, split_overrides};
     use mbd_model::Override;
     let sets: Vec<Override> = [
         "clutch.lever_mass=0.25",

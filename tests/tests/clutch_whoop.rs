@@ -1,12 +1,12 @@
 //! Clutch whoop (seed 002 §3.6, Figs 13-15): the seed engine with the clutch, the pedal held
 //! down at a governed speed. The whoop frequency found in the time-domain response (the
-//! resonance fitted to the half-order frequency response of the lever, `examples::whoop`)
+//! resonance fitted to the half-order frequency response of the lever, `engine_models::runs::whoop`)
 //! equals the lever's natural frequency from the linear analysis within 2 % (the issue's
 //! bound), at three engine speeds; the seed's palliative moves it out of the 250-270 Hz band
 //! and lowers the lever's response there.
 
 use engine_models::engine::EngineSpec;
-use examples::whoop::{
+use engine_models::runs::whoop::{
     WHOOP_BAND, WhoopCase, WhoopEstimate, clutch_modes, orders_near, run_whoop, whoop_frequency,
 };
 
@@ -20,7 +20,7 @@ fn whoop(rpm: f64, fix: bool) -> (f64, WhoopEstimate) {
     let clutch = engine_models::clutch::ClutchSpec::seed_default();
     let (lever, _) = clutch_modes(&case.clutch(&clutch), &spec).unwrap();
     let options = mbd_core::SimulationOptions {
-        rtol: examples::whoop::WHOOP_RTOL,
+        rtol: engine_models::runs::whoop::WHOOP_RTOL,
         ..Default::default()
     };
     let run = run_whoop(&spec, &clutch, case, 5e-5, &options, None, |_| {}).unwrap();

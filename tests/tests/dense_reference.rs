@@ -16,9 +16,9 @@
 
 use engine_models::crank_train::CrankTrain;
 use engine_models::engine::{Combustion, Crankshaft, EngineSpec};
+use engine_models::runs::whirl::build_engine;
 use examples::chain::{ChainJoint, pendulum_chain};
 use examples::slider_crank::{Drive, SliderCrank};
-use examples::whirl::build_engine;
 use mbd_core::math::Vec3;
 use mbd_core::simulation::LinearSolver;
 use mbd_core::{Model, ModelBuilder, Simulation, SimulationOptions};
@@ -158,12 +158,12 @@ fn seed_engine_dense_and_sparse_agree() {
 /// pedal at rest.
 #[test]
 fn clutch_whoop_model_dense_and_sparse_agree() {
-    let case = examples::whoop::WhoopCase {
+    let case = engine_models::runs::whoop::WhoopCase {
         rpm: 3660.0,
         fix: false,
         cycles: 4,
     };
-    let whoop = examples::whoop::build_whoop(
+    let whoop = engine_models::runs::whoop::build_whoop(
         &EngineSpec::seed(),
         &engine_models::clutch::ClutchSpec::seed_default(),
         case,

@@ -84,8 +84,8 @@ fn elastic_crank_train_speed_orders_and_twist() {
     };
     let (mut a_fly, mut speed, mut twist_max) = (vec![], vec![], 0.0f64);
     let (mut u_fly, mut u_front) = (
-        examples::unwrap::AngleUnwrap::default(),
-        examples::unwrap::AngleUnwrap::default(),
+        engine_models::runs::unwrap::AngleUnwrap::default(),
+        engine_models::runs::unwrap::AngleUnwrap::default(),
     );
     for k in 0..=5000 {
         sim.advance_to(k as f64 * 1e-4).unwrap();

@@ -9,8 +9,8 @@
 
 use engine_models::engine::{Combustion, Crankshaft, EngineSpec};
 use engine_models::orders::{OrderSpectrum, order_spectrum_after};
-use examples::unwrap::AngleUnwrap;
-use examples::whirl::{build_engine, probe_reading, shaft_angle};
+use engine_models::runs::unwrap::AngleUnwrap;
+use engine_models::runs::whirl::{build_engine, probe_reading, shaft_angle};
 use mbd_core::{Simulation, SimulationOptions};
 use std::f64::consts::PI;
 

@@ -6,7 +6,7 @@
 
 use engine_models::bearing::SupportSpec;
 use engine_models::engine::{Combustion, Crankshaft, GovernorSpec, LoadSpec};
-use examples::whirl::{build_engine, engine_spec};
+use engine_models::runs::whirl::{build_engine, engine_spec};
 use mbd_core::{Simulation, SimulationOptions};
 
 /// Steps, escapes (step caps and restarts) and the crank speed (rad/s) of the run-up to

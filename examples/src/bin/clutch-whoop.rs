@@ -11,17 +11,16 @@ use anyhow::Context;
 use clap::Parser;
 use engine_models::clutch::ClutchSpec;
 use engine_models::engine::EngineSpec;
-use examples::plot::{
+use engine_models::runs::whoop::{
+    WHOOP_BAND, WhoopCase, WhoopEstimate, WhoopRun, clutch_modes, run_whoop, summarize,
+    whoop_frequency, whoop_intensity,
+};
+use examples::tolerance::RotationArg;
+use mbd_core::SimulationOptions;
+use mbd_plot::chart::{
     LineOptions, LineStyle, Series, SeriesStyle, SpectrumOptions, line_plot, line_plot_with,
     spectrum_plot_with,
 };
-use examples::report::SolverReport;
-use examples::tolerance::RotationArg;
-use examples::whoop::{
-    WHOOP_BAND, WhoopCase, WhoopEstimate, WhoopRun, clutch_modes, orders_near, run_whoop,
-    whoop_frequency, whoop_intensity,
-};
-use mbd_core::SimulationOptions;
 use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
@@ -61,89 +60,12 @@ struct Args {
     /// Output step, s.
     #[arg(long, default_value_t = 5e-5, allow_hyphen_values = true, value_parser = examples::flags::output_step)]
     output_step: f64,
-    /// Relative tolerance (see `examples::whoop::WHOOP_RTOL` for the choice).
-    #[arg(long, default_value_t = examples::whoop::WHOOP_RTOL, allow_hyphen_values = true, value_parser = examples::flags::rtol)]
+    /// Relative tolerance (see `engine_models::runs::whoop::WHOOP_RTOL` for the choice).
+    #[arg(long, default_value_t = engine_models::runs::whoop::WHOOP_RTOL, allow_hyphen_values = true, value_parser = examples::flags::rtol)]
     rtol: f64,
     /// Angle and Euler-rate tolerances of the bodies (see `mbd_core::RotationTolerance`).
     #[arg(long, value_enum, default_value_t = RotationArg::Model)]
     rotation_tolerance: RotationArg,
-}
-
-#[derive(serde::Serialize)]
-struct Summary {
-    engine: String,
-    rpm_governed: f64,
-    mean_speed_rpm: f64,
-    fix: bool,
-    release_lever_natural_frequency_hz: f64,
-    /// The clutch's modes on its rig (linear analysis), below 2 kHz.
-    clutch_modes: Vec<examples::whoop::ClutchMode>,
-    whoop_frequency_hz: f64,
-    whoop_error_relative: f64,
-    strongest_response_line_hz: f64,
-    /// Largest |H| (cable end per face motion) within ±10 % of 260 Hz, the seed's band.
-    lever_response_near_260_hz: Option<f64>,
-    /// The lines of |H| in the band: (Hz, |H|).
-    frequency_response_lines: Vec<(f64, f64)>,
-    orders_near_whoop: Vec<f64>,
-    impact_force_peak_n: f64,
-    impact_force_min_n: f64,
-    contact_separated_fraction: f64,
-    /// Contact: separations (force from positive to zero) and their re-impacts.
-    contact: ContactEvents,
-    schedule: examples::whoop::Schedule,
-    #[serde(flatten)]
-    solver: SolverReport,
-}
-
-/// The release bearing's contact over the run and over the hold.
-#[derive(serde::Serialize)]
-struct ContactEvents {
-    /// Separations (the force falling from positive to zero) over the whole run.
-    separations: usize,
-    /// Separations while the pedal is held (the analysis window).
-    separations_held: usize,
-    /// The largest force within 2 ms after a re-impact (zero back to positive), N; `None`
-    /// when the contact never separates.
-    peak_reimpact_force_n: Option<f64>,
-    /// The largest and smallest force while held, N.
-    held_force_max_n: f64,
-    held_force_min_n: f64,
-}
-
-fn contact_events(run: &WhoopRun) -> ContactEvents {
-    let s = &run.signals;
-    let w = run.case.schedule().window;
-    let f = &s.contact_force;
-    let (mut separations, mut separations_held, mut peak) = (0, 0, None::<f64>);
-    for k in 1..f.len() {
-        if f[k - 1] > 0.0 && f[k] <= 0.0 {
-            separations += 1;
-            if s.t[k] >= w.0 && s.t[k] <= w.1 {
-                separations_held += 1;
-            }
-        }
-        if f[k - 1] <= 0.0 && f[k] > 0.0 {
-            let m = (k..f.len())
-                .take_while(|&j| s.t[j] <= s.t[k] + 0.002)
-                .map(|j| f[j])
-                .fold(0.0, f64::max);
-            peak = Some(peak.map_or(m, |p| p.max(m)));
-        }
-    }
-    let held = || {
-        s.t.iter()
-            .zip(f)
-            .filter(|(t, _)| **t >= w.0 && **t <= w.1)
-            .map(|(_, f)| *f)
-    };
-    ContactEvents {
-        separations,
-        separations_held,
-        peak_reimpact_force_n: peak,
-        held_force_max_n: held().fold(f64::MIN, f64::max),
-        held_force_min_n: held().fold(f64::MAX, f64::min),
-    }
 }
 
 fn options(args: &Args) -> SimulationOptions {
@@ -166,50 +88,6 @@ fn parse_sweep(s: &str) -> anyhow::Result<Vec<f64>> {
     );
     let n = ((v[1] - v[0]) / v[2] + 1e-9).floor() as usize;
     Ok((0..=n).map(|k| v[0] + k as f64 * v[2]).collect())
-}
-
-fn summarize(
-    spec: &EngineSpec,
-    run: &WhoopRun,
-    f_lever: f64,
-    clutch_modes: Vec<examples::whoop::ClutchMode>,
-) -> anyhow::Result<(Summary, WhoopEstimate)> {
-    let est = whoop_frequency(run, WHOOP_BAND)?;
-    let s = &run.signals;
-    let w = run.case.schedule().window;
-    let held: Vec<f64> =
-        s.t.iter()
-            .zip(&s.contact_force)
-            .filter(|(t, _)| **t >= w.0 && **t <= w.1)
-            .map(|(_, f)| *f)
-            .collect();
-    let peak = s.contact_force.iter().copied().fold(0.0, f64::max);
-    let separated = s.contact_force.iter().filter(|f| **f <= 0.0).count() as f64
-        / s.contact_force.len().max(1) as f64;
-    let stats = run.statistics;
-    Ok((
-        Summary {
-            engine: spec.name.clone(),
-            rpm_governed: run.case.rpm,
-            mean_speed_rpm: est.mean_rpm,
-            fix: run.case.fix,
-            release_lever_natural_frequency_hz: f_lever,
-            clutch_modes,
-            whoop_frequency_hz: est.frequency_hz,
-            whoop_error_relative: est.frequency_hz / f_lever - 1.0,
-            strongest_response_line_hz: est.peak_line_hz,
-            lever_response_near_260_hz: est.response_near(260.0),
-            frequency_response_lines: est.lines_h.clone(),
-            orders_near_whoop: orders_near(est.mean_rpm, est.frequency_hz, 0.1),
-            impact_force_peak_n: peak,
-            impact_force_min_n: held.iter().copied().fold(f64::MAX, f64::min),
-            contact_separated_fraction: separated,
-            contact: contact_events(run),
-            schedule: run.case.schedule(),
-            solver: SolverReport::new(&stats, run.wall_time_s),
-        },
-        est,
-    ))
 }
 
 fn plots(out: &Path, run: &WhoopRun, est: &WhoopEstimate, f_lever: f64) -> anyhow::Result<()> {
@@ -275,18 +153,11 @@ fn main() -> anyhow::Result<()> {
     );
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let (engine_sets, clutch_sets) = examples::whirl::split_overrides(&args.set)?;
-    if let Some(o) = clutch_sets
-        .iter()
-        .find(|o| o.path.starts_with("clutch.pedal.") && o.path != "clutch.pedal.travel")
-    {
-        anyhow::bail!(
-            "--set {}: the whoop run times the pedal from its speed (examples::whoop::WhoopCase::schedule); of the pedal only `clutch.pedal.travel` can be set",
-            o.path
-        );
-    }
-    let spec = examples::whirl::engine_spec_with(args.engine.as_deref(), &engine_sets)?;
-    let clutch = examples::whirl::clutch_spec_with(args.clutch.as_deref(), &clutch_sets)?;
+    let (engine_sets, clutch_sets) = engine_models::runs::whirl::split_overrides(&args.set)?;
+    engine_models::runs::whoop::refuse_pedal_timing(&clutch_sets)?;
+    let spec = engine_models::runs::whirl::engine_spec_with(args.engine.as_deref(), &engine_sets)?;
+    let clutch =
+        engine_models::runs::whirl::clutch_spec_with(args.clutch.as_deref(), &clutch_sets)?;
     if let Some(sweep) = &args.sweep {
         return run_sweep(&args, &spec, &clutch, &parse_sweep(sweep)?);
     }
@@ -480,17 +351,17 @@ fn run_sweep(
         points: fixed,
     }];
     let markers = || LineOptions::default().style(0, SeriesStyle::markers());
-    examples::plot::panel_plot(
+    mbd_plot::chart::panel_plot(
         &args.out.join("whoop_intensity.png"),
         "Whoop intensity: lever response within 10 % of its mode",
         "engine speed (rpm)",
         &[
-            examples::plot::Panel::new(
+            mbd_plot::chart::Panel::new(
                 "baseline: cable end (mm, true line amplitude)",
                 &base_series,
             )
             .options(markers()),
-            examples::plot::Panel::new("with the fix: cable end (mm)", &fixed_series)
+            mbd_plot::chart::Panel::new("with the fix: cable end (mm)", &fixed_series)
                 .options(markers()),
         ],
     )?;

@@ -14,10 +14,9 @@ use engine_models::mounted::run::{MountRun, RunOptions, run_fcm, run_owcm};
 use engine_models::mounted::{MountedEngineSpec, OperatingPoint, Params, Variant};
 use engine_models::mounts::report::{ModalReport, ModeReport, modal_report};
 use engine_models::orders::{OrderComponent, OrderSpectrum};
-use examples::mounts::{
-    AXES, GridKind, grid_plot, max_relative_difference, order_cells, spectra, time_cells,
-};
+use engine_models::runs::mounts::{AXES, max_relative_difference, spectra};
 use mbd_model::cli::flags::Allowed;
+use mbd_plot::mounts::{GridKind, grid_plot, order_cells, time_cells};
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -105,8 +104,8 @@ struct Correlation {
 
 fn correlation(a: &Case, b: &Case) -> anyhow::Result<Correlation> {
     Ok(Correlation {
-        order_3: examples::mounts::correlation(&a.spectra, &b.spectra, 3.0)?,
-        order_6: examples::mounts::correlation(&a.spectra, &b.spectra, 6.0)?,
+        order_3: engine_models::runs::mounts::correlation(&a.spectra, &b.spectra, 3.0)?,
+        order_6: engine_models::runs::mounts::correlation(&a.spectra, &b.spectra, 6.0)?,
     })
 }
 

@@ -9,14 +9,14 @@ use clap::Parser;
 use engine_models::bearing::SupportSpec;
 use engine_models::engine::{Combustion, Crankshaft};
 use engine_models::orders::OrderSpectrum;
-use examples::plot::{
+use engine_models::runs::report::SolverReport;
+use engine_models::runs::whirl::{build_engine, orders_of, run_engine, steady_state};
+use examples::tolerance::RotationArg;
+use mbd_core::SimulationOptions;
+use mbd_plot::chart::{
     LineOptions, LineStyle, Panel, Series, SeriesStyle, SpectrumOptions, is_round_off, line_plot,
     note_plot, panel_plot, spectrum_plot_with,
 };
-use examples::report::SolverReport;
-use examples::tolerance::RotationArg;
-use examples::whirl::{build_engine, orders_of, run_engine, steady_state};
-use mbd_core::SimulationOptions;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
@@ -66,7 +66,7 @@ struct Args {
 }
 
 /// The sensitivity table of `docs/seed-engine.md`: one parameter at a time away from the
-/// bundled description, each row from [`examples::whirl::sensitivity_row`], run on the
+/// bundled description, each row from [`engine_models::runs::whirl::sensitivity_row`], run on the
 /// available cores.
 fn run_sensitivity(
     args: &Args,
@@ -224,7 +224,7 @@ fn run_sensitivity(
                         break;
                     };
                     let csv = dir.join(format!("row{k}.csv"));
-                    let row = examples::whirl::sensitivity_row(
+                    let row = engine_models::runs::whirl::sensitivity_row(
                         name,
                         value,
                         e,
@@ -390,7 +390,7 @@ struct Summary {
     /// Three block-fixed probes 120° apart at the rim; half the largest peak to peak.
     flywheel_nodding_amplitude_mm: f64,
     flywheel_nodding_p2p_mm: f64,
-    nodding: examples::whirl::Nodding,
+    nodding: engine_models::runs::whirl::Nodding,
     dominant_nodding_order: f64,
     /// Orders of the axial displacement at the probe with the largest nodding, mm.
     nodding_order_amplitudes: Vec<Order>,
@@ -402,7 +402,7 @@ struct Summary {
     shaft_fixed_tilt_mrad: [f64; 2],
     shaft_fixed_tilt_order1_at_probe_mm: f64,
     /// The engine's linear modes (elastic crankshaft only), classified; predictions.
-    modes: Vec<examples::whirl::EngineMode>,
+    modes: Vec<engine_models::runs::whirl::EngineMode>,
     /// Where the modes were linearized.
     modes_state: Option<String>,
     /// Why there are no modes, if the modal analysis failed.
@@ -420,7 +420,7 @@ struct Summary {
     first_torsional_mode_hz: Option<f64>,
     first_torsion_deflection_mode_hz: Option<f64>,
     /// Engine orders 0.5-12 meeting a torsion or bending mode between 1000 and 5000 rpm.
-    campbell_crossings: Vec<examples::whirl::CampbellCrossing>,
+    campbell_crossings: Vec<engine_models::runs::whirl::CampbellCrossing>,
     seed: SeedFigures,
     #[serde(flatten)]
     solver: SolverReport,
@@ -446,7 +446,7 @@ struct SeedFigures {
 /// edges, so that one legend entry names it.
 fn campbell(
     path: &std::path::Path,
-    modes: &[examples::whirl::EngineMode],
+    modes: &[engine_models::runs::whirl::EngineMode],
     range: (f64, f64),
     state: &str,
     frozen_rpm: f64,
@@ -516,14 +516,14 @@ fn main() -> anyhow::Result<()> {
     examples::flags::check_output_step::<Args>(args.output_step, args.t_end);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    let (engine_sets, clutch_sets) = examples::whirl::split_overrides(&args.set)?;
+    let (engine_sets, clutch_sets) = engine_models::runs::whirl::split_overrides(&args.set)?;
     if let Some(o) = clutch_sets.first() {
         anyhow::bail!(
             "--set {}: flywheel-whirl runs no clutch (clutch-whoop does)",
             o.path
         );
     }
-    let spec = examples::whirl::engine_spec_with(args.engine.as_deref(), &engine_sets)?;
+    let spec = engine_models::runs::whirl::engine_spec_with(args.engine.as_deref(), &engine_sets)?;
     let shaft = if args.rigid {
         Crankshaft::Rigid
     } else {
@@ -553,7 +553,7 @@ fn main() -> anyhow::Result<()> {
         args.output_step,
         &csv,
         &["gas", "main_bearing", "starter", "petroff"],
-        args.t_end - examples::whirl::CAPTURE_S,
+        args.t_end - engine_models::runs::whirl::CAPTURE_S,
         |t| bar.set_position((t * 1000.0) as u64),
     )?;
     bar.finish_and_clear();
@@ -658,7 +658,7 @@ fn main() -> anyhow::Result<()> {
         .context("the run never reached a steady speed: run longer (--t-end)")?;
     let torsion = orders_of(s, &fly_rpm, &st)?;
     let twist = orders_of(s, &s.twist, &st)?;
-    let nod = examples::whirl::nodding(s, &st);
+    let nod = engine_models::runs::whirl::nodding(s, &st);
     let probe_mm: Vec<f64> = s.probes[nod.probe].iter().map(|x| x * 1e3).collect();
     let nodding = orders_of(s, &probe_mm, &st)?;
     let mrad = |v: &[f64]| v.iter().map(|x| x * 1e3).collect::<Vec<f64>>();
@@ -674,10 +674,10 @@ fn main() -> anyhow::Result<()> {
             shaft_frame_mrad: tilt[2].amplitude[k],
         })
         .collect();
-    let fixed_tilt = examples::whirl::shaft_fixed_tilt(s, &st);
+    let fixed_tilt = engine_models::runs::whirl::shaft_fixed_tilt(s, &st);
     // Seed eqs 1-5 from the applied traces against the simulated gas torque and twist.
     let gj = spec.shaft.shear_modulus * PI * spec.shaft.pin_diameter.powi(4) / 32.0;
-    let (torque_a, twist_a) = examples::whirl::analytic_orders(&spec, &combustion, gj)?;
+    let (torque_a, twist_a) = engine_models::runs::whirl::analytic_orders(&spec, &combustion, gj)?;
     let torque_s = orders_of(s, &s.gas_torque, &st)?;
     let table: Vec<OrderRow> = torque_a
         .iter()
@@ -761,7 +761,7 @@ fn main() -> anyhow::Result<()> {
         None
     } else {
         // A failed modal analysis is reported in the summary; the run's results stand.
-        match examples::whirl::modes_of_run(&spec, &run, &st) {
+        match engine_models::runs::whirl::modes_of_run(&spec, &run, &st) {
             Ok(m) => Some(m),
             Err(e) => {
                 modes_error = Some(format!("{e:#}"));
@@ -771,16 +771,16 @@ fn main() -> anyhow::Result<()> {
         }
     };
     let modes = em.as_ref().map_or(vec![], |m| m.modes.clone());
-    let shown: Vec<examples::whirl::EngineMode> = modes
+    let shown: Vec<engine_models::runs::whirl::EngineMode> = modes
         .iter()
         .filter(|m| {
             (m.kind == "torsion" || m.kind == "bending")
-                && m.damping_ratio < examples::whirl::RESONANT_DAMPING_RATIO
+                && m.damping_ratio < engine_models::runs::whirl::RESONANT_DAMPING_RATIO
         })
         .cloned()
         .collect();
     let range = (1000.0, 5000.0);
-    let crossings = examples::whirl::campbell_crossings(&shown, 12.0, range);
+    let crossings = engine_models::runs::whirl::campbell_crossings(&shown, 12.0, range);
     if let Some(em) = &em {
         campbell(
             &args.out.join("campbell.png"),
@@ -830,11 +830,11 @@ fn main() -> anyhow::Result<()> {
         modes_bearing_eccentricity: em
             .as_ref()
             .map_or(vec![], |m| m.bearing_eccentricity.clone()),
-        mean_bearing_force_n: examples::whirl::mean_bearing_forces(s, &st)
+        mean_bearing_force_n: engine_models::runs::whirl::mean_bearing_forces(s, &st)
             .iter()
             .map(|f| [f.x, f.y])
             .collect(),
-        mean_bearing_friction_nm: examples::whirl::mean_bearing_friction(s, &st),
+        mean_bearing_friction_nm: engine_models::runs::whirl::mean_bearing_friction(s, &st),
         first_torsional_mode_hz: em.as_ref().and_then(|m| m.first_torsional_mode_hz),
         first_torsion_deflection_mode_hz: em
             .as_ref()

@@ -7,12 +7,14 @@ use clap::{Parser, ValueEnum};
 use engine_models::crank_train::CrankTrain;
 use engine_models::engine::{Combustion, Crankshaft, EngineSpec};
 use engine_models::orders::order_spectrum;
+use engine_models::runs::unwrap::AngleUnwrap;
+use engine_models::runs::whirl::{build_engine, shaft_angle};
+use engine_models::runs::whoop::{
+    WhoopCase, build_whoop, clutch_modes, simulate_whoop, whoop_frequency,
+};
 use examples::chain::{ChainJoint, pendulum_chain};
 use examples::slider_crank::{Drive, SliderCrank, crank_angle};
 use examples::tolerance::RotationArg;
-use examples::unwrap::AngleUnwrap;
-use examples::whirl::{build_engine, shaft_angle};
-use examples::whoop::{WhoopCase, build_whoop, clutch_modes, simulate_whoop, whoop_frequency};
 use mbd_core::math::Vec3;
 use mbd_core::simulation::LinearSolver;
 use mbd_core::{Model, ModelBuilder, RotationTolerance, Simulation, SimulationOptions};
@@ -309,14 +311,14 @@ fn clutch_whoop(base: &SimulationOptions) -> anyhow::Result<(Model, Outcome)> {
     let (lever, _) = clutch_modes(&case.clutch(&clutch), &spec)?;
     let built = build_whoop(&spec, &clutch, case)?;
     let options = SimulationOptions {
-        rtol: case_rtol(examples::whoop::WHOOP_RTOL),
+        rtol: case_rtol(engine_models::runs::whoop::WHOOP_RTOL),
         ..base.clone()
     };
     let run = simulate_whoop(&built, 5e-5, &options, None, |_| {})?;
     if let Some(f) = &run.failure {
         anyhow::bail!("{f}");
     }
-    let est = whoop_frequency(&run, examples::whoop::WHOOP_BAND)?;
+    let est = whoop_frequency(&run, engine_models::runs::whoop::WHOOP_BAND)?;
     let err = est.frequency_hz / lever - 1.0;
     Ok((
         built.model,

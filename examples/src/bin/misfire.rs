@@ -31,7 +31,7 @@ use engine_models::torsion::excitation::{
     alternative_combustion_parameters, genset_combustion_parameters,
 };
 use examples::flags::{Allowed, CYCLES, count};
-use examples::genset_plot::{PhaseMark, PhasePanel, phase_diagrams};
+use mbd_plot::genset::{PhaseMark, PhasePanel, phase_diagrams};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -99,7 +99,7 @@ struct Args {
     /// Pressure model of the synthesized data (--synthesize, --confusion).
     #[arg(long, value_enum, default_value_t = Pressure::Nominal)]
     pressure: Pressure,
-    /// --synthesize from the framework's multibody crank train (examples::genset_multibody:
+    /// --synthesize from the framework's multibody crank train (engine_models::runs::genset:
     /// a rigid crank, no cycle-to-cycle variation) instead of the lumped chain.
     #[arg(long)]
     multibody: bool,
@@ -264,11 +264,11 @@ fn multibody_record(
             s
         })
         .collect();
-    let mb = examples::genset_multibody::build(g, &gauge)?;
+    let mb = engine_models::runs::genset::build(g, &gauge)?;
     let (_, t_start) = record_start(g.layout.speed, settings.settle);
     let t_end = t_start + (case.cycles as f64 + 0.05) * 4.0 * std::f64::consts::PI / g.layout.speed;
     let t0 = Instant::now();
-    let h = examples::genset_multibody::run(
+    let h = engine_models::runs::genset::run(
         &mb,
         t_end,
         t_start - 0.01,

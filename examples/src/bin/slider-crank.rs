@@ -7,10 +7,10 @@
 
 use anyhow::Context;
 use clap::Parser;
-use examples::plot::{Series, line_plot};
 use examples::slider_crank::{Drive, SliderCrank, crank_angle, kinetic_energy_at_tdc};
 use mbd_core::results::{CsvSink, ResultSink};
 use mbd_core::{Simulation, SimulationOptions};
+use mbd_plot::chart::{Series, line_plot};
 use std::f64::consts::PI;
 use std::path::PathBuf;
 

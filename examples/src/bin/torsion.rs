@@ -24,7 +24,7 @@ use engine_models::torsion::forced::{
 };
 use engine_models::torsion::{EngineLayout, HolzerMode, Mode, TorsionModel, TorsionSpec};
 use examples::flags::RPM;
-use examples::genset_plot::{Legend, Mark, XySeries, xy_chart, xy_chart_with};
+use mbd_plot::genset::{Legend, Mark, XySeries, xy_chart, xy_chart_with};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 

@@ -4,8 +4,8 @@
 //! The file type follows the extension of the path: `.png` gives a bitmap (plotters'
 //! bitmap backend, encoded by the `image` crate), `.svg` a vector file. Any other extension
 //! is refused, so a misspelt path fails loudly instead of writing a file no viewer opens.
-//! Text is laid out with the DejaVu Sans font bundled in `examples/assets` (Bitstream Vera
-//! licence, `examples/assets/DejaVuSans-LICENSE.txt`) and registered with plotters under the
+//! Text is laid out with the DejaVu Sans font bundled in `mbd-plot/assets` (Bitstream Vera
+//! licence, `mbd-plot/assets/DejaVuSans-LICENSE.txt`) and registered with plotters under the
 //! family name `"sans-serif"` on first use, so no system font, fontconfig or FreeType is
 //! needed. SVG files name the family `sans-serif` and leave the glyphs to the viewer.
 
@@ -19,7 +19,7 @@ use std::ops::Range;
 use std::path::Path;
 use std::sync::OnceLock;
 
-/// DejaVu Sans 2.37, unmodified (see `examples/assets/DejaVuSans-LICENSE.txt`).
+/// DejaVu Sans 2.37, unmodified (see `mbd-plot/assets/DejaVuSans-LICENSE.txt`).
 static DEJAVU_SANS: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 /// Font family under which the bundled font is registered and by which the plots ask for it.

@@ -14,12 +14,12 @@
 //! oscillator the response rings at: the whoop ("carrier") frequency, found from the response
 //! alone, which the tests compare with the modal analysis.
 
-use crate::unwrap::AngleUnwrap;
-use crate::whirl::{build_engine, probe_reading, shaft_angle};
+use crate::clutch::{ClutchParts, ClutchSpec, PedalProfile, lever_mode};
+use crate::engine::{Combustion, Crankshaft, EngineParts, EngineSpec, shaft_axes};
+use crate::orders::{OrderSpectrum, Phasor, Window, order_spectrum_after};
+use crate::runs::unwrap::AngleUnwrap;
+use crate::runs::whirl::{build_engine, probe_reading, shaft_angle};
 use anyhow::Context;
-use engine_models::clutch::{ClutchParts, ClutchSpec, PedalProfile, lever_mode};
-use engine_models::engine::{Combustion, Crankshaft, EngineParts, EngineSpec, shaft_axes};
-use engine_models::orders::{OrderSpectrum, Phasor, Window, order_spectrum_after};
 use mbd_core::body::{Body, BodyRef};
 use mbd_core::linear::{modes, static_equilibrium};
 use mbd_core::math::{Frame, Mat3, Rot3, Vec3};
@@ -28,6 +28,25 @@ use mbd_core::{Model, ModelBuilder, Simulation, SimulationOptions};
 use mbd_joints::Joint;
 use std::f64::consts::PI;
 use std::path::Path;
+
+mod summary;
+pub use summary::{ContactEvents, WhoopSummary, contact_events, summarize};
+
+/// Refuses a clutch override of the pedal's timing (`clutch.pedal.` anything but
+/// `clutch.pedal.travel`): a whoop run times the pedal from its speed
+/// ([`WhoopCase::schedule`]).
+pub fn refuse_pedal_timing(clutch_sets: &[mbd_model::Override]) -> anyhow::Result<()> {
+    if let Some(o) = clutch_sets
+        .iter()
+        .find(|o| o.path.starts_with("clutch.pedal.") && o.path != "clutch.pedal.travel")
+    {
+        anyhow::bail!(
+            "--set {}: the whoop run times the pedal from its speed (engine_models::runs::whoop::WhoopCase::schedule); of the pedal only `clutch.pedal.travel` can be set",
+            o.path
+        );
+    }
+    Ok(())
+}
 
 /// One whoop run: the engine speed and the clutch variant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,7 +95,7 @@ impl WhoopCase {
 
     /// The clutch `base` (the bundled one: [`ClutchSpec::seed_default`]) with the pedal
     /// profile of [`WhoopCase::schedule`] (the travel is `base`'s) and, for a case with the
-    /// fix, `base`'s fix if it has one, else [`engine_models::clutch::LeverFix::seed_default`].
+    /// fix, `base`'s fix if it has one, else [`crate::clutch::LeverFix::seed_default`].
     pub fn clutch(&self, base: &ClutchSpec) -> ClutchSpec {
         let base = base.clone();
         let s = self.schedule();
@@ -113,7 +132,7 @@ impl WhoopCase {
         e.load = e
             .calibrated_load(combustion, self.rpm)
             .map_err(anyhow::Error::msg)?;
-        e.governor = Some(engine_models::engine::GovernorSpec {
+        e.governor = Some(crate::engine::GovernorSpec {
             full_fuel_rpm: self.rpm,
             no_fuel_rpm: 1.03 * self.rpm,
         });

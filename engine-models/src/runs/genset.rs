@@ -1,12 +1,12 @@
 //! The genset as the framework's multibody crank train (issue 19 item 4): the six-cylinder
-//! crank train of `engine_models::crank_train::CrankTrain` on a ground block (rigid crank:
+//! crank train of `crate::crank_train::CrankTrain` on a ground block (rigid crank:
 //! pulley, throws and flywheel one body; conrods and pistons on their joints, exact
 //! slider-crank kinematics and inertia), its own gas force per cylinder with that cylinder's
 //! gauge-pressure scale, the flexible coupling as a torsional bushing to the generator (hub
 //! and rotor one body on a revolute joint) and the grid's synchronising spring and electrical
 //! damping on the generator against the synchronous angle `Ω t`. It is the two-mass model of
 //! seed 001 eqs 4.1-4.3 built from bodies and joints, the one
-//! [`engine_models::torsion::time_domain::two_mass`] integrates as a lumped model.
+//! [`crate::torsion::time_domain::two_mass`] integrates as a lumped model.
 //!
 //! The conrod is the framework's: a body with its centre at mid-length. genset.md splits its
 //! 3.60 kg as 2.24 kg rotating and 1.36 kg reciprocating; a mid-length rod of 2.72 kg gives
@@ -17,12 +17,12 @@
 //! pressure scaled (`CrankTrain::add_rigid_traces`). Cycle-to-cycle variation is not possible
 //! this way (a trace sees only the cycle angle).
 
+use crate::crank_train::{ConrodJoints, CrankTrain, CrankTrainParts, ShaftSegment};
+use crate::gas::{PressureTrace, TracePressure};
+use crate::misfire::Genset;
+use crate::torsion::excitation::AMBIENT;
+use crate::torsion::time_domain::PickupHistory;
 use anyhow::Context;
-use engine_models::crank_train::{ConrodJoints, CrankTrain, CrankTrainParts, ShaftSegment};
-use engine_models::gas::{PressureTrace, TracePressure};
-use engine_models::misfire::Genset;
-use engine_models::torsion::excitation::AMBIENT;
-use engine_models::torsion::time_domain::PickupHistory;
 use mbd_beams::{Bushing, BushingProperties};
 use mbd_core::body::{Body, BodyRef};
 use mbd_core::force::{Applied, Direction};
@@ -133,7 +133,7 @@ pub fn build(g: &Genset, gauge: &[f64]) -> anyhow::Result<MultibodyGenset> {
         load_damping: 0.0,
         crankcase_pressure: AMBIENT,
         conrod_joints: ConrodJoints::BigEndRevolute,
-        block: engine_models::block::Block::Ground,
+        block: crate::block::Block::Ground,
     };
     let mut mb = ModelBuilder::new();
     mb.gravity(Vec3::zeros());
@@ -232,7 +232,7 @@ pub fn build(g: &Genset, gauge: &[f64]) -> anyhow::Result<MultibodyGenset> {
 
 /// Integrate to `t_end` with the solver's default options (rtol 1e-7), sampling the crank
 /// (the flywheel is on it) every `output_step` from `t_record` on: its unwrapped angle and
-/// speed, a [`PickupHistory`] for [`engine_models::misfire::synth::synthesize_from`].
+/// speed, a [`PickupHistory`] for [`crate::misfire::synth::synthesize_from`].
 pub fn run(
     mb: &MultibodyGenset,
     t_end: f64,
@@ -245,7 +245,7 @@ pub fn run(
     };
     let mut sim = Simulation::new(&mb.model, &options).context("starting the multibody run")?;
     let crank = mb.parts.shaft[0];
-    let mut unwrap = crate::unwrap::AngleUnwrap::default();
+    let mut unwrap = crate::runs::unwrap::AngleUnwrap::default();
     let mut h = PickupHistory {
         t: vec![],
         angle: vec![],
@@ -259,7 +259,7 @@ pub fn run(
             })?;
         }
         let b = sim.body(crank);
-        let a = unwrap.update(crate::whirl::shaft_angle(&b.orientation));
+        let a = unwrap.update(crate::runs::whirl::shaft_angle(&b.orientation));
         if sim.t() >= t_record {
             h.t.push(sim.t());
             h.angle.push(a);
@@ -272,11 +272,11 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use engine_models::misfire::synth::{SynthCase, ToothNoise, case_rng, edges_from_history};
-    use engine_models::misfire::teeth::speed_orders;
-    use engine_models::orders::Phasor;
-    use engine_models::torsion::TorsionSpec;
-    use engine_models::torsion::time_domain::two_mass;
+    use crate::misfire::synth::{SynthCase, ToothNoise, case_rng, edges_from_history};
+    use crate::misfire::teeth::speed_orders;
+    use crate::orders::Phasor;
+    use crate::torsion::TorsionSpec;
+    use crate::torsion::time_domain::two_mass;
 
     /// The multibody genset against the lumped two-mass model of eqs 4.1-4.3 it corresponds
     /// to, without noise: the change a weak cylinder (3 at r = 0.5) makes to the speed orders
@@ -303,13 +303,13 @@ mod tests {
         };
         let mb_orders = |gauge: &[f64]| {
             let mb = build(&g, gauge).unwrap();
-            let (_, t0) = engine_models::misfire::synth::record_start(g.layout.speed, settle);
+            let (_, t0) = crate::misfire::synth::record_start(g.layout.speed, settle);
             let t_end = t0 + 3.05 * 4.0 * PI / g.layout.speed;
             let h = run(&mb, t_end, t0 - 0.01, 1f64.to_radians() / g.layout.speed).unwrap();
             let rec = edges_from_history(&h, g.layout.speed, settle, &case(None), &mut case_rng(1));
             speed_orders(&rec, &orders).phasors
         };
-        let settings = engine_models::misfire::synth::SynthSettings {
+        let settings = crate::misfire::synth::SynthSettings {
             settle,
             step_deg: 0.5,
         };

@@ -2,16 +2,16 @@
 //! clutch-whoop examples derive from it: crank speed, twist, flywheel nodding at the probe,
 //! steady state, and order spectra (seed 002 §3.6, Figs 4, 5, 11, 12).
 
+use crate::engine::{Combustion, Crankshaft, EngineParts, EngineSpec};
+use crate::orders::{OrderComponent, OrderSpectrum, order_spectrum};
 use anyhow::Context;
-use engine_models::engine::{Combustion, Crankshaft, EngineParts, EngineSpec};
-use engine_models::orders::{OrderComponent, OrderSpectrum, order_spectrum};
 use mbd_core::results::{CsvSink, ResultSink};
 use mbd_core::{Model, ModelBuilder, Simulation, SimulationOptions};
 use mbd_model::Override;
 use std::f64::consts::PI;
 use std::path::Path;
 
-use crate::unwrap::AngleUnwrap;
+use crate::runs::unwrap::AngleUnwrap;
 
 /// The crank angle of a shaft body: its rotation about +x from the build pose (body x up).
 pub fn shaft_angle(orientation: &mbd_core::math::Rot3) -> f64 {
@@ -183,28 +183,43 @@ fn located(e: mbd_model::LoadError) -> anyhow::Error {
 /// [`engine_spec`] with parameter overrides ([`mbd_model::overrides`], paths into the
 /// engine description: `shaft.web_width`, `bearings.housing_stiffness`).
 pub fn engine_spec_with(path: Option<&Path>, overrides: &[Override]) -> anyhow::Result<EngineSpec> {
-    let (src, file) = description(
-        path,
-        engine_models::engine::SEED_ENGINE_RON,
-        "engine_1_8l.ron",
-    )?;
-    let src =
-        mbd_model::apply_overrides_as::<EngineSpec>(&src, &file, overrides).map_err(located)?;
-    EngineSpec::from_ron(&src, &file).map_err(located)
+    let (src, file) = description(path, crate::engine::SEED_ENGINE_RON, "engine_1_8l.ron")?;
+    engine_spec_from_str(&src, &file, overrides)
+}
+
+/// The engine description `src` (named `file` in errors) with parameter overrides, as
+/// [`engine_spec_with`] reads a file (a sweep carries the text, not the file).
+pub fn engine_spec_from_str(
+    src: &str,
+    file: &str,
+    overrides: &[Override],
+) -> anyhow::Result<EngineSpec> {
+    let src = mbd_model::apply_overrides_as::<EngineSpec>(src, file, overrides).map_err(located)?;
+    EngineSpec::from_ron(&src, file).map_err(located)
 }
 
 /// The clutch description `path` (the bundled `clutch_220mm.ron` by default,
-/// [`engine_models::clutch::SEED_CLUTCH_RON`]) with parameter overrides (`lever_mass`,
+/// [`crate::clutch::SEED_CLUTCH_RON`]) with parameter overrides (`lever_mass`,
 /// `pivot.frequency_hz`, `pedal.travel`).
 pub fn clutch_spec_with(
     path: Option<&Path>,
     overrides: &[Override],
-) -> anyhow::Result<engine_models::clutch::ClutchSpec> {
-    use engine_models::clutch::{ClutchSpec, SEED_CLUTCH_RON};
+) -> anyhow::Result<crate::clutch::ClutchSpec> {
+    use crate::clutch::SEED_CLUTCH_RON;
     let (src, file) = description(path, SEED_CLUTCH_RON, "clutch_220mm.ron")?;
-    let src =
-        mbd_model::apply_overrides_as::<ClutchSpec>(&src, &file, overrides).map_err(located)?;
-    ClutchSpec::from_ron(&src, &file).map_err(located)
+    clutch_spec_from_str(&src, &file, overrides)
+}
+
+/// The clutch description `src` (named `file` in errors) with parameter overrides, as
+/// [`clutch_spec_with`] reads a file.
+pub fn clutch_spec_from_str(
+    src: &str,
+    file: &str,
+    overrides: &[Override],
+) -> anyhow::Result<crate::clutch::ClutchSpec> {
+    use crate::clutch::ClutchSpec;
+    let src = mbd_model::apply_overrides_as::<ClutchSpec>(src, file, overrides).map_err(located)?;
+    ClutchSpec::from_ron(&src, file).map_err(located)
 }
 
 /// `--set` of the engine examples split by the description it names: `engine.PATH=VALUE`
@@ -618,8 +633,8 @@ fn cylinder_torque(spec: &EngineSpec, combustion: &Combustion, k: usize, phi: f6
 /// The analytic order content of seed 002 eqs 1-5 from the applied pressure trace: each
 /// cylinder's gas torque (`cylinder_torque`) analysed over its own cycle at 0.05° into the
 /// cycle harmonics `p_{j,k}`, then the resultant torque (eq 1,
-/// [`engine_models::orders::analytic_torque_orders`], N m) and the torsion-deflection twist
-/// (eqs 4-5, [`engine_models::orders::analytic_twist_orders`] with the in-line levers
+/// [`crate::orders::analytic_torque_orders`], N m) and the torsion-deflection twist
+/// (eqs 4-5, [`crate::orders::analytic_twist_orders`] with the in-line levers
 /// `B (1.5, 0.5, −0.5, −1.5)` divided by `G J`, rad) for the rigidity `gj` (N m²/rad), up to
 /// order 12.
 pub fn analytic_orders(
@@ -627,12 +642,12 @@ pub fn analytic_orders(
     combustion: &Combustion,
     gj: f64,
 ) -> anyhow::Result<(Vec<OrderComponent>, Vec<OrderComponent>)> {
-    use engine_models::orders::{analytic_torque_orders, analytic_twist_orders, inline_lever_arms};
+    use crate::orders::{analytic_torque_orders, analytic_twist_orders, inline_lever_arms};
     let n = 14_400;
     let grid: Vec<f64> = (0..=n)
         .map(|m| -2.0 * PI + 4.0 * PI * m as f64 / n as f64)
         .collect();
-    let harmonics: Vec<Vec<engine_models::orders::Phasor>> = (0..spec.n_cylinders())
+    let harmonics: Vec<Vec<crate::orders::Phasor>> = (0..spec.n_cylinders())
         .map(|k| {
             let v: Vec<f64> = grid
                 .iter()
@@ -715,7 +730,7 @@ pub struct EngineModes {
 /// frozen pressure slope of a firing cylinder adds no stiffness of its own to the torsion),
 /// elastic crankshaft, turning at `rpm` from t = 0: the model the modes are taken on.
 pub fn flat_engine(spec: &EngineSpec, rpm: f64) -> anyhow::Result<(Model, EngineParts)> {
-    use engine_models::gas::GaussianPressure;
+    use crate::gas::GaussianPressure;
     use std::sync::Arc;
     let mut e = spec.clone();
     e.ignition_time = 0.0;
@@ -818,7 +833,7 @@ pub fn mean_load_state(
             && op.y.len() >= mbd_core::layout::BODY_SLOTS * model.bodies().len(),
         "the running state is not one of this engine's hydrodynamic-bearing models"
     );
-    let axes = engine_models::engine::shaft_axes();
+    let axes = crate::engine::shaft_axes();
     let film = spec.bearings.film(&spec.shaft);
     // Only the bodies' slots are indexed (`q`, `u`), which do not depend on the rows.
     let layout = mbd_core::layout::Layout {
@@ -1084,7 +1099,7 @@ pub struct SensitivityRow {
     /// The whoop found in the lever response of a `clutch-whoop` run at the load's speed, Hz.
     pub whoop_frequency_hz: Option<f64>,
     /// The lever's largest true line amplitude within ±10 % of its mode, cable end, mm
-    /// ([`crate::whoop::whoop_intensity`]).
+    /// ([`crate::runs::whoop::whoop_intensity`]).
     pub whoop_intensity_mm: Option<f64>,
     /// Why a measure is missing.
     pub error: Option<String>,
@@ -1176,7 +1191,7 @@ pub fn sensitivity_row(
         Err(err) => row.error = Some(format!("{err:#}")),
     }
     if whoop {
-        use crate::whoop::{
+        use crate::runs::whoop::{
             WHOOP_BAND, WHOOP_RTOL, WhoopCase, clutch_modes, run_whoop, whoop_frequency,
             whoop_intensity,
         };
@@ -1186,7 +1201,7 @@ pub fn sensitivity_row(
             cycles: 4,
         };
         let measured = || -> anyhow::Result<(f64, f64, Option<f64>)> {
-            let clutch = engine_models::clutch::ClutchSpec::seed_default();
+            let clutch = crate::clutch::ClutchSpec::seed_default();
             let (f_lever, _) = clutch_modes(&case.clutch(&clutch), spec)?;
             let options = SimulationOptions {
                 rtol: WHOOP_RTOL,
@@ -1268,7 +1283,7 @@ mod tests {
             let a = (k as f64 * 120.0).to_radians();
             assert!((q.y - (-a.sin() * r)).abs() < 1e-15 && (q.z - a.cos() * r).abs() < 1e-15);
         }
-        let base = engine_models::engine::shaft_axes();
+        let base = crate::engine::shaft_axes();
         let tilt = Rot3::from_axis_angle(&Vec3::y_axis(), 1e-3)
             * Rot3::from_axis_angle(&Vec3::z_axis(), -2e-3);
         let o = tilt * base;

@@ -1,9 +1,9 @@
 //! Charts of the genset's torsional and misfire analyses (PNG): x-y charts with lines and
 //! point marks on a linear or logarithmic y axis (mode shapes, Campbell diagram, forced
 //! response), and phase-angle diagrams (seed 001 Figs 4.26-4.28: the cylinders' marks on a
-//! circle and the measured order vector). [`crate::plot`]'s line plots have neither point-only
+//! circle and the measured order vector). [`crate::chart`]'s line plots have neither point-only
 //! series nor log axes, hence these. Text uses the bundled DejaVu Sans
-//! (`examples/assets/DejaVuSans-LICENSE.txt`), registered under its own family name.
+//! (`mbd-plot/assets/DejaVuSans-LICENSE.txt`), registered under its own family name.
 
 use anyhow::{Context, bail};
 use plotters::coord::Shift;

@@ -1,104 +1,15 @@
-//! The engine-mounts example's analysis and plots (seed 000, Figs 1-4): order spectra of the
-//! nine mount forces at half and whole orders, their time histories over two revolutions
-//! low-passed at the third order, FCM against OWCM, perfect against imperfect, optimized
+//! The engine-mounts example's plots (seed 000, Figs 1-4): the nine mount forces' order
+//! spectra and their time histories low-passed at the third order
+//! (`engine_models::runs::mounts`), FCM against OWCM, perfect against imperfect, optimized
 //! against original parameters, drawn as 3×3 grids (rows: mounts; columns: x, y, z).
 
 use anyhow::{Context, bail};
-use engine_models::mounted::run::MountHistory;
-use engine_models::orders::{OrderSpectrum, order_spectrum};
+use engine_models::orders::OrderSpectrum;
+use engine_models::runs::mounts::{AXES, low_passed};
 use plotters::prelude::*;
-use std::f64::consts::PI;
 use std::path::Path;
 
-use crate::plot::{FONT_FAMILY, palette, register_font};
-
-/// Highest order analysed (the seed's model predicts orders up to 6).
-pub const MAX_ORDER: f64 = 6.0;
-
-/// Direction labels of the columns.
-pub const AXES: [&str; 3] = ["x", "y", "z"];
-
-/// The order spectra of a run's nine channels, `[mount][axis]`, over its whole cycles
-/// (`cycles` of 720° at the end of the record).
-pub fn spectra(h: &MountHistory, cycles: usize) -> anyhow::Result<Vec<[OrderSpectrum; 3]>> {
-    let n_mounts = h.forces.first().map_or(0, |f| f.len());
-    (0..n_mounts)
-        .map(|m| {
-            let one = |a: usize| -> anyhow::Result<OrderSpectrum> {
-                let v: Vec<f64> = h.forces.iter().map(|f| f[m][a]).collect();
-                order_spectrum(&h.crank_angle, &v, 4.0 * PI, cycles, MAX_ORDER)
-                    .with_context(|| format!("order spectrum of mount {m}, {}", AXES[a]))
-            };
-            Ok([one(0)?, one(1)?, one(2)?])
-        })
-        .collect()
-}
-
-/// A channel rebuilt from its spectrum up to `max_order` (the mean and the orders at or below
-/// it: an ideal low-pass in the order domain, as the seed's Figs 3-4 filter at the third
-/// order), at crank angles `angles` (rad).
-pub fn low_passed(s: &OrderSpectrum, max_order: f64, angles: &[f64]) -> Vec<f64> {
-    angles
-        .iter()
-        .map(|&a| {
-            s.mean
-                + s.components()
-                    .iter()
-                    .filter(|c| c.order <= max_order + 1e-9)
-                    .map(|c| c.amplitude * (c.order * a + c.phase).cos())
-                    .sum::<f64>()
-        })
-        .collect()
-}
-
-/// The correlation coefficient of eq 2 of seed 000 between two runs' nine channels, each
-/// rebuilt from its spectrum with the mean removed and low-passed at `max_order` (the
-/// seed's Table 6 compares at "≤ 3rd order" and "≤ 200 Hz"), over one whole 720° cycle
-/// sampled at 1440 points (the rebuilt channels repeat every cycle, so this is the
-/// whole-cycle average exactly).
-pub fn correlation(
-    a: &[[OrderSpectrum; 3]],
-    b: &[[OrderSpectrum; 3]],
-    max_order: f64,
-) -> anyhow::Result<f64> {
-    let angles: Vec<f64> = (0..1440).map(|k| 4.0 * PI * k as f64 / 1440.0).collect();
-    let channels = |s: &[[OrderSpectrum; 3]]| -> Vec<Vec<f64>> {
-        s.iter()
-            .flatten()
-            .map(|sp| {
-                low_passed(sp, max_order, &angles)
-                    .into_iter()
-                    .map(|v| v - sp.mean)
-                    .collect()
-            })
-            .collect()
-    };
-    Ok(engine_models::correlation::correlation_coefficient(
-        &channels(a),
-        &channels(b),
-    )?)
-}
-
-/// The largest difference of two sets of spectra at `order`, relative to the largest
-/// amplitude of the first set at that order: `max_ch |c_a − c_b| / max_ch |c_a|` (complex
-/// amplitudes, so phase differences count).
-pub fn max_relative_difference(
-    a: &[[OrderSpectrum; 3]],
-    b: &[[OrderSpectrum; 3]],
-    order: f64,
-) -> f64 {
-    let (mut diff, mut scale) = (0.0f64, 0.0f64);
-    for (ma, mb) in a.iter().zip(b) {
-        for (sa, sb) in ma.iter().zip(mb) {
-            let (pa, pb) = (sa.phasor_at(order), sb.phasor_at(order));
-            if let (Some(pa), Some(pb)) = (pa, pb) {
-                diff = diff.max((pa + pb * -1.0).amplitude());
-                scale = scale.max(pa.amplitude());
-            }
-        }
-    }
-    if scale > 0.0 { diff / scale } else { 0.0 }
-}
+use crate::chart::{FONT_FAMILY, palette, register_font};
 
 /// One curve of a grid cell.
 pub struct GridSeries {
