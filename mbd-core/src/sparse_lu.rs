@@ -16,6 +16,16 @@
 //! that, the matrix is factored afresh with partial pivoting, and the new pivot sequence and
 //! patterns are kept from then on.
 //!
+//! Fill: partial pivoting by magnitude on a matrix whose rows differ in scale by orders of
+//! magnitude (a heavy block's dynamics beside its constraint rows) can pick pivots that fill
+//! the factors far beyond what the column ordering promised. When the factors of a pivoting
+//! factorization hold more than [`HEAVY_FILL`] times the matrix's entries, the matrix is
+//! factored once more with its rows equilibrated (each divided by its largest entry, KLU's
+//! default `scale = 2`), and the equilibrated factorization is kept if it is sparser
+//! ([`SystemLu::row_scale`]; the scaling is kept until the next re-pivoting). Measured on
+//! the seed-000 six-cylinder engine on its mounts (364 unknowns, 4044 entries): 25 902
+//! factor entries unscaled, 16 170 equilibrated.
+//!
 //! Scratch space and the factors are allocated with the first factorization; a
 //! refactorization and a solve allocate nothing (STYLE.md rule 4).
 
@@ -31,11 +41,17 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 /// A kept pivot must be at least this fraction of the largest entry below it in its column.
 pub const PIVOT_TOLERANCE: f64 = 1e-3;
 
+/// Factors holding more than this multiple of the matrix's entries are refactored with the
+/// rows equilibrated, and the sparser of the two kept (module docs).
+pub const HEAVY_FILL: f64 = 3.0;
+
 /// Counters of a [`SystemLu`].
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct LuCounters {
     /// Factorizations with partial pivoting (the first, and every re-pivoting).
     pub pivoting: u64,
+    /// Of those, the ones that kept the equilibrated rows (module docs).
+    pub equilibrated: u64,
     /// Refactorizations with the kept pivot sequence.
     pub refactorizations: u64,
 }
@@ -50,6 +66,10 @@ pub struct SystemLu {
     col_perm_inv: Vec<usize>,
     /// Row `r` of `A` is row `row_pinv[r]` of `P A` (its pivot index).
     row_pinv: Vec<usize>,
+    /// Row scaling `D` of the factored matrix `D A` (all ones unless equilibrated).
+    row_scale: Vec<f64>,
+    /// Scratch for the equilibrated values.
+    scaled: Vec<f64>,
     /// Strictly lower part of `L` by columns, rows as pivot indices (32-bit: the solves
     /// stream the factors from memory on large models, and the indices are a third of it).
     l_ptr: Vec<usize>,
@@ -117,6 +137,8 @@ impl SystemLu {
             col_perm,
             col_perm_inv,
             row_pinv: vec![0; n],
+            row_scale: vec![1.0; n],
+            scaled: vec![0.0; pattern.nnz()],
             l_ptr: vec![0; n + 1],
             l_idx: Vec::new(),
             l_val: Vec::new(),
@@ -143,10 +165,51 @@ impl SystemLu {
             return Ok(());
         }
         self.factored = false;
+        self.row_scale.fill(1.0);
         self.factor_pivoting(vals)?;
         self.counters.pivoting += 1;
+        let plain = self.factor_nnz();
+        if plain as f64 > HEAVY_FILL * vals.len() as f64 && self.try_equilibrated(vals, plain) {
+            self.counters.equilibrated += 1;
+        }
         self.factored = true;
         Ok(())
+    }
+
+    /// The row scaling `D` of the factored matrix `D A`: ones, or the reciprocals of the
+    /// rows' largest entries when the equilibrated factors were kept (module docs).
+    pub fn row_scale(&self) -> &[f64] {
+        &self.row_scale
+    }
+
+    /// Factor `D A` with the rows equilibrated; keep it if its factors have fewer than
+    /// `plain` entries (true), else restore the plain factorization (false).
+    fn try_equilibrated(&mut self, vals: &[f64], plain: usize) -> bool {
+        let mut largest = vec![0.0f64; self.n];
+        for (&r, v) in self.a_row_idx.iter().zip(vals) {
+            largest[r] = largest[r].max(v.abs());
+        }
+        for (d, l) in self.row_scale.iter_mut().zip(&largest) {
+            *d = if *l > 0.0 && l.is_finite() {
+                1.0 / l
+            } else {
+                1.0
+            };
+        }
+        let mut scaled = std::mem::take(&mut self.scaled);
+        for ((s, &r), v) in scaled.iter_mut().zip(&self.a_row_idx).zip(vals) {
+            *s = v * self.row_scale[r];
+        }
+        let kept = self.factor_pivoting(&scaled).is_ok() && self.factor_nnz() < plain;
+        self.scaled = scaled;
+        if !kept {
+            self.row_scale.fill(1.0);
+            // The plain factorization succeeded a moment ago: it does again.
+            if self.factor_pivoting(vals).is_err() {
+                return false;
+            }
+        }
+        kept
     }
 
     /// Counters of pivoting factorizations and refactorizations so far.
@@ -220,14 +283,15 @@ impl SystemLu {
         Ok(())
     }
 
-    /// Left-looking elimination of `P A Q` with the kept pivots and patterns. False (and the
+    /// Left-looking elimination of `P D A Q` with the kept pivots and patterns. False (and the
     /// factors unusable) when a pivot falls below [`PIVOT_TOLERANCE`] of its column.
     fn refactor_kept_pivots(&mut self, vals: &[f64]) -> bool {
         let x = &mut self.work;
         for j in 0..self.n {
             let c = self.col_perm[j];
             for k in self.a_col_ptr[c]..self.a_col_ptr[c + 1] {
-                x[self.row_pinv[self.a_row_idx[k]]] = vals[k];
+                let r = self.a_row_idx[k];
+                x[self.row_pinv[r]] = vals[k] * self.row_scale[r];
             }
             for p in self.u_ptr[j]..self.u_ptr[j + 1] {
                 let k = self.u_idx[p] as usize;
@@ -267,7 +331,8 @@ impl SystemLu {
         true
     }
 
-    /// Solve `A x = b` in place with the last factorization.
+    /// Solve `A x = b` in place with the last factorization (of `D A`: `b` is scaled by
+    /// `D` first).
     pub fn solve_in_place(&mut self, b: &mut [f64]) -> Result<(), String> {
         if !self.factored {
             return Err("solve before a successful factorization".into());
@@ -281,7 +346,7 @@ impl SystemLu {
         }
         let w = &mut self.work;
         for (r, &v) in b.iter().enumerate() {
-            w[self.row_pinv[r]] = v;
+            w[self.row_pinv[r]] = v * self.row_scale[r];
         }
         for j in 0..self.n {
             let wj = w[j];
@@ -428,6 +493,7 @@ mod tests {
             lu.counters(),
             LuCounters {
                 pivoting: 2,
+                equilibrated: 0,
                 refactorizations: 0
             }
         );
@@ -438,6 +504,63 @@ mod tests {
             (x[0] - 2.0).abs() < 1e-15 && (x[1] - 1.0).abs() < 1e-15,
             "{x:?}"
         );
+    }
+
+    /// An arrow matrix with a band below the diagonal, its dense last row scaled by 1e6:
+    /// partial pivoting by magnitude
+    /// pivots on that row and fills the factors; with the rows equilibrated the diagonal is
+    /// chosen and nothing fills. The equilibrated factorization is kept, and it solves.
+    #[test]
+    fn a_badly_scaled_dense_row_is_equilibrated() {
+        let n = 40;
+        let mut entries = Vec::new();
+        for i in 0..n - 1 {
+            entries.push((i, i, 2.0 + i as f64 * 0.01));
+            entries.push((i, n - 1, 1.0));
+            entries.push((n - 1, i, 1e6 * (1.0 + 0.001 * i as f64)));
+            // Every column's second entry: a band below the diagonal, so the dense row's
+            // pattern spreads down when it is a pivot.
+            if i + 1 < n - 1 {
+                entries.push((i + 1, i, 0.5));
+            }
+        }
+        entries.push((n - 1, n - 1, 3e6));
+        let (pattern, vals) = matrix(n, &entries);
+        let mut lu = SystemLu::new(&pattern).unwrap();
+        lu.refactor(&vals).unwrap();
+        assert_eq!(
+            lu.counters().equilibrated,
+            1,
+            "{:?} {} {}",
+            lu.counters(),
+            lu.factor_nnz(),
+            pattern.nnz()
+        );
+        assert!(
+            lu.factor_nnz() <= pattern.nnz(),
+            "factors {} for {} entries",
+            lu.factor_nnz(),
+            pattern.nnz()
+        );
+        let x: Vec<f64> = (0..n).map(|i| 1.0 + (i as f64).sin()).collect();
+        let mut b = vec![0.0; n];
+        for (c, xc) in x.iter().enumerate() {
+            for k in pattern.col_ptr()[c]..pattern.col_ptr()[c + 1] {
+                b[pattern.row_idx()[k]] += vals[k] * xc;
+            }
+        }
+        for pass in 0..2 {
+            let mut sol = b.clone();
+            lu.solve_in_place(&mut sol).unwrap();
+            let err = sol
+                .iter()
+                .zip(&x)
+                .fold(0.0f64, |a, (s, x)| a.max((s - x).abs()));
+            assert!(err < 1e-12, "pass {pass}: error {err:e}");
+            // A refactorization of the same values keeps the scaling.
+            lu.refactor(&vals).unwrap();
+        }
+        assert_eq!(lu.counters().refactorizations, 2);
     }
 
     /// A structurally or numerically singular matrix is an error, not a panic or garbage.
