@@ -289,9 +289,9 @@ impl SystemLu {
         let x = &mut self.work;
         for j in 0..self.n {
             let c = self.col_perm[j];
-            for k in self.a_col_ptr[c]..self.a_col_ptr[c + 1] {
-                let r = self.a_row_idx[k];
-                x[self.row_pinv[r]] = vals[k] * self.row_scale[r];
+            let span = self.a_col_ptr[c]..self.a_col_ptr[c + 1];
+            for (&r, &v) in self.a_row_idx[span.clone()].iter().zip(&vals[span]) {
+                x[self.row_pinv[r]] = v * self.row_scale[r];
             }
             for p in self.u_ptr[j]..self.u_ptr[j + 1] {
                 let k = self.u_idx[p] as usize;
