@@ -1015,6 +1015,13 @@ impl<'m> Simulation<'m> {
         self.reaction_current(c)
     }
 
+    /// [`Simulation::reaction`] of each constraint of `cs`, in that order, with the
+    /// kinematics and constraints updated once for all of them.
+    pub fn reactions(&mut self, cs: &[usize]) -> Vec<Wrench> {
+        self.constraint_violation();
+        cs.iter().map(|&c| self.reaction_current(c)).collect()
+    }
+
     /// [`Simulation::reaction`] with the workspace already at the output state.
     fn reaction_current(&self, c: usize) -> Wrench {
         let y = &self.output;

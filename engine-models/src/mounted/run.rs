@@ -237,6 +237,12 @@ impl Probe {
         };
         let mut power_gas = 0.0;
         let mut wrench = [0.0; 6];
+        // On a fixed block: the main bearing's and every cylinder's reaction, at once.
+        let reactions = if block.is_none() {
+            sim.reactions(&self.reactions)
+        } else {
+            Vec::new()
+        };
         for (k, &pid) in self.pistons.iter().enumerate() {
             let c = k + 1;
             let piston = sim.body(pid);
@@ -253,14 +259,14 @@ impl Probe {
                 };
                 let head = -f;
                 add(head, piston.position.cross(&head));
-                let w = sim.reaction(self.reactions[1 + k]);
+                let w = &reactions[1 + k];
                 let at = Vec3::new(self.cylinder_x[k], 0.0, 0.0);
                 add(w.force, w.torque + at.cross(&w.force));
             }
         }
         if block.is_none() {
             // The main bearing's marker I is on the block at the origin.
-            let w = sim.reaction(self.reactions[0]);
+            let w = &reactions[0];
             for i in 0..3 {
                 wrench[i] += w.force[i];
                 wrench[3 + i] += w.torque[i];

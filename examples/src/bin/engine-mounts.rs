@@ -266,9 +266,23 @@ fn main() -> anyhow::Result<()> {
     };
     // The quiescent modes and the identification of the mount positions, both sets; the
     // model as run (no gravity: see docs/engine-mounts.md).
+    // The two sets are independent: one thread each.
+    let reports = std::thread::scope(|scope| {
+        let spec = &spec;
+        let jobs: Vec<_> = [params, other]
+            .into_iter()
+            .map(|set| scope.spawn(move || (set, modal_report(spec, set, false))))
+            .collect();
+        jobs.into_iter()
+            .map(|j| {
+                j.join()
+                    .map_err(|_| anyhow::anyhow!("the quiescent modal analysis failed (panic)"))
+            })
+            .collect::<anyhow::Result<Vec<_>>>()
+    })?;
     let mut modal = BTreeMap::new();
-    for set in [params, other] {
-        let (report, identified) = modal_report(&spec, set, false)
+    for (set, result) in reports {
+        let (report, identified) = result
             .map_err(anyhow::Error::msg)
             .context("the quiescent modal analysis")?;
         if let MountsArg::Identified = args.mounts {
