@@ -56,14 +56,18 @@ pub struct RunOptions {
 }
 
 impl Default for RunOptions {
-    /// 20 cycles to settle (2 s at 1200 rpm: the slowest mount mode, 5.7 Hz at 6.6 % of
-    /// critical, decays by e^(−0.066 · 2π · 5.7 · 2) ≈ 1 %), 4 analysed, 1° output, rtol 1e-8
-    /// (the FCM's energy residual is then about 1e-5 of the gas work; 1e-4 at rtol 1e-7).
+    /// 40 cycles to settle (4 s at 1200 rpm), 4 analysed, 2° output, rtol 1e-8 (the FCM's
+    /// energy residual is then about 1e-5 of the gas work; 1e-4 at rtol 1e-7). The slowest
+    /// transient is not the lowest mode: with the identified positions the fourth mode
+    /// (13.9 Hz, front lateral, ζ 0.8 %: the optimized front mount has no lateral damping)
+    /// decays with a time constant of 1.4 s. Measured against 80 cycles, every order
+    /// amplitude is within 1 % of its channel's largest after 40 cycles, 4 % after 20, 6 %
+    /// after 10 (docs/engine-mounts.md).
     fn default() -> Self {
         RunOptions {
-            settle_cycles: 20,
+            settle_cycles: 40,
             cycles: 4,
-            points_per_cycle: 720,
+            points_per_cycle: 360,
             rtol: 1e-8,
         }
     }

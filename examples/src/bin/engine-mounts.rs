@@ -68,17 +68,17 @@ struct Args {
     #[arg(long, value_enum, default_value_t = PlotArg::Fcm)]
     plot: PlotArg,
     /// Engine cycles run before the analysis window (the mount modes' start-up transient).
-    #[arg(long, default_value_t = 20, allow_hyphen_values = true, value_parser = examples::flags::count(0..=1000))]
+    #[arg(long, default_value_t = RunOptions::default().settle_cycles, allow_hyphen_values = true, value_parser = examples::flags::count(0..=1000))]
     settle_cycles: usize,
     /// Engine cycles analysed.
-    #[arg(long, default_value_t = 4, allow_hyphen_values = true, value_parser = examples::flags::count(examples::flags::CYCLES))]
+    #[arg(long, default_value_t = RunOptions::default().cycles, allow_hyphen_values = true, value_parser = examples::flags::count(examples::flags::CYCLES))]
     cycles: usize,
     /// Output points per engine cycle (720°), even: the spectra's and the energy integrals'
     /// sampling.
-    #[arg(long, default_value_t = 360, allow_hyphen_values = true, value_parser = examples::flags::count(8..=14_400))]
+    #[arg(long, default_value_t = RunOptions::default().points_per_cycle, allow_hyphen_values = true, value_parser = examples::flags::count(8..=14_400))]
     points_per_cycle: usize,
     /// IDA's relative tolerance.
-    #[arg(long, default_value_t = 1e-8, allow_hyphen_values = true, value_parser = examples::flags::rtol)]
+    #[arg(long, default_value_t = RunOptions::default().rtol, allow_hyphen_values = true, value_parser = examples::flags::rtol)]
     rtol: f64,
     /// Mount positions of the running engine: identified from the measured modal
     /// frequencies (Table 3; `engine_models::mounts::report`), or as chosen in the
