@@ -106,9 +106,10 @@ fn orders(run: &engine_models::mounted::run::MountRun, cycles: usize, o: f64) ->
 /// perfect engine an order of magnitude below the imperfect one. At 1200 rpm, imperfect,
 /// optimized set, after 10 settling cycles (2 analysed): at orders 1 and 3, the largest
 /// complex difference over the nine channels is below 5 % of the largest FCM amplitude
-/// (measured here 1.6 % and 1.1 %); the perfect engine's order 1 is below a tenth of the
-/// imperfect's (RMS over the channels; measured here 0.054, 0.011 with 20 settling cycles and
-/// 4 analysed: the remainder of the start-up transient, so an upper bound).
+/// (measured here 1.7 % and 1.1 %); the perfect engine's order 1 is below a tenth of the
+/// imperfect's (RMS over the channels; measured here 0.0007: the remainder of the start-up
+/// transient, so an upper bound), and below a fifth of what it is without the settling
+/// damper (measured 0.055: the damper takes the transient out).
 #[test]
 fn owcm_is_within_five_per_cent_of_fcm_and_the_perfect_engine_far_below() {
     let spec = MountedEngineSpec::seed();
@@ -164,6 +165,27 @@ fn owcm_is_within_five_per_cent_of_fcm_and_the_perfect_engine_far_below() {
     .unwrap();
     let rms = |v: &[(f64, f64)]| v.iter().map(|p| amp(p).powi(2)).sum::<f64>().sqrt();
     let ratio = rms(&orders(&perfect, 2, 1.0)) / rms(&orders(&fcm, 2, 1.0));
-    println!("perfect over imperfect, order 1: {ratio:.4}");
+    // The same without the settling damper: the transient's remainder is what the perfect
+    // engine shows at order 1, and the damper is what removes it.
+    let undamped = run_fcm(
+        &spec,
+        Params::Optimized,
+        Variant::Perfect,
+        &point,
+        &cal,
+        &RunOptions {
+            settling_damping: 0.0,
+            ..opts
+        },
+    )
+    .unwrap();
+    let ratio_undamped = rms(&orders(&undamped, 2, 1.0)) / rms(&orders(&fcm, 2, 1.0));
+    println!(
+        "perfect over imperfect, order 1: {ratio:.5} (without the settling damper {ratio_undamped:.5})"
+    );
     assert!(ratio < 0.1, "{ratio}");
+    assert!(
+        ratio < 0.2 * ratio_undamped,
+        "{ratio} vs {ratio_undamped} undamped"
+    );
 }

@@ -35,6 +35,15 @@ pub const MAX_SWEEP_POINTS: usize = 1000;
 /// Whole engine cycles held, 1 to 1000.
 pub const CYCLES: std::ops::RangeInclusive<i64> = 1..=1000;
 
+/// The settling damper's rate of `engine-mounts`, 1/s: 0 (none) to 1000 (ζ = α/2ω above 1
+/// for every mount mode below 80 Hz: more only slows the settling).
+pub const SETTLING_DAMPING: Allowed = Allowed::closed(0.0, 1000.0, "1/s");
+
+/// A settling damper's rate ([`SETTLING_DAMPING`]).
+pub fn settling_damping(s: &str) -> Result<f64, String> {
+    SETTLING_DAMPING.parse(s)
+}
+
 /// An engine speed ([`RPM`]).
 pub fn rpm(s: &str) -> Result<f64, String> {
     RPM.parse(s)

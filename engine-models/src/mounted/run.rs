@@ -19,6 +19,18 @@
 //! axes (they turn with it), interpolated in time by a natural cubic spline through the
 //! recorded samples.
 //!
+//! **Settling.** The mount modes are lightly damped (with the identified positions the fourth,
+//! 13.9 Hz front lateral, at 0.8 % of critical: the optimized front mount has no lateral
+//! damping), so the start-up transient rings for seconds. To reach the periodic state sooner,
+//! a *settling damper* acts on the block during the settling cycles only: a force `−α m v` at
+//! its centre of mass and a torque `−α I ω` (mass-proportional damping, global axes, `m`,
+//! `I` the whole engine's, Table 1, in the FCM as in the OWCM), at the full rate `α` ([`RunOptions::settling_damping`]) for the
+//! first quarter of the settling cycles, falling to zero as a half cosine over the next half,
+//! and zero for the last quarter and the whole analysis window, where the model is the
+//! physical one. The slow fall lets the response follow the forced response as the damping
+//! goes (it changes slowly against the beat of every mode with the orders near it). The
+//! OWCM's mounted block gets the same damper.
+//!
 //! **Energy balance.** Over the analysis window `[t₀, t₁]`:
 //! `residual = ΔE − (W_gas + W_load − D)`, with `E` = kinetic energy of every body + the
 //! mounts' elastic energy (`½ k d² − f₀ d` per axis, `f₀` the preload), `W_gas = ∫ Σ f_k ·
@@ -53,24 +65,80 @@ pub struct RunOptions {
     pub points_per_cycle: usize,
     /// IDA's relative tolerance.
     pub rtol: f64,
+    /// The settling damper's full rate `α`, 1/s (module docs); 0 for none.
+    pub settling_damping: f64,
 }
 
 impl Default for RunOptions {
-    /// 40 cycles to settle (4 s at 1200 rpm), 4 analysed, 2° output, rtol 1e-8 (the FCM's
-    /// energy residual is then about 1e-5 of the gas work; 1e-4 at rtol 1e-7). The slowest
-    /// transient is not the lowest mode: with the identified positions the fourth mode
-    /// (13.9 Hz, front lateral, ζ 0.8 %: the optimized front mount has no lateral damping)
-    /// decays with a time constant of 1.4 s. Measured against 80 cycles, every order
-    /// amplitude is within 1 % of its channel's largest after 40 cycles, 4 % after 20, 6 %
-    /// after 10 (docs/engine-mounts.md).
+    /// 20 cycles to settle (2 s at 1200 rpm) with the settling damper at
+    /// [`SETTLING_DAMPING`], 4 analysed, 2° output, rtol 1e-8 (the FCM's energy residual is
+    /// then about 1e-5 of the gas work; 1e-4 at rtol 1e-7). Without the damper the fourth
+    /// mode's transient (time constant 1.4 s) leaves 4 % of a channel's largest order
+    /// amplitude after 20 cycles and 0.9 % after 40; with it, 0.6 % after 20
+    /// (docs/engine-mounts.md, against 40 damped cycles).
     fn default() -> Self {
         RunOptions {
-            settle_cycles: 40,
+            settle_cycles: 20,
             cycles: 4,
             points_per_cycle: 360,
             rtol: 1e-8,
+            settling_damping: SETTLING_DAMPING,
         }
     }
+}
+
+/// The default settling damper's rate `α`, 1/s: `ζ = α / 2ω`, 0.2 at the fourth mount mode
+/// (13.9 Hz, whose transient is the slowest), 0.5 at the first (5.7 Hz), 0.1 at the sixth.
+pub const SETTLING_DAMPING: f64 = 35.0;
+
+/// The settling damper's share of its full rate at `t` for `settle` s of settling (module
+/// docs): 1, then a half cosine down to 0 from `settle / 4` to `3 settle / 4`, then 0.
+pub fn settling_schedule(t: f64, settle: f64) -> f64 {
+    let (t1, t2) = (0.25 * settle, 0.75 * settle);
+    if t <= t1 {
+        1.0
+    } else if t >= t2 {
+        0.0
+    } else {
+        0.5 * (1.0 + (PI * (t - t1) / (t2 - t1)).cos())
+    }
+}
+
+/// Add the settling damper (module docs) of rate `alpha` (1/s) to the body `block`, for a
+/// mass `mass` (kg) and inertia `inertia` (kg m², body axes), active for `settle` s; nothing
+/// when `alpha` or `settle` is zero.
+fn add_settling_damper(
+    mb: &mut ModelBuilder,
+    block: BodyId,
+    mass: f64,
+    inertia: mbd_core::math::Mat3,
+    alpha: f64,
+    settle: f64,
+) {
+    if alpha <= 0.0 || settle <= 0.0 {
+        return;
+    }
+    let at = mb.add_marker(
+        "block.settling",
+        BodyRef::Body(block),
+        Frame::at(Vec3::zeros()),
+    );
+    mb.add_force(Applied::force(
+        "settling_force",
+        at,
+        Direction::Global,
+        move |t, kin| -alpha * settling_schedule(t, settle) * mass * kin.velocity(),
+    ));
+    mb.add_force(Applied::torque(
+        "settling_torque",
+        at,
+        Direction::Global,
+        move |t, kin| {
+            let a = kin.body.a;
+            let i_global = a * inertia * a.transpose();
+            -alpha * settling_schedule(t, settle) * (i_global * kin.body.omega())
+        },
+    ));
 }
 
 /// The nine mount force channels and the crank's motion over the analysis window.
@@ -327,6 +395,12 @@ fn grid(options: &RunOptions, omega: f64) -> Result<(f64, usize, usize, usize), 
             options.cycles
         ));
     }
+    if !(options.settling_damping.is_finite() && options.settling_damping >= 0.0) {
+        return Err(format!(
+            "settling_damping must be a finite rate of at least 0 1/s ({})",
+            options.settling_damping
+        ));
+    }
     let h = 4.0 * PI / omega / ppc as f64;
     let first = options.settle_cycles * ppc;
     let window = options.cycles * ppc;
@@ -413,7 +487,8 @@ fn history(samples: &[Sample], angle: &[f64], speed: &[f64], first: usize, h: f6
 }
 
 /// The engine running at `point` on its calibrated traces, mounted (the FCM) or on a fixed
-/// block (the OWCM's first step), built into a model.
+/// block (the OWCM's first step), built into a model; mounted, with the settling damper
+/// `settling = (α, settling time)`.
 fn running_model(
     spec: &MountedEngineSpec,
     params: Params,
@@ -421,6 +496,7 @@ fn running_model(
     mounted: bool,
     point: &OperatingPoint,
     calibration: &Calibration,
+    settling: (f64, f64),
 ) -> Result<(Model, MountedParts), String> {
     let drive = Drive::Running {
         point: *point,
@@ -428,6 +504,18 @@ fn running_model(
     };
     let mut mb = ModelBuilder::new();
     let parts = spec.build(&mut mb, params, variant, mounted, &drive)?;
+    if let Some(block) = parts.block {
+        let set = spec.params(params);
+        let (alpha, settle) = settling;
+        add_settling_damper(
+            &mut mb,
+            block,
+            spec.mass(),
+            set.inertia.tensor(),
+            alpha,
+            settle,
+        );
+    }
     let model = mb.build().map_err(|e| e.to_string())?;
     Ok((model, parts))
 }
@@ -443,7 +531,16 @@ pub fn run_fcm(
     options: &RunOptions,
 ) -> Result<MountRun, String> {
     let (h, total, first, window) = grid(options, point.omega())?;
-    let (model, parts) = running_model(spec, params, variant, true, point, calibration)?;
+    let settle = first as f64 * h;
+    let (model, parts) = running_model(
+        spec,
+        params,
+        variant,
+        true,
+        point,
+        calibration,
+        (options.settling_damping, settle),
+    )?;
     let mut sim = Simulation::new(&model, &options_of(options)).map_err(|e| e.to_string())?;
     let mut probe = Probe::new(
         &sim,
@@ -495,7 +592,8 @@ pub fn run_owcm(
 ) -> Result<OwcmRun, String> {
     let (h, total, first, window) = grid(options, point.omega())?;
     // Step 1: the crank train on ground.
-    let (model, parts) = running_model(spec, params, variant, false, point, calibration)?;
+    let (model, parts) =
+        running_model(spec, params, variant, false, point, calibration, (0.0, 0.0))?;
     let mut sim = Simulation::new(&model, &options_of(options)).map_err(|e| e.to_string())?;
     let mut probe = Probe::new(
         &sim,
@@ -533,6 +631,14 @@ pub fn run_owcm(
             .at(set.inertia.centre())
             .with_velocity(Vec3::zeros())
             .with_angular_velocity(Vec3::zeros()),
+    );
+    add_settling_damper(
+        &mut mb,
+        block,
+        spec.mass(),
+        set.inertia.tensor(),
+        options.settling_damping,
+        first as f64 * h,
     );
     let mounts = super::preloaded(
         &set.mounts,
@@ -605,4 +711,31 @@ pub fn run_owcm(
         crank_train,
         reactions: (times, wrenches),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The schedule is 1 for the first quarter, 0 from three quarters on, continuous and
+    /// non-increasing between, and a half at the middle.
+    #[test]
+    fn the_settling_schedule_falls_smoothly_from_one_to_zero() {
+        let settle = 2.0;
+        assert_eq!(settling_schedule(0.0, settle), 1.0);
+        assert_eq!(settling_schedule(0.5, settle), 1.0);
+        assert!((settling_schedule(1.0, settle) - 0.5).abs() < 1e-15);
+        assert_eq!(settling_schedule(1.5, settle), 0.0);
+        assert_eq!(settling_schedule(3.0, settle), 0.0);
+        let mut last = 1.0;
+        for k in 0..=2000 {
+            let v = settling_schedule(k as f64 * 1e-3, settle);
+            assert!(
+                v <= last && last - v < 4e-3,
+                "at {} s: {v} after {last}",
+                k as f64 * 1e-3
+            );
+            last = v;
+        }
+    }
 }

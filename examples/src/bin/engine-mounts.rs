@@ -77,6 +77,10 @@ struct Args {
     /// sampling.
     #[arg(long, default_value_t = RunOptions::default().points_per_cycle, allow_hyphen_values = true, value_parser = examples::flags::count(8..=14_400))]
     points_per_cycle: usize,
+    /// The settling damper's rate, 1/s (mass-proportional damping on the block during the
+    /// settling cycles only, `engine_models::mounted::run`; 0 for none).
+    #[arg(long, default_value_t = RunOptions::default().settling_damping, allow_hyphen_values = true, value_parser = examples::flags::settling_damping)]
+    settling_damping: f64,
     /// IDA's relative tolerance.
     #[arg(long, default_value_t = RunOptions::default().rtol, allow_hyphen_values = true, value_parser = examples::flags::rtol)]
     rtol: f64,
@@ -337,6 +341,7 @@ fn main() -> anyhow::Result<()> {
         cycles: args.cycles,
         rtol: args.rtol,
         points_per_cycle: args.points_per_cycle,
+        settling_damping: args.settling_damping,
     };
     let names: Vec<String> = spec
         .params(params)
