@@ -4,7 +4,11 @@
 //! mbd check MODEL.ron [--set PATH=VALUE ...]
 //! mbd run MODEL.ron [--set PATH=VALUE ...] [--t-end T] [--rtol R] [--max-step H] [--out results.csv] [--summary summary.json]
 //! mbd modes MODEL.ron [--set PATH=VALUE ...] [--at-time T [--spin NAME]] [--json modes.json]
+//! mbd sweep SWEEP.ron --out DIR [--threads N]      (added by mbd-cli from mbd-sweep)
 //! ```
+//!
+//! The `mbd` binary is `mbd-cli`'s: it adds `sweep` ([`main_with_commands`]), which needs the
+//! engine examples, above this crate.
 //!
 //! Exit status: 0 success; 1 the model cannot be assembled (`check`), the simulation
 //! failed (`run`: the CSV up to the failure is kept), or no equilibrium or modes were found

@@ -9,7 +9,7 @@ use mbd_joints::Joint;
 
 /// The all-revolute four-bar (`examples/models/four_bar.ron` with its in-line pin made a
 /// revolute): 20 joint equations and the crank drive, rank 18, and the last joint's three
-/// equations named, as the dense Gram-Schmidt test named them (`mbd-model/tests/cli.rs`
+/// equations named, as the dense Gram-Schmidt test named them (`mbd-cli/tests/cli.rs`
 /// checks the message).
 #[test]
 fn the_redundant_four_bar_is_named() {

@@ -7,7 +7,7 @@
 //! small-oscillation frequency `ω = Ω sin θ0`. With R = 0.2 m, g = 9.81 m/s², Ω = 10 rad/s:
 //! cos θ0 = 0.4905, ω = 8.71443 rad/s, 1.38694 Hz. `mbd_core::linear::linearize_rotating`
 //! gives it in the co-rotating frame; the frozen-time linearization gives the spin rate
-//! 1.5915 Hz (`mbd modes --at-time` warns, `--spin` fixes it: `mbd-model/tests/cli.rs`).
+//! 1.5915 Hz (`mbd modes --at-time` warns, `--spin` fixes it: `mbd-cli/tests/cli.rs`).
 
 use mbd_core::Simulation;
 use tests::{mean_period, zero_crossings};

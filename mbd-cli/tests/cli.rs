@@ -1,6 +1,4 @@
-//! The `mbd` binary: exit status 0 / 1 / 2, its reports, and a failed run keeping its CSV.
-
-mod common;
+//! The `mbd` binary (moved here from mbd-model with it): exit status 0 / 1 / 2, its reports, and a failed run keeping its CSV.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -29,13 +27,17 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+fn workspace() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
 fn model(rel: &str) -> String {
-    common::workspace().join(rel).display().to_string()
+    workspace().join(rel).display().to_string()
 }
 
 fn test_model(name: &str) -> String {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests")
+    workspace()
+        .join("mbd-model/tests")
         .join(name)
         .display()
         .to_string()
