@@ -432,6 +432,27 @@ impl SweepSpec {
                 }
             }
         }
+        let swept: Vec<&str> = match &self.parameters {
+            Parameters::Grid(axes) => axes.iter().map(|a| a.path.as_str()).collect(),
+            Parameters::List { paths, .. } => paths.iter().map(String::as_str).collect(),
+            Parameters::Random { bounds, .. } | Parameters::LatinHypercube { bounds, .. } => {
+                bounds.iter().map(|b| b.path.as_str()).collect()
+            }
+        };
+        for (k, p) in swept.iter().enumerate() {
+            if swept[..k].contains(p) {
+                return Err((params, format!("the parameter `{p}` is swept twice")));
+            }
+        }
+        for (k, s) in self.set.iter().enumerate() {
+            let path = s.split_once('=').map_or(s.as_str(), |(p, _)| p.trim());
+            if swept.contains(&path) {
+                return Err((
+                    root.field("set").index(k),
+                    format!("`{path}` is both set here and swept in `parameters`"),
+                ));
+            }
+        }
         let mut names = std::collections::BTreeSet::new();
         for (k, o) in self.outputs.iter().enumerate() {
             let at = root.field("outputs").index(k);

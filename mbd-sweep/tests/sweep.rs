@@ -153,6 +153,14 @@ fn a_bad_sweep_file_is_an_error_with_its_line_and_column() {
     )
     .unwrap_err();
     assert!(e.to_string().starts_with("path.ron:1:55:"), "{e}");
+    // A parameter also in `set`: refused at the `set` entry.
+    let e = SweepSpec::from_str(
+        "(base: ClutchWhoop(), set: [\"case.rpm=3000\"],\n parameters: Grid([(path: \"case.rpm\", values: [2000.0])]))",
+        "twice.ron",
+    )
+    .unwrap_err();
+    assert!(e.to_string().starts_with("twice.ron:1:29:"), "{e}");
+    assert!(e.to_string().contains("both set here and swept"), "{e}");
     // From a file: the file's name in the message.
     let dir = scratch("bad-file");
     std::fs::create_dir_all(&dir).unwrap();
