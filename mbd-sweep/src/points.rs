@@ -45,6 +45,7 @@ fn unit_samples(n: usize, d: usize, seed: u64, latin: bool) -> Vec<Vec<f64>> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut u = vec![vec![0.0; d]; n];
     if latin {
+        #[allow(clippy::needless_range_loop)] // j indexes the columns of the rows of u
         for j in 0..d {
             let mut perm: Vec<usize> = (0..n).collect();
             perm.shuffle(&mut rng);

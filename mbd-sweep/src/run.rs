@@ -62,10 +62,6 @@ pub fn run_point(spec: &SweepSpec, point: &Point) -> Row {
         wall_time_s: 0.0,
         summary: serde_json::Value::Null,
     };
-    // The run on a pool of its own with one thread: work that would parallelise over rayon's
-    // threads (faer's default is `rayon::current_num_threads()`) runs sequentially, so a
-    // point does the same arithmetic whatever the sweep's threads.
-    let single = rayon::ThreadPoolBuilder::new().num_threads(1).build();
     let body = || -> anyhow::Result<_> {
         let mut overrides = spec.fixed_overrides().map_err(anyhow::Error::msg)?;
         for (path, value) in &point.values {
@@ -79,10 +75,7 @@ pub fn run_point(spec: &SweepSpec, point: &Point) -> Row {
         let outputs = outputs_of(&spec.outputs, &run.summary, run.history.as_ref());
         Ok((run, outputs))
     };
-    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| match &single {
-        Ok(pool) => pool.install(body),
-        Err(e) => Err(anyhow::anyhow!("starting the point's thread: {e}")),
-    }));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(body));
     let mut errors = Vec::new();
     match result {
         Ok(Ok((run, outputs))) => {

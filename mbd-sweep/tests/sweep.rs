@@ -274,13 +274,8 @@ fn a_point_gives_what_mbd_run_gives() {
     let loaded = mbd_model::load_file_with(&model, &mbd_model::Registry::new(), &sets).unwrap();
     let mut h = mbd_core::results::History::default();
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
-    // On one thread, as a sweep runs its points (`run_point`).
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
     let (summary, failure) =
-        pool.install(|| mbd_model::run::run(&loaded, "m", loaded.end_time, &mut h, &stop, |_| {}));
+        mbd_model::run::run(&loaded, "m", loaded.end_time, &mut h, &stop, |_| {});
     assert!(failure.is_none());
     assert_eq!(
         row.output("z_final"),
