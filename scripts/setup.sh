@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Install what the build needs on a fresh Debian machine: cmake and libclang (sundials-sys
-# builds the vendored SUNDIALS with cmake and generates its bindings with bindgen).
+# builds the vendored SUNDIALS with cmake and generates its bindings with bindgen), and a
+# Python virtual environment .venv with what the Python package `mbd` (mbd-py) needs to be
+# built and tested (scripts/python-requirements.txt: maturin, pytest, numpy, pandas, dask,
+# distributed, matplotlib). Idempotent: a second run installs nothing and takes a second.
 set -euo pipefail
 missing=()
 command -v cmake >/dev/null 2>&1 || missing+=(cmake)
@@ -16,3 +19,34 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
 fi
 command -v cargo >/dev/null 2>&1 || { echo "setup: cargo not found; install Rust (rustup) first" >&2; exit 1; }
+
+# The Python package's environment. python3 -m venv needs Debian's python3-venv (and pip
+# inside the venv comes from ensurepip); install it when venv creation fails.
+root="$(cd "$(dirname "$0")/.." && pwd)"
+venv="$root/.venv"
+requirements="$root/scripts/python-requirements.txt"
+command -v python3 >/dev/null 2>&1 || {
+  echo "setup: installing python3"
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq python3 >/dev/null
+}
+if [ ! -x "$venv/bin/python" ]; then
+  if ! python3 -m venv "$venv" >/dev/null 2>&1; then
+    echo "setup: installing python3-venv"
+    rm -rf "$venv"
+    SUDO=""
+    [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+    $SUDO apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq python3-venv >/dev/null
+    python3 -m venv "$venv"
+  fi
+fi
+# Installed already when the stamp holds the requirements it was made from.
+stamp="$venv/.mbd-requirements"
+if ! cmp -s "$requirements" "$stamp" 2>/dev/null; then
+  echo "setup: installing the Python requirements into $venv"
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$requirements"
+  cp "$requirements" "$stamp"
+fi

@@ -14,7 +14,6 @@
 //! to then, the summary says `"interrupted": true`).
 
 use crate::modes::At;
-use crate::spec::{CouplerSpec, JointSpec, MotionSpec};
 use crate::{LoadError, LoadedModel, Override, Registry, load_file_with};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -181,25 +180,6 @@ fn load(path: &Path, registry: &Registry, set: &[Override]) -> Result<LoadedMode
     })
 }
 
-fn joint_label(j: &JointSpec) -> String {
-    match j {
-        JointSpec::Spherical(_) => "spherical".into(),
-        JointSpec::Universal(_) => "universal".into(),
-        JointSpec::Revolute(_) => "revolute".into(),
-        JointSpec::Cylindrical(_) => "cylindrical".into(),
-        JointSpec::Translational(_) => "translational".into(),
-        JointSpec::Planar(_) => "planar".into(),
-        JointSpec::Fixed(_) => "fixed".into(),
-        JointSpec::InLine(_) => "in-line".into(),
-        JointSpec::InPlane(_) => "in-plane".into(),
-        JointSpec::Distance { .. } => "distance".into(),
-        JointSpec::Orientation(_) => "orientation".into(),
-        JointSpec::ParallelAxes(_) => "parallel axes".into(),
-        JointSpec::Custom { .. } => "custom".into(),
-        JointSpec::User { type_name, .. } => format!("user \"{type_name}\""),
-    }
-}
-
 /// The widest name column a table pads to, characters: longer names overflow their column
 /// rather than widen it (a `{:width$}` width must also stay below 65 536, or formatting
 /// panics).
@@ -220,117 +200,12 @@ fn check(path: &Path, registry: &Registry, set: &[Override]) -> ExitCode {
         Ok(l) => l,
         Err(code) => return code,
     };
-    let model = &loaded.model;
-    println!("model {}", path.display());
-    println!("bodies: {}", model.bodies().len());
-    let width = name_column_width(
-        model
-            .bodies()
-            .iter()
-            .map(|b| b.name.as_str())
-            .chain(model.constraints().iter().map(|c| c.name()))
-            .chain(model.forces().iter().map(|f| f.name())),
-    );
-    for b in model.bodies() {
-        let p = b.position;
-        println!(
-            "  {:width$}  mass {} kg  at ({}, {}, {}) m",
-            b.name, b.mass, p.x, p.y, p.z
-        );
-    }
-    println!(
-        "constraints: {} ({} equations)",
-        model.constraints().len(),
-        model.n_constraint_rows()
-    );
-    let spec = &loaded.spec;
-    let labels = spec
-        .joints
-        .iter()
-        .map(joint_label)
-        .chain(spec.motions.iter().map(|m| {
-            match m {
-                MotionSpec::Angle { .. } => "angle motion",
-                MotionSpec::Displacement { .. } => "displacement",
-                MotionSpec::AngleTable { .. } => "angle table motion",
-                MotionSpec::DisplacementTable { .. } => "displacement table",
-            }
-            .to_string()
-        }))
-        .chain(spec.couplers.iter().map(|c| {
-            match c {
-                CouplerSpec::Gear { .. } => "gear coupler",
-                CouplerSpec::Linear { .. } => "coupler",
-            }
-            .to_string()
-        }));
-    for (c, label) in model.constraints().iter().zip(labels) {
-        let markers: Vec<&str> = c
-            .markers()
-            .iter()
-            .map(|m| model.markers()[m.0].name.as_str())
-            .collect();
-        println!(
-            "  {:width$}  {:14} {} equation{}  {}",
-            c.name(),
-            label,
-            c.n_equations(),
-            if c.n_equations() == 1 { " " } else { "s" },
-            markers.join(" -> ")
-        );
-    }
-    println!("forces: {}", model.forces().len());
-    let kinds = spec
-        .forces
-        .iter()
-        .map(|f| match f {
-            crate::spec::ForceSpec::Force(_) => "force",
-            crate::spec::ForceSpec::Torque(_) => "torque",
-        })
-        .chain(spec.elements.iter().map(|e| e.kind()));
-    for (f, kind) in model.forces().iter().zip(kinds) {
-        let markers: Vec<&str> = f
-            .markers()
-            .iter()
-            .map(|m| model.markers()[m.0].name.as_str())
-            .collect();
-        println!(
-            "  {:width$}  {:14} {}",
-            f.name(),
-            kind,
-            markers.join(" -> ")
-        );
-    }
-    let r = mbd_core::assembly::check(model, loaded.options.t_start);
-    println!(
-        "degrees of freedom: {} (Grübler count 6 × {} − {} = {})",
-        r.dof, r.n_bodies, r.n_equations, r.gruebler_dof
-    );
-    if r.redundant_equations.is_empty() {
-        println!("redundant constraints: none");
-    } else {
-        println!(
-            "redundant constraints: {}",
-            r.redundant_equations.join(", ")
-        );
-    }
-    println!(
-        "assembly residual: {:.3e} (largest |Φ| after position assembly)",
-        r.position_residual
-    );
-    match r.outcome {
-        Ok(()) => {
-            println!("initial conditions: consistent");
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            println!("initial conditions: FAILED");
-            let help = (!r.redundant_equations.is_empty()).then(|| {
-                "remove the redundant equations: replace a joint in each closed loop by one with \
-                 fewer equations (e.g. a revolute by an InLine primitive), see docs/model-format.md"
-                    .to_string()
-            });
-            fail(format!("{}: {e}", path.display()), help);
+    let report = crate::check::CheckReport::new(&loaded, &path.display().to_string());
+    print!("{}", report.text());
+    match &report.error {
+        None => ExitCode::SUCCESS,
+        Some(e) => {
+            fail(format!("{}: {e}", path.display()), report.help.clone());
             ExitCode::from(FAILED)
         }
     }

@@ -37,6 +37,7 @@
 #![warn(rustdoc::broken_intra_doc_links)]
 
 pub mod accuracy;
+pub mod check;
 pub mod cli;
 mod compile;
 pub mod error;
@@ -48,6 +49,7 @@ pub mod registry;
 pub mod run;
 pub mod spec;
 
+pub use check::CheckReport;
 pub use compile::FORMAT_VERSION;
 pub use error::{ErrorKind, LoadError};
 pub use loader::{
