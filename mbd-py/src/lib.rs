@@ -10,6 +10,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+mod engine;
 mod errors;
 mod model;
 mod overrides;
@@ -23,6 +24,8 @@ mod _mbd {
     use crate::errors::{MbdError, ModelError, ModesError, SimulationError};
     #[pymodule_export]
     use crate::model::Model;
+    #[pymodule_export]
+    use crate::engine::clutch_whoop;
 
     use super::*;
 

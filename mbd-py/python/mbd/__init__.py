@@ -22,7 +22,7 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _mbd
-from ._mbd import MbdError, ModelError, ModesError, SimulationError
+from ._mbd import MbdError, ModelError, ModesError, SimulationError, clutch_whoop
 
 __all__ = [
     "MbdError",
@@ -34,6 +34,7 @@ __all__ = [
     "Modes",
     "load",
     "loads",
+    "clutch_whoop",
 ]
 __version__ = _mbd.__version__
 
