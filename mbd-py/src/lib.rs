@@ -25,7 +25,7 @@ mod _mbd {
     #[pymodule_export]
     use crate::model::Model;
     #[pymodule_export]
-    use crate::engine::clutch_whoop;
+    use crate::engine::{clutch_whoop, flywheel_whirl};
 
     use super::*;
 

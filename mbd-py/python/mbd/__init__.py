@@ -22,7 +22,7 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _mbd
-from ._mbd import MbdError, ModelError, ModesError, SimulationError, clutch_whoop
+from ._mbd import MbdError, ModelError, ModesError, SimulationError, clutch_whoop, flywheel_whirl
 
 __all__ = [
     "MbdError",
@@ -35,6 +35,7 @@ __all__ = [
     "load",
     "loads",
     "clutch_whoop",
+    "flywheel_whirl",
 ]
 __version__ = _mbd.__version__
 
