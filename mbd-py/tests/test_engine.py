@@ -1,4 +1,6 @@
-"""The engine examples: mbd.clutch_whoop (one run of the seed engine with its clutch)."""
+"""The engine examples: mbd.clutch_whoop and mbd.flywheel_whirl (runs of the seed engine)."""
+
+import os
 
 import pytest
 
@@ -59,3 +61,44 @@ def test_clutch_whoop_arguments_are_checked():
         mbd.clutch_whoop(3660.0, output_step=10.0)
     with pytest.raises(mbd.ModelError, match="cannot read the model file"):
         mbd.clutch_whoop(3660.0, clutch="no/such/clutch.ron")
+
+
+def test_flywheel_whirl_rigid_shaft_does_not_nod():
+    # 0.3 s from rest with the rigid crankshaft: under a second of wall time.
+    s = mbd.flywheel_whirl(0.3, rigid=True)
+    assert s["crankshaft"] == "rigid" and s["t_end_s"] == 0.3
+    st = s["steady_state"]
+    assert st["cycles"] >= 1 and 0.0 < st["time_to_steady_state_s"] < 0.3
+    assert st["speed_fluctuation_p2p_rpm"] == pytest.approx(2 * st["speed_fluctuation_rpm"])
+    # A rigid shaft neither twists nor tilts the flywheel: the probes read round-off.
+    assert s["nodding"]["p2p_mm"] < 1e-9
+    assert max(o["amplitude"] for o in s["twist_orders_rad"]) < 1e-12
+    orders = [o["order"] for o in s["torsional_orders_rpm"]]
+    assert orders[:4] == [0.5, 1.0, 1.5, 2.0]
+    assert s["steps"] > 0
+
+
+def test_flywheel_whirl_arguments_are_checked():
+    with pytest.raises(mbd.ModelError, match="runs no clutch"):
+        mbd.flywheel_whirl(0.3, set={"clutch.lever_mass": 0.2})
+    with pytest.raises(mbd.ModelError, match="t_end = -1"):
+        mbd.flywheel_whirl(-1.0)
+    with pytest.raises(mbd.ModelError) as info:
+        mbd.flywheel_whirl(0.3, set={"engine.shaft.web_widht": 0.06})
+    assert info.value.file == "engine_1_8l.ron" and info.value.line is not None
+
+
+@pytest.mark.skipif(
+    not os.environ.get("MBD_SLOW_TESTS"), reason="55 s in the test build: MBD_SLOW_TESTS=1"
+)
+def test_flywheel_whirl_matches_the_binarys_documented_run():
+    # docs/seed-engine.md, flywheel-whirl at its defaults: 72 654 steps, mean 3594 rpm,
+    # fluctuation ±80.0 rpm, steady after 1.57 s, nodding ±0.187 mm (p2p 0.373 mm).
+    s = mbd.flywheel_whirl()
+    st = s["steady_state"]
+    assert s["steps"] == 72654
+    assert round(st["mean_speed_rpm"]) == 3594
+    assert round(st["speed_fluctuation_rpm"], 1) == 80.0
+    assert round(st["time_to_steady_state_s"], 2) == 1.57
+    assert round(s["nodding"]["amplitude_mm"], 3) == 0.187
+    assert round(s["nodding"]["p2p_mm"], 3) == 0.373
