@@ -9,7 +9,6 @@ use engine_models::clutch::ClutchSpec;
 use engine_models::engine::{EngineSpec, SEED_ENGINE_RON};
 use engine_models::runs::whoop::{
     WHOOP_RTOL, WhoopCase, clutch_modes, refuse_pedal_timing, run_whoop, summarize,
-    whoop_intensity,
 };
 use engine_models::runs::whirl::split_overrides;
 use mbd_core::SimulationOptions;
@@ -66,8 +65,8 @@ fn checked(py: Python<'_>, what: &str, v: f64, allowed: Allowed) -> PyResult<f64
 /// §3.6): the engine held at that speed with the clutch release system on its flywheel
 /// while the pedal is depressed, held for `cycles` engine cycles and released. Returns the
 /// binary's `summary.json` as a dict (lever mode and whoop frequency in Hz, engine orders
-/// near it, contact force in N, solver counters, wall time in s) with
-/// `whoop_intensity_mm`: the lever response within 10 % of its mode, cable end, mm.
+/// near it, contact force in N, `whoop_intensity_mm`: the lever response within 10 % of its
+/// mode, cable end, mm; solver counters, wall time in s).
 ///
 /// `set`: overrides `engine.PATH=VALUE` / `clutch.PATH=VALUE` (of the pedal only
 /// `clutch.pedal.travel`); `engine`, `clutch`: description files instead of the bundled
@@ -130,15 +129,12 @@ pub fn clutch_whoop<'py>(
         if let Some(f) = &run.failure {
             anyhow::bail!("{f}");
         }
-        let (summary, est) = summarize(&spec, &run, f_lever, modes)?;
-        Ok((summary, whoop_intensity(&est, f_lever)))
+        Ok(summarize(&spec, &run, f_lever, modes)?.0)
     });
-    let (summary, intensity) = outcome.map_err(|e| {
+    let summary = outcome.map_err(|e| {
         SimulationError::new_err(format!("clutch whoop at {rpm} rpm failed: {e:#}"))
     })?;
-    let dict = pythonize::pythonize(py, &summary)?;
-    dict.set_item("whoop_intensity_mm", intensity)?;
-    Ok(dict)
+    pythonize::pythonize(py, &summary).map_err(Into::into)
 }
 
 /// One order line: order (per crank revolution) and amplitude (half peak to peak, in the

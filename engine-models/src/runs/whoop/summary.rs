@@ -2,7 +2,7 @@
 //! release bearing's contact and the solver's counters (what `clutch-whoop` writes to
 //! `summary.json`, and what a sweep's outputs are read from).
 
-use super::{WHOOP_BAND, WhoopEstimate, WhoopRun, orders_near, whoop_frequency};
+use super::{WHOOP_BAND, WhoopEstimate, WhoopRun, orders_near, whoop_frequency, whoop_intensity};
 use crate::engine::EngineSpec;
 use crate::runs::report::SolverReport;
 
@@ -31,6 +31,10 @@ pub struct WhoopSummary {
     pub lever_response_near_260_hz: Option<f64>,
     /// The lines of |H| in the band: (Hz, |H|).
     pub frequency_response_lines: Vec<(f64, f64)>,
+    /// Whoop intensity ([`super::whoop_intensity`]): the largest lever response line within
+    /// ±10 % of the lever mode, cable end, mm (true line amplitude); what
+    /// `whoop_intensity.png` plots.
+    pub whoop_intensity_mm: Option<f64>,
     /// Engine orders within 10 % of the whoop frequency.
     pub orders_near_whoop: Vec<f64>,
     /// The largest release-bearing contact force over the run, N.
@@ -135,6 +139,7 @@ pub fn summarize(
             strongest_response_line_hz: est.peak_line_hz,
             lever_response_near_260_hz: est.response_near(260.0),
             frequency_response_lines: est.lines_h.clone(),
+            whoop_intensity_mm: whoop_intensity(&est, f_lever),
             orders_near_whoop: orders_near(est.mean_rpm, est.frequency_hz, 0.1),
             impact_force_peak_n: peak,
             impact_force_min_n: held.iter().copied().fold(f64::MAX, f64::min),
