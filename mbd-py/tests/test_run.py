@@ -174,3 +174,22 @@ def test_modes_errors():
         m.modes(spin="guide")
     with pytest.raises(mbd.ModesError, match="no joint or motion"):
         m.modes(at_time=0.1, spin="nothing")
+
+
+def test_ctrl_c_stops_a_run_and_keeps_its_rows():
+    import os
+    import signal
+
+    # SIGINT 0.3 s into a run of 1000 s (some 20 s of work): KeyboardInterrupt, with the
+    # rows done before it in its results.
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt) as info:
+            mbd.load(PENDULUM).run(t_end=1000.0)
+    finally:
+        timer.cancel()
+    r = info.value.results
+    assert 0 < len(r) < 100001
+    assert r.summary["interrupted"] is True and r.summary["status"] == "interrupted"
+    assert r.time[-1] == pytest.approx(0.01 * (len(r) - 1))
