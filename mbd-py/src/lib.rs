@@ -14,6 +14,7 @@ mod engine;
 mod errors;
 mod model;
 mod overrides;
+mod sweep;
 
 use pyo3::prelude::*;
 
@@ -26,6 +27,11 @@ mod _mbd {
     use crate::model::Model;
     #[pymodule_export]
     use crate::engine::{clutch_whoop, flywheel_whirl};
+    #[pymodule_export]
+    use crate::sweep::{
+        sweep_points, sweep_resolve, sweep_run_into, sweep_run_local, sweep_run_point,
+        sweep_table_csv,
+    };
 
     use super::*;
 

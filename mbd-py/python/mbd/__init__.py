@@ -23,6 +23,7 @@ import numpy as np
 
 from . import _mbd
 from ._mbd import MbdError, ModelError, ModesError, SimulationError, clutch_whoop, flywheel_whirl
+from ._sweep import sweep
 
 __all__ = [
     "MbdError",
@@ -36,6 +37,7 @@ __all__ = [
     "loads",
     "clutch_whoop",
     "flywheel_whirl",
+    "sweep",
 ]
 __version__ = _mbd.__version__
 
