@@ -72,9 +72,27 @@ pub fn sweep_resolve(
     let resolved = spec
         .resolve(&dir)
         .map_err(|e| argument_error(py, format!("{e:#}")))?;
-    resolved
-        .to_ron_string()
-        .map_err(|e| MbdError::new_err(format!("{e:#}")))
+    payload(&resolved)
+}
+
+/// The resolved spec as the text that travels: RON written with `implicit_some`, so that
+/// it reads back (`SweepSpec::to_ron_string` writes `Some((..))` around an embedded engine
+/// or clutch description, which the loader's `implicit_some` does not read back); checked
+/// to read back equal.
+fn payload(spec: &SweepSpec) -> PyResult<String> {
+    let config = ron::ser::PrettyConfig::default()
+        .extensions(ron::extensions::Extensions::IMPLICIT_SOME);
+    let text = ron::ser::to_string_pretty(spec, config)
+        .map_err(|e| MbdError::new_err(format!("writing the resolved sweep: {e}")))?;
+    match SweepSpec::from_str(&text, "<sweep>") {
+        Ok(back) if &back == spec => Ok(text),
+        Ok(_) => Err(MbdError::new_err(
+            "the resolved sweep does not read back equal to itself".to_string(),
+        )),
+        Err(e) => Err(MbdError::new_err(format!(
+            "the resolved sweep does not read back: {e}"
+        ))),
+    }
 }
 
 /// The points of the resolved sweep `spec`: `(index, id, [(path, value), ...])`.

@@ -114,3 +114,20 @@ def test_a_sweep_on_a_two_worker_local_cluster_matches_the_local_table(local):
     )
     numbers = [c for c in COLUMNS if c not in ("id", "error", "wall_time_s")]
     pd.testing.assert_frame_equal(frame[numbers], local[numbers])
+
+
+def test_a_whoop_sweep_with_an_embedded_clutch_reads_back():
+    # A ClutchWhoop base carrying its clutch description's text (as resolve embeds a file):
+    # the resolved text must read back on a worker, with its points.
+    clutch = (ROOT / "engine-models" / "models" / "clutch_220mm.ron").read_text()
+    text = f"""(
+        base: ClutchWhoop(clutch: (text: r#"{clutch}"#)),
+        parameters: Grid([(path: "case.rpm", values: [2000.0, 3000.0])]),
+        outputs: [Summary(key: "whoop_frequency_hz")],
+    )"""
+    resolved = mbd._sweep.resolve(text)
+    assert "lever_mass" in resolved
+    assert [p["values"] for p in mbd._sweep.points(resolved)] == [
+        {"case.rpm": 2000.0},
+        {"case.rpm": 3000.0},
+    ]
