@@ -7,10 +7,10 @@ use crate::errors::{SimulationError, argument_error, model_error};
 use crate::overrides;
 use engine_models::clutch::ClutchSpec;
 use engine_models::engine::{EngineSpec, SEED_ENGINE_RON};
+use engine_models::runs::whirl::split_overrides;
 use engine_models::runs::whoop::{
     WHOOP_RTOL, WhoopCase, clutch_modes, refuse_pedal_timing, run_whoop, summarize,
 };
-use engine_models::runs::whirl::split_overrides;
 use mbd_core::SimulationOptions;
 use mbd_model::cli::flags::{self, Allowed};
 use mbd_model::{LoadError, Override, apply_overrides_as, read_model};
@@ -158,7 +158,10 @@ fn dominant(sp: &engine_models::orders::OrderSpectrum) -> f64 {
     sp.orders
         .iter()
         .zip(&sp.amplitude)
-        .fold((0.0, f64::MIN), |m, (&o, &a)| if a > m.1 { (o, a) } else { m })
+        .fold(
+            (0.0, f64::MIN),
+            |m, (&o, &a)| if a > m.1 { (o, a) } else { m },
+        )
         .0
 }
 
@@ -209,12 +212,11 @@ pub fn flywheel_whirl<'py>(
     use engine_models::runs::whirl::{
         CAPTURE_S, build_engine, nodding, orders_of, run_engine, steady_state,
     };
-    let t_end = checked(py, "t_end", t_end, Allowed::closed(0.0, 1000.0, "s"))
-        .and_then(|t| {
-            (t > 0.0).then_some(t).ok_or_else(|| {
-                argument_error(py, "t_end = 0: out of range, expected (0, 1000] s".into())
-            })
-        })?;
+    let t_end = checked(py, "t_end", t_end, Allowed::closed(0.0, 1000.0, "s")).and_then(|t| {
+        (t > 0.0).then_some(t).ok_or_else(|| {
+            argument_error(py, "t_end = 0: out of range, expected (0, 1000] s".into())
+        })
+    })?;
     let rtol = checked(py, "rtol", rtol, flags::RTOL)?;
     let output_step = checked(
         py,
@@ -234,7 +236,10 @@ pub fn flywheel_whirl<'py>(
     if let Some(o) = clutch_sets.first() {
         return Err(argument_error(
             py,
-            format!("set {}: flywheel_whirl runs no clutch (clutch_whoop does)", o.path),
+            format!(
+                "set {}: flywheel_whirl runs no clutch (clutch_whoop does)",
+                o.path
+            ),
         ));
     }
     let (text, file) = description(py, engine, SEED_ENGINE_RON, "engine_1_8l.ron")?;

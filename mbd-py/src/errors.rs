@@ -39,10 +39,9 @@ create_exception!(
 /// marked, and the help; plain text, no colours.
 fn rendered(e: &LoadError) -> String {
     let mut s = String::new();
-    let handler = miette::GraphicalReportHandler::new_themed(
-        miette::GraphicalTheme::unicode_nocolor(),
-    )
-    .with_width(100);
+    let handler =
+        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
+            .with_width(100);
     match handler.render_report(&mut s, e) {
         Ok(()) => s,
         Err(_) => e.to_string(),

@@ -22,11 +22,11 @@ use pyo3::prelude::*;
 #[pymodule]
 mod _mbd {
     #[pymodule_export]
+    use crate::engine::{clutch_whoop, flywheel_whirl};
+    #[pymodule_export]
     use crate::errors::{MbdError, ModelError, ModesError, SimulationError};
     #[pymodule_export]
     use crate::model::Model;
-    #[pymodule_export]
-    use crate::engine::{clutch_whoop, flywheel_whirl};
     #[pymodule_export]
     use crate::sweep::{
         sweep_points, sweep_resolve, sweep_run_into, sweep_run_local, sweep_run_point,

@@ -77,7 +77,11 @@ impl Model {
     /// line and column of what is wrong.
     #[staticmethod]
     #[pyo3(signature = (path, set=None))]
-    fn load(py: Python<'_>, path: std::path::PathBuf, set: Option<&Bound<'_, PyAny>>) -> PyResult<Model> {
+    fn load(
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        set: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Model> {
         let overrides = overrides::extract(py, set)?;
         let source = py
             .detach(|| read_model(Path::new(&path)))
@@ -236,7 +240,13 @@ impl Model {
             (None, Some(e)) => e.into_value(py).into_bound(py).into_any(),
             (None, None) => py.None().into_bound(py),
         };
-        (history.channels.clone(), rows_bytes(py, &history), summary_py, error).into_pyobject(py)
+        (
+            history.channels.clone(),
+            rows_bytes(py, &history),
+            summary_py,
+            error,
+        )
+            .into_pyobject(py)
     }
 
     /// The modes about the static equilibrium (or, with `at_time` (s), about the running
@@ -273,11 +283,7 @@ impl Model {
         let py = slf.py();
         let this = slf.get();
         let loads = py.get_type::<Model>().getattr("_from_parts")?;
-        let args = (
-            this.source.clone(),
-            this.name.clone(),
-            this.overrides(),
-        );
+        let args = (this.source.clone(), this.name.clone(), this.overrides());
         (loads, args).into_pyobject(py)
     }
 

@@ -43,9 +43,9 @@ pub fn extract(py: Python<'_>, set: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<O
     if let Ok(dict) = set.cast::<PyDict>() {
         let mut out = Vec::with_capacity(dict.len());
         for (k, v) in dict.iter() {
-            let path: String = k.extract().map_err(|_| {
-                argument_error(py, format!("override path {k} is not a string"))
-            })?;
+            let path: String = k
+                .extract()
+                .map_err(|_| argument_error(py, format!("override path {k} is not a string")))?;
             out.push(from_pair(py, &path, &v)?);
         }
         return Ok(out);
@@ -56,7 +56,10 @@ pub fn extract(py: Python<'_>, set: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<O
             format!(
                 "set= takes a dict {{path: value}}, a list of \"PATH=VALUE\" strings or \
                  (path, value) pairs, not {}",
-                set.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+                set.get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_default()
             ),
         )
     })?;

@@ -32,7 +32,10 @@ fn point(py: Python<'_>, spec: &SweepSpec, index: usize) -> PyResult<Point> {
     points.into_iter().nth(index).ok_or_else(|| {
         argument_error(
             py,
-            format!("point {index}: the sweep has {n} points (0 to {})", n.saturating_sub(1)),
+            format!(
+                "point {index}: the sweep has {n} points (0 to {})",
+                n.saturating_sub(1)
+            ),
         )
     })
 }
@@ -80,8 +83,8 @@ pub fn sweep_resolve(
 /// or clutch description, which the loader's `implicit_some` does not read back); checked
 /// to read back equal.
 fn payload(spec: &SweepSpec) -> PyResult<String> {
-    let config = ron::ser::PrettyConfig::default()
-        .extensions(ron::extensions::Extensions::IMPLICIT_SOME);
+    let config =
+        ron::ser::PrettyConfig::default().extensions(ron::extensions::Extensions::IMPLICIT_SOME);
     let text = ron::ser::to_string_pretty(spec, config)
         .map_err(|e| MbdError::new_err(format!("writing the resolved sweep: {e}")))?;
     match SweepSpec::from_str(&text, "<sweep>") {
@@ -97,7 +100,10 @@ fn payload(spec: &SweepSpec) -> PyResult<String> {
 
 /// The points of the resolved sweep `spec`: `(index, id, [(path, value), ...])`.
 #[pyfunction]
-pub fn sweep_points(py: Python<'_>, spec: &str) -> PyResult<Vec<(usize, String, Vec<(String, f64)>)>> {
+pub fn sweep_points(
+    py: Python<'_>,
+    spec: &str,
+) -> PyResult<Vec<(usize, String, Vec<(String, f64)>)>> {
     let spec = parse(py, spec)?;
     Ok(spec
         .points()
@@ -120,7 +126,11 @@ pub fn sweep_run_point(py: Python<'_>, spec: &str, index: usize) -> PyResult<Str
 /// its cores by default; GIL released), in memory: the rows as JSON, in point order.
 #[pyfunction]
 #[pyo3(signature = (spec, threads=None))]
-pub fn sweep_run_local(py: Python<'_>, spec: &str, threads: Option<usize>) -> PyResult<Vec<String>> {
+pub fn sweep_run_local(
+    py: Python<'_>,
+    spec: &str,
+    threads: Option<usize>,
+) -> PyResult<Vec<String>> {
     let spec = parse(py, spec)?;
     let points = spec.points();
     let threads = threads
@@ -130,7 +140,8 @@ pub fn sweep_run_local(py: Python<'_>, spec: &str, threads: Option<usize>) -> Py
         .num_threads(threads)
         .build()
         .map_err(|e| MbdError::new_err(format!("starting {threads} threads: {e}")))?;
-    let rows: Vec<Row> = py.detach(|| pool.install(|| points.par_iter().map(|p| run_point(&spec, p)).collect()));
+    let rows: Vec<Row> =
+        py.detach(|| pool.install(|| points.par_iter().map(|p| run_point(&spec, p)).collect()));
     rows.iter().map(row_json).collect()
 }
 
