@@ -98,12 +98,12 @@ fn payload(spec: &SweepSpec) -> PyResult<String> {
     }
 }
 
+/// A point as Python gets it: `(index, id, [(path, value), ...])`.
+type PointTuple = (usize, String, Vec<(String, f64)>);
+
 /// The points of the resolved sweep `spec`: `(index, id, [(path, value), ...])`.
 #[pyfunction]
-pub fn sweep_points(
-    py: Python<'_>,
-    spec: &str,
-) -> PyResult<Vec<(usize, String, Vec<(String, f64)>)>> {
+pub fn sweep_points(py: Python<'_>, spec: &str) -> PyResult<Vec<PointTuple>> {
     let spec = parse(py, spec)?;
     Ok(spec
         .points()
