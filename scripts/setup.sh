@@ -20,6 +20,11 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 command -v cargo >/dev/null 2>&1 || { echo "setup: cargo not found; install Rust (rustup) first" >&2; exit 1; }
 
+# The Python package's environment, with --python only (the test command; the main job
+# needs no Python).
+if [ "${1:-}" != "--python" ]; then
+  exit 0
+fi
 # The Python package's environment. python3 -m venv needs Debian's python3-venv (and pip
 # inside the venv comes from ensurepip); install it when venv creation fails.
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -32,7 +37,8 @@ command -v python3 >/dev/null 2>&1 || {
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq python3 >/dev/null
 }
-if [ ! -x "$venv/bin/python" ]; then
+if [ ! -x "$venv/bin/python" ] || ! "$venv/bin/python" -m pip --version >/dev/null 2>&1; then
+  rm -rf "$venv"
   if ! python3 -m venv "$venv" >/dev/null 2>&1; then
     echo "setup: installing python3-venv"
     rm -rf "$venv"

@@ -169,7 +169,7 @@ impl SystemLu {
         self.factor_pivoting(vals)?;
         self.counters.pivoting += 1;
         let plain = self.factor_nnz();
-        if plain as f64 > HEAVY_FILL * vals.len() as f64 && self.try_equilibrated(vals, plain) {
+        if plain as f64 > HEAVY_FILL * vals.len() as f64 && self.try_equilibrated(vals, plain)? {
             self.counters.equilibrated += 1;
         }
         self.factored = true;
@@ -183,8 +183,9 @@ impl SystemLu {
     }
 
     /// Factor `D A` with the rows equilibrated; keep it if its factors have fewer than
-    /// `plain` entries (true), else restore the plain factorization (false).
-    fn try_equilibrated(&mut self, vals: &[f64], plain: usize) -> bool {
+    /// `plain` entries (true), else restore the plain factorization (false; an error if
+    /// that fails, the factors then unusable).
+    fn try_equilibrated(&mut self, vals: &[f64], plain: usize) -> Result<bool, String> {
         let mut largest = vec![0.0f64; self.n];
         for (&r, v) in self.a_row_idx.iter().zip(vals) {
             largest[r] = largest[r].max(v.abs());
@@ -204,12 +205,10 @@ impl SystemLu {
         self.scaled = scaled;
         if !kept {
             self.row_scale.fill(1.0);
-            // The plain factorization succeeded a moment ago: it does again.
-            if self.factor_pivoting(vals).is_err() {
-                return false;
-            }
+            // The plain factorization succeeded a moment ago (it is deterministic).
+            self.factor_pivoting(vals)?;
         }
-        kept
+        Ok(kept)
     }
 
     /// Counters of pivoting factorizations and refactorizations so far.

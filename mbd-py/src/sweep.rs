@@ -83,10 +83,9 @@ pub fn sweep_resolve(
 /// or clutch description, which the loader's `implicit_some` does not read back); checked
 /// to read back equal.
 fn payload(spec: &SweepSpec) -> PyResult<String> {
-    let config =
-        ron::ser::PrettyConfig::default().extensions(ron::extensions::Extensions::IMPLICIT_SOME);
-    let text = ron::ser::to_string_pretty(spec, config)
-        .map_err(|e| MbdError::new_err(format!("writing the resolved sweep: {e}")))?;
+    let text = spec
+        .to_ron_string()
+        .map_err(|e| MbdError::new_err(format!("writing the resolved sweep: {e:#}")))?;
     match SweepSpec::from_str(&text, "<sweep>") {
         Ok(back) if &back == spec => Ok(text),
         Ok(_) => Err(MbdError::new_err(

@@ -181,14 +181,23 @@ fn whoop_settings(overrides: &[Override]) -> anyhow::Result<(WhoopSettings, Vec<
     Ok((s, rest))
 }
 
-/// The text of a description and its name in errors: embedded, or the bundled one.
-fn text_of<'a>(d: Option<&'a Description>, bundled: &'a str, name: &'a str) -> (&'a str, &'a str) {
+/// The text of a description and its name in errors: embedded, or the bundled one when none
+/// is named. A description naming a file whose text is not embedded (an unresolved spec) is
+/// an error, not the bundled description in its place.
+fn text_of<'a>(
+    d: Option<&'a Description>,
+    bundled: &'a str,
+    name: &'a str,
+) -> anyhow::Result<(&'a str, &'a str)> {
     match d {
-        Some(d) => (
-            d.text.as_deref().unwrap_or(bundled),
-            d.file.as_deref().unwrap_or(name),
-        ),
-        None => (bundled, name),
+        Some(d) => match (&d.text, &d.file) {
+            (Some(text), file) => Ok((text, file.as_deref().unwrap_or(name))),
+            (None, Some(file)) => anyhow::bail!(
+                "the description {file} is not embedded: resolve the sweep first (SweepSpec::resolve)"
+            ),
+            (None, None) => Ok((bundled, name)),
+        },
+        None => Ok((bundled, name)),
     }
 }
 
@@ -205,13 +214,13 @@ fn run_clutch_whoop(
         engine,
         engine_models::engine::SEED_ENGINE_RON,
         "engine_1_8l.ron",
-    );
+    )?;
     let spec = engine_spec_from_str(src, file, &engine_sets)?;
     let (src, file) = text_of(
         clutch,
         engine_models::clutch::SEED_CLUTCH_RON,
         "clutch_220mm.ron",
-    );
+    )?;
     let clutch = clutch_spec_from_str(src, file, &clutch_sets)?;
     let case = WhoopCase {
         fix: settings.case.fix || clutch.fix.is_some(),

@@ -86,7 +86,10 @@ pub fn run_point(spec: &SweepSpec, point: &Point) -> Row {
             let run_failed = !errors.is_empty();
             for (k, (_, v)) in outputs.into_iter().enumerate() {
                 match v {
-                    Ok(v) => row.outputs[k].1 = Some(v),
+                    // A failed run's outputs stay empty (docs/sweeps.md): numbers from a
+                    // run cut short would pass for results.
+                    Ok(v) if !run_failed => row.outputs[k].1 = Some(v),
+                    Ok(_) => {}
                     // A failed run's missing outputs say nothing more than its error.
                     Err(e) if !run_failed => errors.push(e),
                     Err(_) => {}

@@ -306,10 +306,11 @@ impl SweepSpec {
 
     /// The spec as RON text (pretty, deterministic): what a results folder records.
     pub fn to_ron_string(&self) -> anyhow::Result<String> {
-        Ok(ron::ser::to_string_pretty(
-            self,
-            ron::ser::PrettyConfig::default(),
-        )?)
+        // Implicit `Some`: an embedded description written as `Some((..))` does not read back
+        // with the loader's options.
+        let config = ron::ser::PrettyConfig::default()
+            .extensions(ron::extensions::Extensions::IMPLICIT_SOME);
+        Ok(ron::ser::to_string_pretty(self, config)?)
     }
 
     /// The FNV-1a 64-bit hash of [`SweepSpec::to_ron_string`], as 16 hex digits (names the

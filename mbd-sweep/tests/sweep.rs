@@ -321,3 +321,40 @@ fn the_example_sweeps_parse() {
     assert_eq!(rpm.len(), 16);
     assert_eq!((rpm[0], rpm[15]), (1500.0, 4500.0));
 }
+
+/// A resolved clutch-whoop sweep with an embedded clutch description reads back equal from
+/// its own text (`to_ron_string`; written without implicit `Some` it did not), and a
+/// description naming a file that is not embedded is an error, not the bundled one.
+#[test]
+fn a_resolved_whoop_spec_reads_back_and_an_unresolved_one_is_refused() {
+    let dir = std::env::temp_dir().join(format!("mbd-sweep-readback-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("clutch.ron"),
+        engine_models::clutch::SEED_CLUTCH_RON,
+    )
+    .unwrap();
+    let text = r#"(
+        base: ClutchWhoop(clutch: (file: "clutch.ron")),
+        parameters: List(paths: ["case.rpm"], points: [[3000.0]]),
+        outputs: [Summary(key: "whoop_frequency_hz")],
+    )"#;
+    let spec = match mbd_sweep::SweepSpec::from_str(text, "whoop.ron") {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    };
+    let resolved = spec.resolve(&dir).unwrap();
+    let written = resolved.to_ron_string().unwrap();
+    let back =
+        mbd_sweep::SweepSpec::from_str(&written, "resolved.ron").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(back, resolved);
+    // Unresolved: the named file's text is not there.
+    let point = &spec.points()[0];
+    let row = mbd_sweep::run_point(&spec, point);
+    let err = row.error.expect("an unresolved description is an error");
+    assert!(
+        err.contains("clutch.ron") && err.contains("not embedded"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
