@@ -22,8 +22,9 @@ pub struct GridSeries {
 /// How a grid is drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum GridKind {
-    /// Crosses at the points (the seed's × at half and whole orders), logarithmic y axis
-    /// spanning `decades` below the largest value.
+    /// Crosses at the first series' points (the seed's × at half and whole orders), open
+    /// circles at the others' (so equal values stay visible, the cross inside the circle),
+    /// logarithmic y axis spanning `decades` below the largest value.
     Orders {
         /// Decades shown below the peak.
         decades: f64,
@@ -108,12 +109,12 @@ pub fn grid_plot(
                     .draw()?;
                 for (k, s) in cells[i].iter().enumerate() {
                     let c = palette(k);
-                    chart.draw_series(
-                        s.points
-                            .iter()
-                            .filter(|p| p.1 >= lo)
-                            .map(|&p| Cross::new(p, 5, c.stroke_width(2))),
-                    )?;
+                    let shown = s.points.iter().filter(|p| p.1 >= lo);
+                    if k == 0 {
+                        chart.draw_series(shown.map(|&p| Cross::new(p, 5, c.stroke_width(2))))?;
+                    } else {
+                        chart.draw_series(shown.map(|&p| Circle::new(p, 7, c.stroke_width(2))))?;
+                    }
                 }
             }
             GridKind::Lines => {
