@@ -17,19 +17,20 @@
 //!
 //! **Singular positions.** Where `Φ_q` loses rank (a flat four-bar), the iteration matrix is
 //! singular and, near it, the motions that the dependent rows no longer fix (a loop's
-//! folding) are fixed by the velocity constraints only through a gain that vanishes there.
-//! Their Newton corrections then stall at the residual's round-off over that gain: measured
-//! on the 40-loop N-four-bar (`examples::parallelogram`) at rtol 1e-10, the couplers' Euler
-//! rates get corrections of ±7.5e-10 rad/s (7.5 tolerances) whatever the step (2.8e-3 s
-//! down to 1e-8 s), changing sign from one iteration to the next. A run at rtol 1e-8 or looser steps over the flat
-//! positions; at 1e-10 and 1e-12 it stops 2 and 7 ms before the first one with
-//! [`crate::simulation::SimulationError::SingularPosition`], which names the dependent rows.
-//! Tried and measured without a pass at 1e-10 over 20 s: iterative refinement of the
+//! folding) are fixed by the constraints only through a gain that vanishes there. Their
+//! Newton solution is then uncertain by the residual's round-off over that gain, which near
+//! enough to the flat position exceeds any tight tolerance; the tolerances are floored at
+//! that uncertainty ([`crate::round_off`]), and runs pass such positions at every tolerance
+//! (measured on the 40-loop N-four-bar, `examples::parallelogram`, rtol 1e-6 to 1e-12 over
+//! 20 s). Tried before, and measured without a pass at 1e-10: iterative refinement of the
 //! solves, row and column equilibration, IDA's dense LU with full difference quotients, a
 //! regularized matrix (`−δ` on the multiplier diagonals or on the (velocity row, `λ`) and
-//! (`Φ` row, `μ`) pairs, δ from 1e-10 to 1 of their scale), looser tolerances on the Euler
-//! rates (10x to 1000x), zeroing right-hand-side entries within 10-1000 ε of their terms, and
-//! accepting a Newton iteration whose correction undoes the last one (it never does).
+//! (`Φ` row, `μ`) pairs, δ from 1e-10 to 1 of their scale, or `δ/c_j` from 1e-13 to 1e-6),
+//! zeroing the solution's components at pivots below 1e-4 to 1e-10 of their column,
+//! looser tolerances on the Euler rates (10x to 1000x) and zeroing right-hand-side entries
+//! within 10-1000 ε of their terms. A run that fails near a rank loss (a mechanism driven
+//! through a dead centre) says so: [`crate::simulation::SimulationError::SingularPosition`]
+//! names the dependent rows and the time.
 
 use crate::constraint::JacobianBlocks;
 use crate::force::ForceSink;
@@ -93,6 +94,9 @@ pub struct Dae<'m> {
     /// A stop request (non-zero: stop), polled at every residual evaluation (see
     /// [`crate::Simulation::set_interrupt`]).
     pub(crate) interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicUsize>>,
+    /// The round-off floors of the tolerances ([`crate::round_off`]; empty: none yet).
+    pub(crate) floor: Vec<f64>,
+    pub(crate) floor_scratch: crate::round_off::FloorScratch,
 }
 
 /// The message of the residual's failure when a stop was requested.
@@ -100,8 +104,8 @@ pub(crate) const INTERRUPTED: &str = "stop requested";
 
 /// The faer sparse LU of the iteration matrix and its value buffer.
 pub(crate) struct SparseSystem {
-    lu: crate::sparse_lu::SystemLu,
-    vals: Vec<f64>,
+    pub(crate) lu: crate::sparse_lu::SystemLu,
+    pub(crate) vals: Vec<f64>,
     /// `c_j` of the current factorization.
     c_j: f64,
 }
@@ -142,6 +146,8 @@ impl<'m> Dae<'m> {
             jac_row_max: Vec::new(),
             pattern_growths: 0,
             interrupt: None,
+            floor: Vec::new(),
+            floor_scratch: Default::default(),
             ws: Workspace {
                 bodies: vec![BodyKin::ground(); nb],
                 ground: BodyKin::ground(),
@@ -491,12 +497,20 @@ impl DaeProblem for Dae<'_> {
         self.linear.is_some()
     }
 
+    fn tolerance_floor(&self) -> Option<&[f64]> {
+        (!self.floor.is_empty()).then_some(self.floor.as_slice())
+    }
+
+    fn has_tolerance_floor(&self) -> bool {
+        self.linear.is_some()
+    }
+
     fn setup_linear(
         &mut self,
         t: f64,
         c_j: f64,
         y: &[f64],
-        _yp: &[f64],
+        yp: &[f64],
         _r: &[f64],
     ) -> Result<(), CallbackError> {
         let mut sys = self
@@ -505,6 +519,9 @@ impl DaeProblem for Dae<'_> {
             .ok_or_else(|| CallbackError::Fatal("no sparse system".into()))?;
         let factored = self.factor(&mut sys, t, c_j, y);
         self.linear = Some(sys);
+        if factored.is_ok() {
+            self.update_tolerance_floor(y, yp);
+        }
         factored
     }
 

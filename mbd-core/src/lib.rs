@@ -22,6 +22,7 @@ pub mod linear;
 pub mod math;
 pub mod model;
 pub mod results;
+pub mod round_off;
 pub mod simulation;
 pub mod sparse_lu;
 

@@ -3,7 +3,10 @@
 //! are horizontal, where the constraint Jacobian loses one rank per loop.
 
 use examples::parallelogram::{n_four_bar, reference_angles, reference_tip};
-use mbd_core::{Simulation, SimulationOptions};
+use mbd_core::body::{Body, BodyRef, cuboid_inertia};
+use mbd_core::math::{Frame, Rot3, Vec3};
+use mbd_core::{ModelBuilder, Simulation, SimulationOptions};
+use mbd_joints::{DisplacementMotion, Distance, Joint};
 
 /// Runs the 40-loop mechanism at `rtol` to `t_end`, sampling every 0.05 s (the benchmark's
 /// 400 output steps over 20 s), and returns the largest distance of the tip `B_0` from the
@@ -30,86 +33,118 @@ fn tip_error(rtol: f64, t_end: f64) -> (f64, f64, Option<String>) {
         }
         let b = sim.body(ids.rocker0);
         // B_0: the rocker's tip, half a length along its body x axis from the centre.
-        let tip = b.position + b.orientation * mbd_core::math::Vec3::new(0.5, 0.0, 0.0);
+        let tip = b.position + b.orientation * Vec3::new(0.5, 0.0, 0.0);
         let (x, y) = reference_tip(*phi);
         worst = worst.max(((tip.x - x).powi(2) + (tip.y - y).powi(2)).sqrt());
     }
     (worst, sim.t(), None)
 }
 
-/// The first time the rigid parallelogram is flat (φ = 0), s.
-fn first_flat_time() -> f64 {
-    let times: Vec<f64> = (1..=10_000).map(|k| k as f64 * 1e-4).collect();
-    let phi = reference_angles(40, &times, 100_000);
-    let k = phi
-        .iter()
-        .position(|(p, _)| *p <= 0.0)
-        .expect("flat within 1 s");
-    times[k]
-}
-
-/// The tolerance table (issue 17 item 4), measured:
+/// The tolerance table (issue 17 item 4), measured over the benchmark's 20 s:
 ///
-/// | rtol | result | tip `B_0` error |
-/// |---|---|---|
-/// | 1e-6 | 20 s | 0.36 m |
-/// | 1e-8 | 20 s | 2.0e-3 m |
-/// | 1e-10 | stops at 0.7196 s, the flat position at 0.7216 s | 6.1e-8 m up to there |
-/// | 1e-12 | stops at 0.7147 s | 3.8e-10 m up to there |
+/// | rtol | tip `B_0` error |
+/// |---|---|
+/// | 1e-6 | 0.358 m |
+/// | 1e-8 | 1.76e-3 m |
+/// | 1e-10 | 1.47e-4 m |
+/// | 1e-12 | 6.3e-7 m |
 ///
-/// At 1e-6 and 1e-8 the mechanism passes all the flat positions of 20 s (φ turns through 0
-/// and π about 2 times a second) on the parallelogram branch (measured: no rocker leaves
-/// rocker 0's angle by more than 6.6e-5 rad at 1e-6, 5.8e-7 rad at 1e-8); the tip error is
-/// the phase error of the whole mechanism, growing smoothly with time, not a jump at the flat
-/// positions. (The issue's figures, 2.4e-3 and 0.28 m, with its own model.) The bounds are
-/// 1.5x and 2.5x the measured errors and a fall of at least 100x from 1e-6 to 1e-8 (measured
-/// 180x); the target, 1e-3 m at 1e-8, is not reached (see the report of issue 17).
+/// Every run passes all the flat positions of 20 s (φ turns through 0 and π about 2 times a
+/// second; at each, every loop is flat and `Φ_q` loses 40 ranks). Before the round-off
+/// floors of the tolerances (`mbd_core::round_off`) the runs at 1e-10 and 1e-12 stopped
+/// 2 and 7 ms before the first flat position (0.7196 s and 0.7147 s), their Newton
+/// iterations stalled at round-off. The error is the phase error of the whole mechanism;
+/// the flat passages make it larger than on a smooth motion (the issue's target, 1e-3 m at
+/// 1e-8, is not reached). The bounds are 1.5x to 3x the measured errors (the passages are
+/// sensitive to the last bit of any change: variants of the floor moved the 1e-8 error
+/// between 1.8e-3 and 1.4e-2 m), and the error must fall at least 10x per 100x tolerance.
 #[test]
-fn n_four_bar_passes_the_flat_positions_at_1e_6_and_1e_8() {
-    let (loose, reached, failure) = tip_error(1e-6, 20.0);
-    println!("rtol 1e-6: tip error {loose:.2e} m, reached {reached} s");
-    assert!(failure.is_none(), "{failure:?}");
-    assert!(loose < 0.54, "tip error {loose} m");
-    let (error, reached, failure) = tip_error(1e-8, 20.0);
-    println!("rtol 1e-8: tip error {error:.2e} m, reached {reached} s");
-    assert!(failure.is_none(), "{failure:?}");
-    assert!(error < 5e-3, "tip error {error} m");
-    assert!(
-        error < loose / 100.0,
-        "{error} m at 1e-8 against {loose} m at 1e-6"
-    );
-}
-
-/// At rtol 1e-10 and 1e-12 the run stops just before the first flat position (measured
-/// 0.7196 s and 0.7147 s; the rigid parallelogram is flat at 0.7216 s), and the message says
-/// why: the in-line closures of the 40 loops (`c0` ... `c39`, equation 1) are within 1e-3
-/// of depending on the other rows of `Φ_q`, and the time. Up to there the tip is right to
-/// 6.1e-8 m (1e-10) and 3.8e-10 m (1e-12); the bounds are 2x that. Why it stops (measured):
-/// near the flat position the loops' folding modes (coupler `k` and rocker `k + 1` turning
-/// together about `B_k`) are determined by the velocity constraints only through a gain
-/// that vanishes at the flat position, so the Newton corrections of the couplers' Euler
-/// rates stall at round-off over that gain: at 1e-10, with steps cut from 2.8e-3 s to
-/// 1e-8 s, the largest corrections stay ±7.5e-10 rad/s (7.5 tolerances) whatever the step,
-/// changing sign from one iteration to the next and moving between couplers (a walk at the
-/// round-off floor, not a converging iteration).
-#[test]
-fn a_failure_at_the_flat_position_names_the_dependent_rows() {
-    let flat = first_flat_time();
-    for (rtol, bound) in [(1e-10, 1.2e-7), (1e-12, 8e-10)] {
-        let (error, reached, failure) = tip_error(rtol, 1.0);
-        let failure = failure.expect("the run stops at the flat position");
-        println!("rtol {rtol:e}: flat at {flat} s; stopped at {reached} s: {failure}");
+fn n_four_bar_passes_the_flat_positions_at_every_tolerance() {
+    let mut last = f64::INFINITY;
+    for (rtol, bound) in [(1e-6, 0.54), (1e-8, 5e-3), (1e-10, 4.5e-4), (1e-12, 2e-6)] {
+        let (error, reached, failure) = tip_error(rtol, 20.0);
+        println!("rtol {rtol:e}: tip error {error:.2e} m, reached {reached} s");
+        assert!(failure.is_none(), "rtol {rtol:e}: {failure:?}");
+        assert!(error < bound, "rtol {rtol:e}: tip error {error} m");
         assert!(
-            reached > flat - 0.02 && reached <= flat,
-            "stopped at {reached} s, flat at {flat} s"
+            error < last / 10.0,
+            "rtol {rtol:e}: {error} m after {last} m"
         );
-        assert!(failure.contains("singular position"), "{failure}");
-        assert!(failure.contains("\"c0\" (equation 1)"), "{failure}");
-        assert!(failure.contains("and 30 more"), "{failure}");
-        assert!(failure.contains(&format!("t = {reached} s")), "{failure}");
-        assert!(
-            error < bound,
-            "tip error before the flat position {error} m"
-        );
+        last = error;
     }
+}
+
+/// A slider-crank driven through its dead centre by a prescribed slider displacement
+/// (crank `r` = 0.1 m about global z at the origin, a distance link `l` = 0.3 m from the
+/// crank tip to a slider on the x axis, `s = √(l² − r²) + v t`, v = 0.1 m/s): the slider
+/// cannot pass `r + l`, reached at `t* = (r + l − √(l² − r²))/v` = 1.1716 s, where the
+/// crank and the link are aligned and `Φ_q` loses a rank (the crank turns infinitely fast
+/// as `t → t*`). The run must stop there, and say why: the time, and the equations whose
+/// rows have become dependent.
+#[test]
+fn a_failure_at_a_dead_centre_names_the_dependent_rows() {
+    let (r, l, v) = (0.1f64, 0.3f64, 0.1);
+    let x0 = (l * l - r * r).sqrt();
+    let t_dead = (r + l - x0) / v;
+    let mut mb = ModelBuilder::new();
+    let up = Rot3::from_axis_angle(&Vec3::z_axis(), std::f64::consts::FRAC_PI_2);
+    let crank = mb.add_body(
+        Body::new("crank", 1.0, cuboid_inertia(1.0, r, 0.01, 0.01))
+            .at(Vec3::new(0.0, 0.5 * r, 0.0))
+            .oriented(up),
+    );
+    let pivot = mb.add_marker("ground.pivot", BodyRef::Ground, Frame::identity());
+    let foot = mb.add_marker(
+        "crank.foot",
+        BodyRef::Body(crank),
+        Frame::at(Vec3::new(-0.5 * r, 0.0, 0.0)),
+    );
+    let tip = mb.add_marker(
+        "crank.tip",
+        BodyRef::Body(crank),
+        Frame::at(Vec3::new(0.5 * r, 0.0, 0.0)),
+    );
+    mb.add_constraint(Joint::revolute("main", pivot, foot));
+    let slider = mb.add_body(
+        Body::new("slider", 1.0, cuboid_inertia(1.0, 0.05, 0.05, 0.05)).at(Vec3::new(x0, 0.0, 0.0)),
+    );
+    let line = Frame::with_z_axis(Vec3::zeros(), Vec3::x()).unwrap();
+    let gi = mb.add_marker_global("ground.line", BodyRef::Ground, line);
+    let sj = mb.add_marker_global(
+        "slider.line",
+        BodyRef::Body(slider),
+        Frame::with_z_axis(Vec3::new(x0, 0.0, 0.0), Vec3::x()).unwrap(),
+    );
+    mb.add_constraint(Joint::translational("guide", gi, sj));
+    mb.add_constraint(DisplacementMotion::new("stroke", gi, sj, move |t| {
+        [x0 + v * t, v, 0.0]
+    }));
+    let pin = mb.add_marker("slider.pin", BodyRef::Body(slider), Frame::identity());
+    mb.add_constraint(Distance::new("link", tip, pin, l).unwrap());
+    let model = mb.build().unwrap();
+    let mut sim = Simulation::new(
+        &model,
+        &SimulationOptions {
+            rtol: 1e-8,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut failure = None;
+    for k in 1..=150 {
+        if let Err(e) = sim.advance_to(k as f64 * 0.01) {
+            failure = Some(e.to_string());
+            break;
+        }
+    }
+    let failure = failure.expect("the slider cannot pass the dead centre");
+    let reached = sim.t();
+    println!("dead centre at {t_dead} s; stopped at {reached} s: {failure}");
+    assert!(
+        reached > t_dead - 0.01 && reached <= t_dead + 1e-9,
+        "stopped at {reached} s, dead centre at {t_dead} s"
+    );
+    assert!(failure.contains("singular position"), "{failure}");
+    assert!(failure.contains("\"link\" (equation 1)"), "{failure}");
+    assert!(failure.contains(&format!("t = {reached} s")), "{failure}");
 }

@@ -2,7 +2,7 @@
 //!
 //! No panic may unwind into C: every trampoline that calls the problem runs it inside
 //! `catch_unwind`, records the failure in [`UserData`] and returns a flag (the Newton
-//! convergence test and the error weights call no problem code and cannot panic).
+//! convergence test calls no problem code and cannot panic).
 #![allow(unsafe_code)]
 
 use std::any::Any;
@@ -222,8 +222,10 @@ pub(super) struct WeightRule {
 }
 
 /// IDA's error-weight function (IDAWFtolerances): the weights of the user data's
-/// [`WeightRule`] at `y`. Returns 0, or −1 if `y` is not finite or a weight would not be
-/// positive and finite (IDA then stops with IDA_ILL_INPUT).
+/// [`WeightRule`] at `y`, each tolerance raised to the problem's
+/// [`DaeProblem::tolerance_floor`] where that is larger. Returns 0, or −1 if `y` is not
+/// finite, a weight would not be positive and finite (IDA then stops with IDA_ILL_INPUT), or
+/// the floor's getter panicked.
 ///
 /// # Safety
 /// `user` must be the live `UserData<P>` (no other reference during the call) and `y`,
@@ -245,6 +247,17 @@ pub(super) unsafe extern "C" fn error_weights<P: DaeProblem>(
         *w = 1.0 / (rule.rtol * y.abs().min(*cap) + a);
         if !(y.is_finite() && w.is_finite() && *w > 0.0) {
             return -1;
+        }
+    }
+    let Ok(floor) = catch_unwind(AssertUnwindSafe(|| data.problem.tolerance_floor())) else {
+        return -1;
+    };
+    if let Some(floor) = floor.filter(|f| f.len() == n) {
+        for (w, f) in w.iter_mut().zip(floor) {
+            // A floor that is not a positive finite number is no floor.
+            if *f * *w > 1.0 && f.is_finite() {
+                *w = 1.0 / f;
+            }
         }
     }
     0

@@ -72,6 +72,24 @@ pub trait DaeProblem {
         r: &mut [f64],
     ) -> Result<(), CallbackError>;
 
+    /// Per component, the least absolute tolerance the problem's conditioning allows (in the
+    /// component's unit), or `None` for none. IDA's error weights become
+    /// `1/max(rtol min(|y_i|, cap_i) + atol_i, floor_i)`, in its local error test and its
+    /// Newton convergence test alike: a component whose Newton solution is uncertain by more
+    /// than its tolerance (round-off amplified by a nearly singular iteration matrix) is
+    /// judged at that uncertainty instead of failing every step. Read at the start of every
+    /// step (IDA computes its weights there), so it may change between steps; a length other
+    /// than [`len`](Self::len) is ignored. Must not panic (read inside the weight callback).
+    fn tolerance_floor(&self) -> Option<&[f64]> {
+        None
+    }
+
+    /// True if [`tolerance_floor`](Self::tolerance_floor) may ever give a floor (IDA then
+    /// computes its error weights through the crate's weight function).
+    fn has_tolerance_floor(&self) -> bool {
+        false
+    }
+
     /// Number of root functions `g_i(t, y, y')`. Default: none.
     fn n_roots(&self) -> usize {
         0
@@ -485,6 +503,7 @@ impl<P: DaeProblem> Ida<P> {
             });
         }
         let n_roots = problem.n_roots();
+        let has_tolerance_floor = problem.has_tolerance_floor();
         let has_linear_solver = problem.has_linear_solver();
         let has_jacobian = problem.has_jacobian() && !has_linear_solver;
         let mut directions = problem.root_directions();
@@ -511,11 +530,15 @@ impl<P: DaeProblem> Ida<P> {
             n_roots,
             failure: None,
             ida_mem: std::ptr::null_mut(),
-            weights: if options.magnitude_cap.iter().any(|c| c.is_finite()) {
+            weights: if options.magnitude_cap.iter().any(|c| c.is_finite()) || has_tolerance_floor {
                 Some(callbacks::WeightRule {
                     rtol: options.rtol,
                     atol: atol.clone(),
-                    cap: options.magnitude_cap.clone(),
+                    cap: if options.magnitude_cap.is_empty() {
+                        vec![f64::INFINITY; n]
+                    } else {
+                        options.magnitude_cap.clone()
+                    },
                 })
             } else {
                 None

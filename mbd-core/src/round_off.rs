@@ -1,0 +1,125 @@
+//! Round-off floors of the tolerances: how precisely a Newton solution can be known.
+//!
+//! IDA's Newton iteration solves `J δ = −F` with the residual `F` evaluated in double
+//! precision: each entry carries a round-off of about `ε` times the magnitude of the terms it
+//! sums, `n_i = ε (Σ_j |J_ij| |y_j| + |∂F_i/∂y'_i| |y'_i|)` (the entries of `y` are exact to
+//! `ε |y_j|`, and the iteration matrix `J = ∂F/∂y + c_j ∂F/∂y'` carries each of them into
+//! the residual). Any correction is therefore uncertain by `J⁻¹ n`, whatever the tolerance.
+//! Away from singular positions that is far below every tolerance. Near a position where the
+//! constraint Jacobian `Φ_q` loses rank (a flat four-bar), the motions its dependent rows no
+//! longer fix are fixed only through its vanishing singular value `σ`, and their velocities
+//! are uncertain by `n/σ`: measured on the 40-loop N-four-bar (`examples::parallelogram`),
+//! 2 ms before the first flat position the couplers' Euler rates by ±7.5e-10 rad/s, with
+//! the residual at its round-off (`Φ_q u` 3.5e-14 m/s, for coordinates of up to 40 m). At
+//! rtol 1e-10 that is 7.5 tolerances: every Newton iteration stalled at round-off, IDA cut
+//! the step to 1e-8 s and stopped.
+//!
+//! So at every setup of the iteration matrix the uncertainty is estimated and each
+//! component's tolerance raised to it where it is larger ([`DaeProblem::tolerance_floor`]):
+//! `J x = n ∘ s` is solved for [`SAMPLES`] vectors of pseudo-random signs `s`, and the floor
+//! of component `j` is [`SAFETY`] times the largest `|x_j|`. The round-off `n_i` is taken
+//! as the largest of its group (the three rows of one kind of a body; the position or the
+//! velocity rows of a constraint), so that a row whose own terms happen to vanish is not
+//! credited with a round-off far below its neighbours'. Where the floors are below the
+//! tolerances (everywhere but near a rank loss) the weights are IDA's to the bit.
+//!
+//! [`DaeProblem::tolerance_floor`]: crate::ida::DaeProblem::tolerance_floor
+
+use crate::dae::Dae;
+use crate::layout::BODY_SLOTS;
+
+/// Random-sign samples of the round-off per estimate.
+pub const SAMPLES: usize = 3;
+
+/// The floor is this multiple of the largest sampled uncertainty: the sampled `|x_j|` are
+/// a typical size of `J⁻¹ n`, not a bound. Measured on the N-four-bar over 20 s at rtol
+/// 1e-6 to 1e-12: 2, 4, 8 and 16 all pass; the tip error at 1e-12 is 3.9e-6, 8.5e-7,
+/// 2.7e-6 and 1.1e-6 m (the flat passages are sensitive to any change).
+pub const SAFETY: f64 = 4.0;
+
+/// Scratch of the estimate (allocated with the first one).
+#[derive(Debug, Default)]
+pub(crate) struct FloorScratch {
+    noise: Vec<f64>,
+    x: Vec<f64>,
+    /// `∂F_i/∂y'_i`, the only entries of `∂F/∂y'` (1 for the coordinates and momenta, the
+    /// mass for the velocities, 0 for the algebraic rows).
+    d_yp: Vec<f64>,
+}
+
+/// A pseudo-random sign for entry `i` of sample `k` (splitmix64's finalizer).
+fn sign(i: usize, k: usize) -> f64 {
+    let mut h = (i as u64 + 1)
+        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add((k as u64 + 1).wrapping_mul(0xBF58_476D_1CE4_E5B9));
+    h = (h ^ (h >> 31)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    if (h >> 40) & 1 == 0 { 1.0 } else { -1.0 }
+}
+
+impl Dae<'_> {
+    /// The round-off floors of the tolerances at `(y, y')`, from the iteration matrix just
+    /// factored (module docs); none when the sparse solver is not in use.
+    pub(crate) fn update_tolerance_floor(&mut self, y: &[f64], yp: &[f64]) {
+        let Some(mut sys) = self.linear.take() else {
+            self.floor.clear();
+            return;
+        };
+        let l = self.layout;
+        let n = l.len();
+        let mut s = std::mem::take(&mut self.floor_scratch);
+        if s.d_yp.len() != n {
+            s.noise = vec![0.0; n];
+            s.x = vec![0.0; n];
+            s.d_yp = vec![0.0; n];
+            for (b, body) in self.model.bodies().iter().enumerate() {
+                s.d_yp[l.q(b)].fill(1.0);
+                s.d_yp[l.u(b).start..l.u(b).start + 3].fill(body.mass);
+                s.d_yp[l.gamma(b)].fill(1.0);
+            }
+        }
+        let pattern = self
+            .pattern
+            .as_ref()
+            .expect("a factored matrix has its pattern");
+        for ((v, d), yp) in s.noise.iter_mut().zip(&s.d_yp).zip(yp) {
+            *v = (d * yp).abs();
+        }
+        for (c, yc) in y.iter().enumerate() {
+            let span = pattern.col_ptr()[c]..pattern.col_ptr()[c + 1];
+            for (&r, v) in pattern.row_idx()[span.clone()].iter().zip(&sys.vals[span]) {
+                s.noise[r] += (v * yc).abs();
+            }
+        }
+        let group_max = |noise: &mut [f64]| {
+            let m = noise.iter().fold(0.0f64, |a, v| a.max(*v));
+            noise.fill(m * f64::EPSILON);
+        };
+        for b in 0..l.n_bodies {
+            for k in 0..BODY_SLOTS / 3 {
+                group_max(&mut s.noise[BODY_SLOTS * b + 3 * k..BODY_SLOTS * b + 3 * k + 3]);
+            }
+        }
+        for ci in 0..self.model.constraints().len() {
+            let rows = self.model.constraint_rows(ci);
+            for start in [l.lambda().start, l.mu().start] {
+                group_max(&mut s.noise[start + rows.start..start + rows.end]);
+            }
+        }
+        self.floor.clear();
+        self.floor.resize(n, 0.0);
+        for k in 0..SAMPLES {
+            for (i, (x, v)) in s.x.iter_mut().zip(&s.noise).enumerate() {
+                *x = v * sign(i, k);
+            }
+            if sys.lu.solve_in_place(&mut s.x).is_err() {
+                self.floor.clear();
+                break;
+            }
+            for (f, x) in self.floor.iter_mut().zip(&s.x) {
+                *f = f.max(SAFETY * x.abs());
+            }
+        }
+        self.linear = Some(sys);
+        self.floor_scratch = s;
+    }
+}
