@@ -505,6 +505,10 @@ impl DaeProblem for Dae<'_> {
         self.linear.is_some()
     }
 
+    fn note_tolerance_floor_ratio(&mut self, ratio: f64) {
+        self.floor_scratch.ratio = ratio;
+    }
+
     fn setup_linear(
         &mut self,
         t: f64,

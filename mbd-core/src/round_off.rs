@@ -37,14 +37,39 @@ pub const SAMPLES: usize = 3;
 /// 2.7e-6 and 1.1e-6 m (the flat passages are sensitive to any change).
 pub const SAFETY: f64 = 4.0;
 
+/// While every floor is below this fraction of its tolerance, the estimate is made at
+/// every [`SPARSE_EVERY`]-th setup only (its cost is three solves; a floor approaches its
+/// tolerance as `1/σ`, slowly against the setups: on the N-four-bar it passes from 1e-3 of
+/// the tolerance to the tolerance over hundreds of steps).
+pub const FAR_BELOW: f64 = 1e-3;
+
+/// Setups per estimate while the floors are [`FAR_BELOW`] the tolerances.
+pub const SPARSE_EVERY: usize = 8;
+
 /// Scratch of the estimate (allocated with the first one).
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub(crate) struct FloorScratch {
     noise: Vec<f64>,
     x: Vec<f64>,
     /// `∂F_i/∂y'_i`, the only entries of `∂F/∂y'` (1 for the coordinates and momenta, the
     /// mass for the velocities, 0 for the algebraic rows).
     d_yp: Vec<f64>,
+    /// The largest floor-to-tolerance ratio IDA last reported (infinite: none yet).
+    pub(crate) ratio: f64,
+    /// Setups since the last estimate.
+    skipped: usize,
+}
+
+impl Default for FloorScratch {
+    fn default() -> Self {
+        FloorScratch {
+            noise: Vec::new(),
+            x: Vec::new(),
+            d_yp: Vec::new(),
+            ratio: f64::INFINITY,
+            skipped: 0,
+        }
+    }
 }
 
 /// A pseudo-random sign for entry `i` of sample `k` (splitmix64's finalizer).
@@ -60,6 +85,11 @@ impl Dae<'_> {
     /// The round-off floors of the tolerances at `(y, y')`, from the iteration matrix just
     /// factored (module docs); none when the sparse solver is not in use.
     pub(crate) fn update_tolerance_floor(&mut self, y: &[f64], yp: &[f64]) {
+        if self.floor_scratch.ratio < FAR_BELOW && self.floor_scratch.skipped + 1 < SPARSE_EVERY {
+            self.floor_scratch.skipped += 1;
+            return;
+        }
+        self.floor_scratch.skipped = 0;
         let Some(mut sys) = self.linear.take() else {
             self.floor.clear();
             return;

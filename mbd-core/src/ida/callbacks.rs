@@ -236,7 +236,7 @@ pub(super) unsafe extern "C" fn error_weights<P: DaeProblem>(
     user: *mut c_void,
 ) -> c_int {
     // SAFETY: as documented.
-    let data = unsafe { &*user.cast::<UserData<P>>() };
+    let data = unsafe { &mut *user.cast::<UserData<P>>() };
     let Some(rule) = &data.weights else {
         return -1;
     };
@@ -252,13 +252,25 @@ pub(super) unsafe extern "C" fn error_weights<P: DaeProblem>(
     let Ok(floor) = catch_unwind(AssertUnwindSafe(|| data.problem.tolerance_floor())) else {
         return -1;
     };
+    let mut ratio = 0.0f64;
     if let Some(floor) = floor.filter(|f| f.len() == n) {
         for (w, f) in w.iter_mut().zip(floor) {
             // A floor that is not a positive finite number is no floor.
-            if *f * *w > 1.0 && f.is_finite() {
-                *w = 1.0 / f;
+            if f.is_finite() {
+                ratio = ratio.max(*f * *w);
+                if *f * *w > 1.0 {
+                    *w = 1.0 / f;
+                }
             }
         }
+    }
+    let problem = &mut data.problem;
+    if catch_unwind(AssertUnwindSafe(|| {
+        problem.note_tolerance_floor_ratio(ratio)
+    }))
+    .is_err()
+    {
+        return -1;
     }
     0
 }

@@ -90,6 +90,12 @@ pub trait DaeProblem {
         false
     }
 
+    /// Told, each time IDA computes its error weights, the largest ratio of a component's
+    /// [`tolerance_floor`](Self::tolerance_floor) to its tolerance (0 without floors; above
+    /// 1 where a floor raised a tolerance), so that the floors' estimate can be made less
+    /// often while they are far below every tolerance. Must not panic.
+    fn note_tolerance_floor_ratio(&mut self, _ratio: f64) {}
+
     /// Number of root functions `g_i(t, y, y')`. Default: none.
     fn n_roots(&self) -> usize {
         0
