@@ -233,3 +233,48 @@ fn the_modal_report_states_the_fit() {
     assert!((seed_d - 0.16).abs() < 5e-3, "{seed_d}");
     assert_eq!(report.seed_model_hz.frequencies, SEED_MODEL_FREQUENCIES_HZ);
 }
+
+/// The closed form the identification evaluates gives the framework's quiescent modes
+/// (one rigid body on the mounts, no gravity): both parameter sets, at the chosen positions
+/// and at three others inside the bounds, frequencies and damping ratios to 1e-9.
+#[test]
+fn the_closed_form_rigid_engine_is_the_framework_s() {
+    use engine_models::mounts::modal::rigid_engine_frequencies;
+    for params in [Params::Optimized, Params::Original] {
+        let (engine, mounts) = seed(params);
+        let moved = |dx: f64, dy: f64, dz: f64| -> Vec<MountSpec> {
+            mounts
+                .iter()
+                .map(|m| MountSpec {
+                    position: [m.position[0] + dx, m.position[1] + dy, m.position[2] + dz],
+                    ..m.clone()
+                })
+                .collect()
+        };
+        for set in [
+            moved(0.0, 0.0, 0.0),
+            moved(-0.1, 0.05, -0.2),
+            moved(0.08, -0.03, 0.3),
+            moved(0.0, 0.0, -0.25),
+        ] {
+            let (model, body) = rigid_engine_model(&engine, &set, false).unwrap();
+            let framework = quiescent_modes(&model, body, &set).unwrap();
+            let closed = rigid_engine_frequencies(&engine, &set).unwrap();
+            assert_eq!(closed.len(), framework.len());
+            for (c, f) in closed.iter().zip(&framework) {
+                assert!(
+                    (c.0 / f.frequency_hz - 1.0).abs() < 1e-9,
+                    "{params:?}: {} Hz against {} Hz",
+                    c.0,
+                    f.frequency_hz
+                );
+                assert!(
+                    (c.1 - f.damping_ratio).abs() < 1e-9,
+                    "{params:?}: ζ {} against {}",
+                    c.1,
+                    f.damping_ratio
+                );
+            }
+        }
+    }
+}

@@ -85,6 +85,37 @@ pub fn identify_mount_positions<F>(
 where
     F: Fn(&[MountSpec]) -> Result<Vec<MountedMode>, String>,
 {
+    let frequencies_of = |m: &[MountSpec]| -> Result<Vec<f64>, String> {
+        Ok(modes_of(m)?.iter().map(|m| m.frequency_hz).collect())
+    };
+    identify_mount_positions_with(
+        frequencies_of,
+        &modes_of,
+        mounts,
+        bounds,
+        mirrored,
+        measured_hz,
+        weights,
+    )
+}
+
+/// [`identify_mount_positions`] with the fit evaluating `frequencies_of` (the quiescent
+/// natural frequencies for given mounts, Hz, lowest first: a faster evaluation of the same
+/// model, such as [`super::modal::rigid_engine_frequencies`]) and `modes_of` giving the modes
+/// at the identified positions.
+pub fn identify_mount_positions_with<G, F>(
+    frequencies_of: G,
+    modes_of: F,
+    mounts: &[MountSpec],
+    bounds: &PositionBounds,
+    mirrored: bool,
+    measured_hz: &[f64],
+    weights: &[f64],
+) -> Result<MountFit, FitError>
+where
+    G: Fn(&[MountSpec]) -> Result<Vec<f64>, String>,
+    F: Fn(&[MountSpec]) -> Result<Vec<MountedMode>, String>,
+{
     if bounds.boxes.len() != mounts.len() || (mirrored && mounts.len() < 2) {
         return Err(FitError::Input(format!(
             "{} position boxes for {} mounts{}",
@@ -100,11 +131,8 @@ where
     let layout = Layout::new(mounts, bounds, mirrored);
     let place = |p: &[f64]| layout.mounts(mounts, p);
     let evaluate = |p: &[f64]| {
-        let m = modes_of(&place(p))?;
-        Ok(m.iter()
-            .take(measured_hz.len())
-            .map(|m| m.frequency_hz)
-            .collect())
+        let f = frequencies_of(&place(p))?;
+        Ok(f.into_iter().take(measured_hz.len()).collect())
     };
     let mut best: Option<FrequencyFit> = None;
     for &(dz_rear, dz_front) in &START_OFFSETS {

@@ -113,6 +113,69 @@ pub fn rigid_engine_model(
     Ok((model, body))
 }
 
+/// The undamped natural frequencies (Hz) and damping ratios of the oscillating modes of the
+/// rigid engine on unloaded mounts without gravity, lowest first, in closed form: what
+/// [`rigid_engine_model`] with `gravity = false` and [`quiescent_modes`] give (equal to
+/// 1e-9, test `the_closed_form_rigid_engine_is_the_framework_s`), some thirty times faster,
+/// for the identification's thousands of evaluations.
+///
+/// About the centre of mass `c`, global axes, small motion `x = (δr, δθ)`: a mount at `P`
+/// deflects by `G x`, `G = [1, −[P − c]ₓ]`, so `M = diag(m 1, J)`, `K = Σ Gᵀ diag(k) G`,
+/// `C = Σ Gᵀ diag(c) G` (unloaded mounts at rest have no geometric stiffness). With
+/// `M = L Lᵀ`, the eigenvalues `s` of `[0 1; −L⁻¹KL⁻ᵀ −L⁻¹CL⁻ᵀ]` with `Im s > 0` are the
+/// underdamped modes: `f = |s|/2π`, `ζ = −Re s/|s|` (as [`mbd_core::linear::Mode`]).
+pub fn rigid_engine_frequencies(
+    engine: &RigidEngine,
+    mounts: &[MountSpec],
+) -> Result<Vec<(f64, f64)>, String> {
+    type M6 = nalgebra::SMatrix<f64, 6, 6>;
+    let (mut k, mut c) = (M6::zeros(), M6::zeros());
+    for m in mounts {
+        m.check()?;
+        let d = Vec3::from(m.position) - engine.centre_of_mass;
+        let mut g = nalgebra::SMatrix::<f64, 3, 6>::zeros();
+        g.fixed_view_mut::<3, 3>(0, 0).copy_from(&Mat3::identity());
+        g.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-d.cross_matrix()));
+        k += g.transpose() * Mat3::from_diagonal(&Vec3::from(m.stiffness)) * g;
+        c += g.transpose() * Mat3::from_diagonal(&Vec3::from(m.damping)) * g;
+    }
+    let mut mass = M6::zeros();
+    mass.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(Mat3::identity() * engine.mass));
+    mass.fixed_view_mut::<3, 3>(3, 3).copy_from(&engine.inertia);
+    let l = mass
+        .cholesky()
+        .ok_or("the rigid engine's mass matrix is not positive definite")?
+        .l();
+    let l_inv = l
+        .try_inverse()
+        .ok_or("the rigid engine's mass matrix is singular")?;
+    let (kn, cn) = (
+        l_inv * k * l_inv.transpose(),
+        l_inv * c * l_inv.transpose(),
+    );
+    let a = faer::Mat::<f64>::from_fn(12, 12, |i, j| match (i < 6, j < 6) {
+        (true, true) => 0.0,
+        (true, false) => f64::from(u8::from(j - 6 == i)),
+        (false, true) => -kn[(i - 6, j)],
+        (false, false) => -cn[(i - 6, j - 6)],
+    });
+    let s = a
+        .eigenvalues()
+        .map_err(|e| format!("rigid engine eigenvalues: {e:?}"))?;
+    let mut out: Vec<(f64, f64)> = s
+        .iter()
+        .filter(|s| s.im > 0.0)
+        .map(|s| {
+            let w = s.norm();
+            (w / (2.0 * std::f64::consts::PI), -s.re / w)
+        })
+        .filter(|(_, zeta)| *zeta < 1.0)
+        .collect();
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(out)
+}
+
 /// The oscillating modes of `model` about its static equilibrium at t = 0, lowest first,
 /// with the force signature at `mounts` computed from the motion of body `block` (module
 /// docs). Rigid-body modes (a crank left free) and overdamped modes are left out.

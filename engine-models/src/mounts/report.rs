@@ -2,10 +2,10 @@
 //! chosen mount positions, the mount positions identified from the measured frequencies
 //! (Table 3), and the modes there against Tables 3 and 4 (eq 1), for `summary.json`.
 
-use super::identify::{MountFit, PositionBounds, identify_mount_positions};
+use super::identify::{MountFit, PositionBounds, identify_mount_positions_with};
 use super::modal::{
     MEASURED_DAMPING_HZ, MEASURED_FREQUENCIES_HZ, MountedMode, RigidEngine, SEED_MODEL_DAMPING_HZ,
-    SEED_MODEL_FREQUENCIES_HZ, quiescent_modes, rigid_engine_model,
+    SEED_MODEL_FREQUENCIES_HZ, quiescent_modes, rigid_engine_frequencies, rigid_engine_model,
 };
 use crate::block::MountSpec;
 use crate::mounted::{MountedEngineSpec, Params};
@@ -111,7 +111,23 @@ pub fn modal_report(
     };
     let chosen = modes_of(&set.mounts)?;
     let bounds = PositionBounds::heavy_duty_inline_six();
-    let fit: MountFit = identify_mount_positions(
+    // Without gravity the fit evaluates the closed form of the same rigid engine (thousands
+    // of evaluations; equal to the framework's modes to 1e-9); the modes reported are the
+    // framework's.
+    let closed_form = |m: &[MountSpec]| -> Result<Vec<f64>, String> {
+        Ok(rigid_engine_frequencies(&engine, m)?
+            .into_iter()
+            .map(|(f, _)| f)
+            .collect())
+    };
+    let framework = |m: &[MountSpec]| -> Result<Vec<f64>, String> {
+        Ok(modes_of(m)?.iter().map(|m| m.frequency_hz).collect())
+    };
+    let frequencies_of = |m: &[MountSpec]| {
+        if gravity { framework(m) } else { closed_form(m) }
+    };
+    let fit: MountFit = identify_mount_positions_with(
+        frequencies_of,
         modes_of,
         &set.mounts,
         &bounds,
