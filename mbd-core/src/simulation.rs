@@ -523,6 +523,12 @@ pub struct Simulation<'m> {
     /// The first step from the initial accelerations (see `second_order_initial_step`), set
     /// at the first output time, capped like IDA's own at 0.001 of the way to it.
     pending_init_step: Option<f64>,
+    /// The tolerances in force and the per-body rotation scaling of their vector.
+    tolerances: Tolerances,
+    rotation_tolerance: RotationTolerance,
+    /// The consistent initial state `(y, y')` the tolerances were derived from (`None`:
+    /// explicit tolerances), for [`Simulation::set_rtol`].
+    derived_from: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl<'m> Simulation<'m> {
@@ -586,7 +592,55 @@ impl<'m> Simulation<'m> {
             lock_restarts: 0,
             max_step: options.max_step.unwrap_or(0.0),
             pending_init_step,
+            tolerances: tol,
+            rotation_tolerance: options.rotation_tolerance,
+            derived_from: options.tolerances.is_none().then_some((y, yp)),
         })
+    }
+
+    /// The tolerances in force.
+    pub fn tolerances(&self) -> Tolerances {
+        self.tolerances
+    }
+
+    /// Change the tolerances from the next internal step on, without restarting IDA (see
+    /// [`Ida::set_tolerances`]): its order, step and history carry on, and after a
+    /// tightening its next steps fail their error test and shorten until the error is within
+    /// the new tolerance. The per-body rotation scaling of the options applies. For a run
+    /// whose early part needs less accuracy than the rest, such as a transient that is
+    /// discarded (measured on the mounted six-cylinder engine, docs/engine-mounts.md).
+    pub fn set_tolerances(&mut self, tol: Tolerances) -> Result<(), SimulationError> {
+        if !(MIN_RTOL..1.0).contains(&tol.rtol) {
+            return Err(SimulationError::Tolerance { rtol: tol.rtol });
+        }
+        let atol = tol.vector(self.ida.problem(), self.rotation_tolerance);
+        self.ida.set_tolerances(tol.rtol, &atol).map_err(|source| {
+            SimulationError::Integration {
+                t: self.ida.t(),
+                source,
+            }
+        })?;
+        self.tolerances = tol;
+        Ok(())
+    }
+
+    /// Change the relative tolerance from the next internal step on
+    /// ([`Simulation::set_tolerances`]): with derived tolerances, to those
+    /// [`SimulationOptions::rtol`] `= rtol` would have given ([`Tolerances::for_state`] at
+    /// the initial state), so a run can start loose and end exactly as tight as one run at
+    /// `rtol` throughout; with explicit ones, only their `rtol`.
+    pub fn set_rtol(&mut self, rtol: f64) -> Result<(), SimulationError> {
+        if !(MIN_RTOL..1.0).contains(&rtol) {
+            return Err(SimulationError::Tolerance { rtol });
+        }
+        let tol = match &self.derived_from {
+            Some((y, yp)) => Tolerances::for_state(self.model(), y, yp, rtol),
+            None => Tolerances {
+                rtol,
+                ..self.tolerances
+            },
+        };
+        self.set_tolerances(tol)
     }
 
     /// The model.
@@ -1220,5 +1274,131 @@ impl<'m> Simulation<'m> {
             max_constraint_violation: max_violation,
             wall_time_s: start.elapsed().as_secs_f64(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::{Body, BodyRef};
+    use crate::force::{Applied, Direction};
+    use crate::math::{Frame, Mat3};
+    use crate::model::ModelBuilder;
+
+    /// A 2 kg body on a linear spring to the origin along x, natural frequency 1 Hz, started
+    /// at x = 0.1 m with 0.3 m/s: its motion repeats after each second exactly.
+    fn oscillator() -> crate::model::Model {
+        let (m, w) = (2.0, 2.0 * std::f64::consts::PI);
+        let k = m * w * w;
+        let mut mb = ModelBuilder::new();
+        let b = mb.add_body(
+            Body::new("mass", m, Mat3::identity() * 0.01)
+                .at(Vec3::new(0.1, 0.0, 0.0))
+                .with_velocity(Vec3::new(0.3, 0.0, 0.0)),
+        );
+        let at = mb.add_marker("mass.cm", BodyRef::Body(b), Frame::at(Vec3::zeros()));
+        mb.add_force(Applied::force(
+            "spring",
+            at,
+            Direction::Global,
+            move |_, kin| -k * kin.origin(),
+        ));
+        mb.build().unwrap()
+    }
+
+    /// Run at `first` to 1 s, then at `second` to 2.5 s: the steps taken after the switch,
+    /// and the error over the period from 1.5 s (both ends outputs of the second
+    /// tolerance), `|x(2.5) − x(1.5)| + |v(2.5) − v(1.5)|/ω`.
+    fn switched(model: &crate::model::Model, first: f64, second: f64) -> (u64, f64) {
+        let options = SimulationOptions {
+            rtol: first,
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(model, &options).unwrap();
+        sim.advance_to(1.0).unwrap();
+        let steps = sim.statistics().steps;
+        sim.set_rtol(second).unwrap();
+        assert_eq!(sim.tolerances().rtol, second);
+        sim.advance_to(1.5).unwrap();
+        let (x1, v1) = (
+            sim.body(BodyId(0)).position.x,
+            sim.body(BodyId(0)).velocity.x,
+        );
+        sim.advance_to(2.5).unwrap();
+        let (x2, v2) = (
+            sim.body(BodyId(0)).position.x,
+            sim.body(BodyId(0)).velocity.x,
+        );
+        let w = 2.0 * std::f64::consts::PI;
+        (
+            sim.statistics().steps - steps,
+            (x2 - x1).abs() + (v2 - v1).abs() / w,
+        )
+    }
+
+    /// A run switched from rtol 1e-4 to 1e-10 at 1 s runs the period from 1.5 s with the
+    /// accuracy of a run at 1e-10 throughout (against the exact periodic motion) and a
+    /// hundred times that of one left at 1e-4; switched the other way, it takes as few steps
+    /// as the loose run and errs as much. "The accuracy of": within a factor of ten, in
+    /// half to 1.25 times the steps. IDA keeps a step while it is within a factor of two of
+    /// the one its error estimate asks for, so two runs at one tolerance can settle at
+    /// steps up to twice apart, and at order 5 errors up to 2⁵ apart (measured: the
+    /// switched run at order 5 with a step 1.47 times the other's, 421 steps against 581,
+    /// 2.0e-9 against 4.5e-10; left at 1e-4, 2.0e-5). Derived tolerances are those
+    /// of a run at the new rtol from the start.
+    #[test]
+    fn a_tolerance_switch_takes_effect_at_the_next_step() {
+        let model = oscillator();
+        let (tight_steps, tight_error) = switched(&model, 1e-10, 1e-10);
+        let (loose_steps, loose_error) = switched(&model, 1e-4, 1e-4);
+        let (up_steps, up_error) = switched(&model, 1e-4, 1e-10);
+        let (down_steps, down_error) = switched(&model, 1e-10, 1e-4);
+        eprintln!(
+            "steps/error: tight {tight_steps} {tight_error:e}, loose {loose_steps} \
+             {loose_error:e}, tightened {up_steps} {up_error:e}, loosened {down_steps} \
+             {down_error:e}"
+        );
+        assert!(tight_error < 1e-8, "{tight_error:e}");
+        assert!(
+            up_error < 10.0 * tight_error,
+            "{up_error:e} vs {tight_error:e}"
+        );
+        assert!(
+            up_error * 100.0 < loose_error,
+            "{up_error:e} vs {loose_error:e}"
+        );
+        assert!(
+            (up_steps as f64) < 1.25 * tight_steps as f64
+                && (up_steps as f64) > 0.5 * tight_steps as f64,
+            "{up_steps} vs {tight_steps}"
+        );
+        assert!(
+            (down_steps as f64) < 1.25 * loose_steps as f64,
+            "{down_steps} vs {loose_steps}"
+        );
+        assert!(down_error > 100.0 * tight_error, "{down_error:e}");
+        // Derived: the initial state's tolerances at the new rtol.
+        let options = SimulationOptions {
+            rtol: 1e-4,
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(&model, &options).unwrap();
+        let at_start = Simulation::new(
+            &model,
+            &SimulationOptions {
+                rtol: 1e-9,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+        .tolerances();
+        sim.advance_to(0.3).unwrap();
+        sim.set_rtol(1e-9).unwrap();
+        assert_eq!(sim.tolerances(), at_start);
+        assert!(matches!(
+            sim.set_rtol(0.0),
+            Err(SimulationError::Tolerance { .. })
+        ));
+        assert_eq!(sim.tolerances(), at_start);
     }
 }

@@ -65,6 +65,9 @@ pub struct RunOptions {
     pub points_per_cycle: usize,
     /// IDA's relative tolerance.
     pub rtol: f64,
+    /// IDA's relative tolerance for the first [`TIGHTEN_AT`] of the settling cycles (module
+    /// docs), then `rtol`; equal to `rtol` (or above it) for none looser.
+    pub settle_rtol: f64,
     /// The settling damper's full rate `α`, 1/s (module docs); 0 for none.
     pub settling_damping: f64,
 }
@@ -82,10 +85,20 @@ impl Default for RunOptions {
             cycles: 4,
             points_per_cycle: 360,
             rtol: 1e-8,
+            settle_rtol: SETTLE_RTOL,
             settling_damping: SETTLING_DAMPING,
         }
     }
 }
+
+/// The default relative tolerance of the first part of the settling ([`TIGHTEN_AT`]).
+pub const SETTLE_RTOL: f64 = 1e-6;
+
+/// The fraction of the settling time after which the tolerance is tightened from
+/// [`RunOptions::settle_rtol`] to [`RunOptions::rtol`]: the middle of the settling damper's
+/// fall, where it still has half its rate, so that what the looser steps left in the mount
+/// modes decays as the rest of the start-up transient does.
+pub const TIGHTEN_AT: f64 = 0.5;
 
 /// The default settling damper's rate `α`, 1/s: `ζ = α / 2ω`, 0.2 at the fourth mount mode
 /// (13.9 Hz, whose transient is the slowest), 0.5 at the first (5.7 Hz), 0.1 at the sixth.
@@ -401,6 +414,13 @@ fn grid(options: &RunOptions, omega: f64) -> Result<(f64, usize, usize, usize), 
             options.settling_damping
         ));
     }
+    if !(options.settle_rtol.is_finite() && options.settle_rtol > 0.0 && options.settle_rtol < 1.0)
+    {
+        return Err(format!(
+            "settle_rtol must be a relative tolerance in (0, 1) ({})",
+            options.settle_rtol
+        ));
+    }
     let h = 4.0 * PI / omega / ppc as f64;
     let first = options.settle_cycles * ppc;
     let window = options.cycles * ppc;
@@ -409,9 +429,17 @@ fn grid(options: &RunOptions, omega: f64) -> Result<(f64, usize, usize, usize), 
     Ok((h, total, first, window))
 }
 
-fn options_of(options: &RunOptions) -> SimulationOptions {
+/// The output after which the tolerance is tightened to `rtol` and the looser one run to
+/// it, when the run starts looser (`first`: the first output of the analysis window).
+fn tightening(options: &RunOptions, first: usize) -> Option<(usize, f64)> {
+    let at = (TIGHTEN_AT * first as f64).round() as usize;
+    (options.settle_rtol > options.rtol && at > 0).then_some((at, options.settle_rtol))
+}
+
+/// The simulation options of a run, starting at `start_rtol`.
+fn options_of(start_rtol: f64) -> SimulationOptions {
     SimulationOptions {
-        rtol: options.rtol,
+        rtol: start_rtol,
         ..Default::default()
     }
 }
@@ -439,12 +467,15 @@ type Sweep = (Vec<Sample>, Vec<f64>, Vec<f64>, Vec<f64>);
 /// Advance `sim` over the grid, sampling with `probe` at every output (`t = k h`), and
 /// `extra(sim)` too; also the unwrapped crank angle and speed of `crank` (or of the set
 /// speed when there is none).
+#[allow(clippy::too_many_arguments)]
 fn sweep(
     sim: &mut Simulation,
     probe: &mut Probe,
     total: usize,
     sample_from: usize,
     h: f64,
+    tighten: Option<(usize, f64)>,
+    rtol: f64,
     mut extra: impl FnMut(&mut Simulation) -> f64,
 ) -> Result<Sweep, String> {
     let (mut samples, mut extras, mut angle, mut speed) = (vec![], vec![], vec![], vec![]);
@@ -453,6 +484,10 @@ fn sweep(
     for k in 0..=total {
         if k > 0 {
             sim.advance_to(k as f64 * h)
+                .map_err(|e| format!("at t = {:.4} s: {e}", k as f64 * h))?;
+        }
+        if tighten.is_some_and(|(at, _)| at == k) {
+            sim.set_rtol(rtol)
                 .map_err(|e| format!("at t = {:.4} s: {e}", k as f64 * h))?;
         }
         if k >= sample_from {
@@ -531,6 +566,8 @@ pub fn run_fcm(
     options: &RunOptions,
 ) -> Result<MountRun, String> {
     let (h, total, first, window) = grid(options, point.omega())?;
+    let tighten = tightening(options, first);
+    let start_rtol = tighten.map_or(options.rtol, |(_, r)| r);
     let settle = first as f64 * h;
     let (model, parts) = running_model(
         spec,
@@ -541,7 +578,7 @@ pub fn run_fcm(
         calibration,
         (options.settling_damping, settle),
     )?;
-    let mut sim = Simulation::new(&model, &options_of(options)).map_err(|e| e.to_string())?;
+    let mut sim = Simulation::new(&model, &options_of(start_rtol)).map_err(|e| e.to_string())?;
     let mut probe = Probe::new(
         &sim,
         parts.block,
@@ -553,7 +590,16 @@ pub fn run_fcm(
         spec.dynamometer.speed_gain,
     );
     let clock = std::time::Instant::now();
-    let (samples, extra, angle, speed) = sweep(&mut sim, &mut probe, total, first, h, |_| 0.0)?;
+    let (samples, extra, angle, speed) = sweep(
+        &mut sim,
+        &mut probe,
+        total,
+        first,
+        h,
+        tighten,
+        options.rtol,
+        |_| 0.0,
+    )?;
     Ok(MountRun {
         energy: balance(&samples, &extra, first, window, h),
         history: history(&samples, &angle, &speed, first, h),
@@ -591,10 +637,12 @@ pub fn run_owcm(
     options: &RunOptions,
 ) -> Result<OwcmRun, String> {
     let (h, total, first, window) = grid(options, point.omega())?;
+    let tighten = tightening(options, first);
+    let start_rtol = tighten.map_or(options.rtol, |(_, r)| r);
     // Step 1: the crank train on ground.
     let (model, parts) =
         running_model(spec, params, variant, false, point, calibration, (0.0, 0.0))?;
-    let mut sim = Simulation::new(&model, &options_of(options)).map_err(|e| e.to_string())?;
+    let mut sim = Simulation::new(&model, &options_of(start_rtol)).map_err(|e| e.to_string())?;
     let mut probe = Probe::new(
         &sim,
         None,
@@ -607,7 +655,16 @@ pub fn run_owcm(
     );
     let clock = std::time::Instant::now();
     // Every output: the reactions drive the block from t = 0.
-    let (s1, e1, angle, speed) = sweep(&mut sim, &mut probe, total, 0, h, |_| 0.0)?;
+    let (s1, e1, angle, speed) = sweep(
+        &mut sim,
+        &mut probe,
+        total,
+        0,
+        h,
+        tighten,
+        options.rtol,
+        |_| 0.0,
+    )?;
     let statistics = sim.statistics();
     let crank_train = balance(&s1, &e1, first, window, h);
     let times: Vec<f64> = (0..=total).map(|k| k as f64 * h).collect();
@@ -665,27 +722,36 @@ pub fn run_owcm(
         move |t, _| Vec3::new(st[3].value(t), st[4].value(t), st[5].value(t)),
     ));
     let model = mb.build().map_err(|e| e.to_string())?;
-    let mut sim = Simulation::new(&model, &options_of(options)).map_err(|e| e.to_string())?;
+    let mut sim = Simulation::new(&model, &options_of(start_rtol)).map_err(|e| e.to_string())?;
     let mut probe = Probe::new(&sim, Some(block), None, vec![], &mounts, vec![], None, 0.0);
     let c0 = set.inertia.centre();
-    let (s2, applied, _, _) = sweep(&mut sim, &mut probe, total, first, h, |sim| {
-        let t = sim.t();
-        let b = sim.body(block);
-        let r = b.orientation;
-        let f = r * Vec3::new(
-            splines[0].value(t),
-            splines[1].value(t),
-            splines[2].value(t),
-        );
-        let m = r * Vec3::new(
-            splines[3].value(t),
-            splines[4].value(t),
-            splines[5].value(t),
-        );
-        let arm = r * (Vec3::zeros() - c0);
-        let v = b.velocity + b.angular_velocity.cross(&arm);
-        f.dot(&v) + m.dot(&b.angular_velocity)
-    })?;
+    let (s2, applied, _, _) = sweep(
+        &mut sim,
+        &mut probe,
+        total,
+        first,
+        h,
+        tighten,
+        options.rtol,
+        |sim| {
+            let t = sim.t();
+            let b = sim.body(block);
+            let r = b.orientation;
+            let f = r * Vec3::new(
+                splines[0].value(t),
+                splines[1].value(t),
+                splines[2].value(t),
+            );
+            let m = r * Vec3::new(
+                splines[3].value(t),
+                splines[4].value(t),
+                splines[5].value(t),
+            );
+            let arm = r * (Vec3::zeros() - c0);
+            let v = b.velocity + b.angular_velocity.cross(&arm);
+            f.dot(&v) + m.dot(&b.angular_velocity)
+        },
+    )?;
     // The whole OWCM: the crank train's terms and the block's, the applied reactions' work
     // not counted as work in (nothing pays for it).
     let block_balance = balance(&s2, &vec![0.0; s2.len()], first, window, h);

@@ -113,6 +113,10 @@ pub fn rigid_engine_model(
     Ok((model, body))
 }
 
+/// Iterations allowed to the Schur decomposition of [`rigid_engine_frequencies`] (a
+/// 12x12 matrix needs some tens).
+const SCHUR_ITERATIONS: usize = 10_000;
+
 /// The undamped natural frequencies (Hz) and damping ratios of the oscillating modes of the
 /// rigid engine on unloaded mounts without gravity, lowest first, in closed form: what
 /// [`rigid_engine_model`] with `gravity = false` and [`quiescent_modes`] give (equal to
@@ -135,7 +139,8 @@ pub fn rigid_engine_frequencies(
         let d = Vec3::from(m.position) - engine.centre_of_mass;
         let mut g = nalgebra::SMatrix::<f64, 3, 6>::zeros();
         g.fixed_view_mut::<3, 3>(0, 0).copy_from(&Mat3::identity());
-        g.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-d.cross_matrix()));
+        g.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(-d.cross_matrix()));
         k += g.transpose() * Mat3::from_diagonal(&Vec3::from(m.stiffness)) * g;
         c += g.transpose() * Mat3::from_diagonal(&Vec3::from(m.damping)) * g;
     }
@@ -150,19 +155,18 @@ pub fn rigid_engine_frequencies(
     let l_inv = l
         .try_inverse()
         .ok_or("the rigid engine's mass matrix is singular")?;
-    let (kn, cn) = (
-        l_inv * k * l_inv.transpose(),
-        l_inv * c * l_inv.transpose(),
-    );
-    let a = faer::Mat::<f64>::from_fn(12, 12, |i, j| match (i < 6, j < 6) {
+    let (kn, cn) = (l_inv * k * l_inv.transpose(), l_inv * c * l_inv.transpose());
+    let a = nalgebra::SMatrix::<f64, 12, 12>::from_fn(|i, j| match (i < 6, j < 6) {
         (true, true) => 0.0,
         (true, false) => f64::from(u8::from(j - 6 == i)),
         (false, true) => -kn[(i - 6, j)],
         (false, false) => -cn[(i - 6, j - 6)],
     });
-    let s = a
-        .eigenvalues()
-        .map_err(|e| format!("rigid engine eigenvalues: {e:?}"))?;
+    // A bounded real Schur iteration (nalgebra's, on the stack: a general dense
+    // eigensolver's setup costs more than the 12x12 problem).
+    let s = nalgebra::linalg::Schur::try_new(a, f64::EPSILON, SCHUR_ITERATIONS)
+        .ok_or("rigid engine eigenvalues: the Schur iteration did not converge")?
+        .complex_eigenvalues();
     let mut out: Vec<(f64, f64)> = s
         .iter()
         .filter(|s| s.im > 0.0)

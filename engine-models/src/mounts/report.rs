@@ -124,7 +124,11 @@ pub fn modal_report(
         Ok(modes_of(m)?.iter().map(|m| m.frequency_hz).collect())
     };
     let frequencies_of = |m: &[MountSpec]| {
-        if gravity { framework(m) } else { closed_form(m) }
+        if gravity {
+            framework(m)
+        } else {
+            closed_form(m)
+        }
     };
     let fit: MountFit = identify_mount_positions_with(
         frequencies_of,

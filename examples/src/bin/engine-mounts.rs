@@ -84,6 +84,11 @@ struct Args {
     /// IDA's relative tolerance.
     #[arg(long, default_value_t = RunOptions::default().rtol, allow_hyphen_values = true, value_parser = examples::flags::rtol)]
     rtol: f64,
+    /// IDA's relative tolerance for the first half of the settling cycles, while the
+    /// settling damper is at or above half its rate (then `--rtol`; `engine_models::mounted::run`);
+    /// the value of `--rtol` (or any tighter) for `--rtol` throughout.
+    #[arg(long, default_value_t = RunOptions::default().settle_rtol, allow_hyphen_values = true, value_parser = examples::flags::rtol)]
+    settle_rtol: f64,
     /// Mount positions of the running engine: identified from the measured modal
     /// frequencies (Table 3; `engine_models::mounts::report`), or as chosen in the
     /// description.
@@ -294,6 +299,7 @@ fn main() -> anyhow::Result<()> {
         }
         modal.insert(set_name(set).to_string(), report);
     }
+    eprintln!("[timing] modal {:.3} s", start.elapsed().as_secs_f64());
     let this_modal = &modal[set_name(params)];
     let modes_run = match args.mounts {
         MountsArg::Identified => this_modal.modes.clone(),
@@ -340,6 +346,7 @@ fn main() -> anyhow::Result<()> {
         settle_cycles: args.settle_cycles,
         cycles: args.cycles,
         rtol: args.rtol,
+        settle_rtol: args.settle_rtol,
         points_per_cycle: args.points_per_cycle,
         settling_damping: args.settling_damping,
     };
@@ -358,6 +365,7 @@ fn main() -> anyhow::Result<()> {
         .calibrate(&point, Variant::Perfect)
         .map_err(anyhow::Error::msg)
         .context("calibrating the cylinders")?;
+    eprintln!("[timing] calibrated {:.3} s", start.elapsed().as_secs_f64());
     let jobs: Vec<(String, String, bool, Params, Variant)> = vec![
         (
             "fcm_imperfect".into(),
@@ -447,6 +455,7 @@ fn main() -> anyhow::Result<()> {
             });
         }
     });
+    eprintln!("[timing] runs {:.3} s", start.elapsed().as_secs_f64());
     let mut results: Vec<(usize, JobResult)> = out.into_inner().expect("results");
     results.sort_by_key(|(k, _)| *k);
     let mut cases: Vec<Case> = Vec::new();

@@ -805,6 +805,43 @@ impl<P: DaeProblem> Ida<P> {
         setup(&self.ctx, "IDASetInitStep", self.mem.set_init_step(h))
     }
 
+    /// Changes the relative tolerance and the absolute tolerances (one per component, in the
+    /// components' units) from the next internal step on, without a restart: IDA recomputes
+    /// its error weights at the start of every step and keeps its order, step size and
+    /// history (after a tightening the next steps fail their error test and shorten, as
+    /// after any change of conditions).
+    ///
+    /// Only with the error-weight rule of [`IdaOptions::magnitude_cap`] (some cap finite),
+    /// whose weight function reads the tolerances from the user data: IDASVtolerances and
+    /// IDAWFtolerances clear IDA's pointer to the weight function's data, which IDA sets only
+    /// in the setup of its first step, so neither may be called during a run (the next step
+    /// would dereference a null pointer). Without the rule: [`IdaError::IllegalInput`].
+    pub fn set_tolerances(&mut self, rtol: f64, atol: &[f64]) -> Result<(), IdaError> {
+        check_len(self.user.get().len, atol.len())?;
+        if !(rtol.is_finite() && rtol >= 0.0) || atol.iter().any(|a| !(a.is_finite() && *a >= 0.0))
+        {
+            return Err(IdaError::IllegalInput {
+                message: format!(
+                    "tolerances must be finite and at least 0 (rtol {rtol:e}, atol from {:e} to {:e})",
+                    atol.iter().copied().fold(f64::INFINITY, f64::min),
+                    atol.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                ),
+            });
+        }
+        match self.user.get_mut().weights.as_mut() {
+            Some(rule) => {
+                rule.rtol = rtol;
+                rule.atol.copy_from_slice(atol);
+                Ok(())
+            }
+            None => Err(IdaError::IllegalInput {
+                message: "the tolerances can change during a run only with the error-weight \
+                          rule (IdaOptions::magnitude_cap with a finite cap)"
+                    .into(),
+            }),
+        }
+    }
+
     /// Sets a time `t` (s) IDA must not step past; `solve` then returns
     /// [`StepOutcome::StopTime`] there. It is consumed once reached.
     pub fn set_stop_time(&mut self, t: f64) -> Result<(), IdaError> {
