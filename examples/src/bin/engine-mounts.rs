@@ -89,6 +89,10 @@ struct Args {
     /// the value of `--rtol` (or any tighter) for `--rtol` throughout.
     #[arg(long, default_value_t = RunOptions::default().settle_rtol, allow_hyphen_values = true, value_parser = examples::flags::rtol)]
     settle_rtol: f64,
+    /// Threads the five runs share (0: one per run, all at once: measured on 2 cores, 17 %
+    /// faster than one per core, which leaves a core idle through the fifth run).
+    #[arg(long, default_value_t = 0, value_parser = examples::flags::count(0..=64))]
+    threads: usize,
     /// Mount positions of the running engine: identified from the measured modal
     /// frequencies (Table 3; `engine_models::mounts::report`), or as chosen in the
     /// description.
@@ -199,8 +203,32 @@ struct Summary {
     /// the ratio of the RMS over the nine channels.
     perfect_over_imperfect_order1: PerfectRatio,
     energy_balance: EnergySummary,
+    /// Per case: the run's wall time and IDA's counters (the OWCM: of its crank train on
+    /// the fixed block).
+    runs: BTreeMap<String, RunStatistics>,
+    /// Wall time of the parts, s: the modal analyses and identifications, the calibrations,
+    /// the five runs (in parallel), the analysis and outputs.
+    wall_time_parts_s: WallTimeParts,
     wall_time_s: f64,
     simulated_s: f64,
+}
+
+#[derive(serde::Serialize)]
+struct RunStatistics {
+    wall_time_s: f64,
+    simulated_s: f64,
+    steps: u64,
+    jacobians: u64,
+    newton_iterations: u64,
+    error_test_failures: u64,
+}
+
+#[derive(serde::Serialize, Default)]
+struct WallTimeParts {
+    modal: f64,
+    calibration: f64,
+    runs: f64,
+    outputs: f64,
 }
 
 #[derive(serde::Serialize)]
@@ -299,7 +327,10 @@ fn main() -> anyhow::Result<()> {
         }
         modal.insert(set_name(set).to_string(), report);
     }
-    eprintln!("[timing] modal {:.3} s", start.elapsed().as_secs_f64());
+    let mut parts = WallTimeParts {
+        modal: start.elapsed().as_secs_f64(),
+        ..Default::default()
+    };
     let this_modal = &modal[set_name(params)];
     let modes_run = match args.mounts {
         MountsArg::Identified => this_modal.modes.clone(),
@@ -365,7 +396,7 @@ fn main() -> anyhow::Result<()> {
         .calibrate(&point, Variant::Perfect)
         .map_err(anyhow::Error::msg)
         .context("calibrating the cylinders")?;
-    eprintln!("[timing] calibrated {:.3} s", start.elapsed().as_secs_f64());
+    parts.calibration = start.elapsed().as_secs_f64() - parts.modal;
     let jobs: Vec<(String, String, bool, Params, Variant)> = vec![
         (
             "fcm_imperfect".into(),
@@ -403,7 +434,12 @@ fn main() -> anyhow::Result<()> {
             Variant::Imperfect,
         ),
     ];
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    // One thread per run by default: the five runs are of about equal length, and on two
+    // cores two threads would leave one idle through the fifth run.
+    let threads = match args.threads {
+        0 => jobs.len(),
+        n => n,
+    };
     let queue = std::sync::Mutex::new(jobs.iter().enumerate());
     let out = std::sync::Mutex::new(Vec::new());
     std::thread::scope(|scope| {
@@ -455,7 +491,7 @@ fn main() -> anyhow::Result<()> {
             });
         }
     });
-    eprintln!("[timing] runs {:.3} s", start.elapsed().as_secs_f64());
+    parts.runs = start.elapsed().as_secs_f64() - parts.modal - parts.calibration;
     let mut results: Vec<(usize, JobResult)> = out.into_inner().expect("results");
     results.sort_by_key(|(k, _)| *k);
     let mut cases: Vec<Case> = Vec::new();
@@ -552,6 +588,24 @@ fn main() -> anyhow::Result<()> {
             owcm: energy["owcm_imperfect"],
             fcm_perfect: energy["fcm_perfect"],
         },
+        runs: cases
+            .iter()
+            .map(|c| {
+                let st = &c.run.statistics;
+                (
+                    c.key.clone(),
+                    RunStatistics {
+                        wall_time_s: c.run.wall_time_s,
+                        simulated_s: c.run.simulated_s,
+                        steps: st.steps,
+                        jacobians: st.jacobian_evals,
+                        newton_iterations: st.newton_iterations,
+                        error_test_failures: st.error_test_failures,
+                    },
+                )
+            })
+            .collect(),
+        wall_time_parts_s: WallTimeParts::default(),
         wall_time_s: 0.0,
         simulated_s: simulated,
     };
@@ -623,8 +677,13 @@ fn main() -> anyhow::Result<()> {
         ]),
         GridKind::Lines,
     )?;
+    let wall = start.elapsed().as_secs_f64();
     let summary = Summary {
-        wall_time_s: start.elapsed().as_secs_f64(),
+        wall_time_parts_s: WallTimeParts {
+            outputs: wall - parts.modal - parts.calibration - parts.runs,
+            ..parts
+        },
+        wall_time_s: wall,
         ..summary
     };
     let json = serde_json::to_string_pretty(&summary)?;
