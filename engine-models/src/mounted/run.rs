@@ -239,6 +239,8 @@ struct Sample {
     forces: Vec<[f64; 3]>,
     /// The crank train's loads on a fixed block about the origin (OWCM step 1).
     block_wrench: [f64; 6],
+    /// Whether this output was sampled.
+    sampled: bool,
 }
 
 /// Reads a [`Sample`] from the current state of a run of the model `parts` describes.
@@ -394,6 +396,7 @@ impl Probe {
             elastic,
             forces,
             block_wrench: wrench,
+            sampled: true,
         }
     }
 }
@@ -436,6 +439,19 @@ fn tightening(options: &RunOptions, first: usize) -> Option<(usize, f64)> {
     (options.settle_rtol > options.rtol && at > 0).then_some((at, options.settle_rtol))
 }
 
+/// Crank angle between the outputs visited in the looser part of the settling, degrees
+/// (the crank angle is followed through them; in the OWCM the reactions that drive the
+/// block there are sampled at this spacing: 15 samples per period of order 6).
+pub const SETTLING_OUTPUT_DEG: f64 = 8.0;
+
+/// Every how many outputs one is visited in the looser part of the settling: about
+/// [`SETTLING_OUTPUT_DEG`], and at least every eighth of a cycle (90°, so that the crank
+/// angle is followed).
+fn settling_stride(points_per_cycle: usize) -> usize {
+    let stride = (SETTLING_OUTPUT_DEG / 720.0 * points_per_cycle as f64).round() as usize;
+    stride.clamp(1, (points_per_cycle / 8).max(1))
+}
+
 /// The simulation options of a run, starting at `start_rtol`.
 fn options_of(start_rtol: f64) -> SimulationOptions {
     SimulationOptions {
@@ -467,6 +483,11 @@ type Sweep = (Vec<Sample>, Vec<f64>, Vec<f64>, Vec<f64>);
 /// Advance `sim` over the grid, sampling with `probe` at every output (`t = k h`), and
 /// `extra(sim)` too; also the unwrapped crank angle and speed of `crank` (or of the set
 /// speed when there is none).
+///
+/// With `tighten = Some((at, _))`, the tolerance becomes `rtol` at output `at`, and before
+/// it only every `stride`-th output is visited (the others get a default sample, `NaN`
+/// angle and speed, and `sampled` false): the looser first part of the settling is
+/// discarded, and IDA's steps do not depend on where its outputs are.
 #[allow(clippy::too_many_arguments)]
 fn sweep(
     sim: &mut Simulation,
@@ -475,6 +496,7 @@ fn sweep(
     sample_from: usize,
     h: f64,
     tighten: Option<(usize, f64)>,
+    stride: usize,
     rtol: f64,
     mut extra: impl FnMut(&mut Simulation) -> f64,
 ) -> Result<Sweep, String> {
@@ -482,6 +504,13 @@ fn sweep(
     let mut last = 0.0;
     let mut turns = 0.0;
     for k in 0..=total {
+        if tighten.is_some_and(|(at, _)| k < at && !k.is_multiple_of(stride)) {
+            samples.push(Sample::default());
+            extras.push(0.0);
+            angle.push(f64::NAN);
+            speed.push(f64::NAN);
+            continue;
+        }
         if k > 0 {
             sim.advance_to(k as f64 * h)
                 .map_err(|e| format!("at t = {:.4} s: {e}", k as f64 * h))?;
@@ -491,7 +520,10 @@ fn sweep(
                 .map_err(|e| format!("at t = {:.4} s: {e}", k as f64 * h))?;
         }
         if k >= sample_from {
-            samples.push(probe.sample(sim));
+            samples.push(Sample {
+                sampled: true,
+                ..probe.sample(sim)
+            });
             extras.push(extra(sim));
         } else {
             // Before the outputs that are used: only the crank angle is followed.
@@ -567,6 +599,7 @@ pub fn run_fcm(
 ) -> Result<MountRun, String> {
     let (h, total, first, window) = grid(options, point.omega())?;
     let tighten = tightening(options, first);
+    let stride = settling_stride(options.points_per_cycle);
     let start_rtol = tighten.map_or(options.rtol, |(_, r)| r);
     let settle = first as f64 * h;
     let (model, parts) = running_model(
@@ -597,6 +630,7 @@ pub fn run_fcm(
         first,
         h,
         tighten,
+        stride,
         options.rtol,
         |_| 0.0,
     )?;
@@ -622,7 +656,8 @@ pub struct OwcmRun {
     /// with no source in the crank train.
     pub reaction_work: f64,
     /// The recorded block loads over the whole run: time (s) and `[fx fy fz mx my mz]`
-    /// about the reference point, global axes (N, N m).
+    /// about the reference point, global axes (N, N m); at every output, but every
+    /// [`SETTLING_OUTPUT_DEG`] in the looser part of the settling ([`RunOptions::settle_rtol`]).
     pub reactions: (Vec<f64>, Vec<[f64; 6]>),
 }
 
@@ -638,6 +673,7 @@ pub fn run_owcm(
 ) -> Result<OwcmRun, String> {
     let (h, total, first, window) = grid(options, point.omega())?;
     let tighten = tightening(options, first);
+    let stride = settling_stride(options.points_per_cycle);
     let start_rtol = tighten.map_or(options.rtol, |(_, r)| r);
     // Step 1: the crank train on ground.
     let (model, parts) =
@@ -662,13 +698,22 @@ pub fn run_owcm(
         0,
         h,
         tighten,
+        stride,
         options.rtol,
         |_| 0.0,
     )?;
     let statistics = sim.statistics();
     let crank_train = balance(&s1, &e1, first, window, h);
-    let times: Vec<f64> = (0..=total).map(|k| k as f64 * h).collect();
-    let wrenches: Vec<[f64; 6]> = s1.iter().map(|s| s.block_wrench).collect();
+    // The sampled outputs (all but the skipped ones of the looser settling).
+    let times: Vec<f64> = (0..=total)
+        .filter(|&k| s1[k].sampled)
+        .map(|k| k as f64 * h)
+        .collect();
+    let wrenches: Vec<[f64; 6]> = s1
+        .iter()
+        .filter(|s| s.sampled)
+        .map(|s| s.block_wrench)
+        .collect();
     let splines: Vec<Arc<CubicSpline>> = (0..6)
         .map(|i| {
             CubicSpline::natural(
@@ -732,6 +777,7 @@ pub fn run_owcm(
         first,
         h,
         tighten,
+        stride,
         options.rtol,
         |sim| {
             let t = sim.t();
