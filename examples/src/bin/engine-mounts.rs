@@ -10,8 +10,9 @@
 
 use anyhow::Context;
 use clap::{Parser, ValueEnum};
+use engine_models::block::MountSpec;
 use engine_models::mounted::run::{MountRun, RunOptions, run_fcm, run_owcm};
-use engine_models::mounted::{MountedEngineSpec, OperatingPoint, Params, Variant};
+use engine_models::mounted::{Calibration, MountedEngineSpec, OperatingPoint, Params, Variant};
 use engine_models::mounts::report::{ModalReport, ModeReport, modal_report};
 use engine_models::orders::{OrderComponent, OrderSpectrum};
 use engine_models::runs::mounts::{AXES, max_relative_difference, spectra};
@@ -20,6 +21,7 @@ use mbd_plot::mounts::{GridKind, grid_plot, order_cells, time_cells};
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, OnceLock};
 
 /// Load torques, N m: 100 (a light part load) to 3000 (above the engine's 2100 N m peak
 /// torque, which the single-zone model reaches at a charge of 2.3 bar).
@@ -206,9 +208,9 @@ struct Summary {
     /// Per case: the run's wall time and IDA's counters (the OWCM: of its crank train on
     /// the fixed block).
     runs: BTreeMap<String, RunStatistics>,
-    /// Wall time of the parts, s: the modal analyses and identifications, the calibrations,
-    /// the five runs (in parallel), the analysis and outputs.
-    wall_time_parts_s: WallTimeParts,
+    /// When each part of the work was done, s from the start (the parts overlap: a run
+    /// starts as soon as its set's mount positions and its calibration are ready).
+    wall_time_marks_s: WallTimeMarks,
     wall_time_s: f64,
     simulated_s: f64,
 }
@@ -223,12 +225,23 @@ struct RunStatistics {
     error_test_failures: u64,
 }
 
-#[derive(serde::Serialize, Default)]
-struct WallTimeParts {
-    modal: f64,
-    calibration: f64,
-    runs: f64,
-    outputs: f64,
+#[derive(serde::Serialize, Default, Clone, Copy)]
+struct WallTimeMarks {
+    /// Both sets' modal analyses and identifications.
+    modal_done: f64,
+    /// Both calibrations.
+    calibrations_done: f64,
+    /// The five runs and their spectra.
+    runs_done: f64,
+    /// The summary, CSV and plots: the wall time.
+    outputs_done: f64,
+}
+
+/// `f()`, a panic in it turned into an error (a thread waiting for its result must not wait
+/// forever).
+fn guarded<T>(f: impl FnOnce() -> Result<T, String>) -> Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f))
+        .unwrap_or_else(|_| Err("failed (panic)".to_string()))
 }
 
 #[derive(serde::Serialize)]
@@ -296,45 +309,10 @@ fn set_name(p: Params) -> &'static str {
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let start = std::time::Instant::now();
-    let mut spec = MountedEngineSpec::seed();
+    let spec = MountedEngineSpec::seed();
     let (params, other) = match args.params {
         ParamsArg::Optimized => (Params::Optimized, Params::Original),
         ParamsArg::Original => (Params::Original, Params::Optimized),
-    };
-    // The quiescent modes and the identification of the mount positions, both sets; the
-    // model as run (no gravity: see docs/engine-mounts.md).
-    // The two sets are independent: one thread each.
-    let reports = std::thread::scope(|scope| {
-        let spec = &spec;
-        let jobs: Vec<_> = [params, other]
-            .into_iter()
-            .map(|set| scope.spawn(move || (set, modal_report(spec, set, false))))
-            .collect();
-        jobs.into_iter()
-            .map(|j| {
-                j.join()
-                    .map_err(|_| anyhow::anyhow!("the quiescent modal analysis failed (panic)"))
-            })
-            .collect::<anyhow::Result<Vec<_>>>()
-    })?;
-    let mut modal = BTreeMap::new();
-    for (set, result) in reports {
-        let (report, identified) = result
-            .map_err(anyhow::Error::msg)
-            .context("the quiescent modal analysis")?;
-        if let MountsArg::Identified = args.mounts {
-            spec.params_mut(set).mounts = identified;
-        }
-        modal.insert(set_name(set).to_string(), report);
-    }
-    let mut parts = WallTimeParts {
-        modal: start.elapsed().as_secs_f64(),
-        ..Default::default()
-    };
-    let this_modal = &modal[set_name(params)];
-    let modes_run = match args.mounts {
-        MountsArg::Identified => this_modal.modes.clone(),
-        MountsArg::Chosen => this_modal.modes_at_chosen_positions.clone(),
     };
     // The charge of the nearest operating point; its torque unless --load.
     let nearest = spec
@@ -387,16 +365,11 @@ fn main() -> anyhow::Result<()> {
         .iter()
         .map(|m| m.name.clone())
         .collect();
-    // The calibrations, then the five runs in parallel (each builds its own model).
-    let cal_imperfect = spec
-        .calibrate(&point, Variant::Imperfect)
-        .map_err(anyhow::Error::msg)
-        .context("calibrating the cylinders")?;
-    let cal_perfect = spec
-        .calibrate(&point, Variant::Perfect)
-        .map_err(anyhow::Error::msg)
-        .context("calibrating the cylinders")?;
-    parts.calibration = start.elapsed().as_secs_f64() - parts.modal;
+    // The work, each part as soon as what it needs is ready (each run builds its own
+    // model): the quiescent modal analysis and the identification of the mount positions of
+    // both parameter sets (the model as run, no gravity: see docs/engine-mounts.md), the two
+    // calibrations, and the five runs, each waiting for its set's mount positions and its
+    // calibration.
     let jobs: Vec<(String, String, bool, Params, Variant)> = vec![
         (
             "fcm_imperfect".into(),
@@ -440,9 +413,39 @@ fn main() -> anyhow::Result<()> {
         0 => jobs.len(),
         n => n,
     };
-    let queue = std::sync::Mutex::new(jobs.iter().enumerate());
-    let out = std::sync::Mutex::new(Vec::new());
+    let sets = [params, other];
+    let set_index = |set: Params| usize::from(set != params);
+    let modal_done: [OnceLock<Result<(ModalReport, Vec<MountSpec>), String>>; 2] =
+        Default::default();
+    let calibrated: [OnceLock<Result<Calibration, String>>; 2] = Default::default();
+    let marks = Mutex::new(WallTimeMarks::default());
+    let mark = |f: fn(&mut WallTimeMarks) -> &mut f64| {
+        let mut m = marks.lock().expect("marks");
+        let at = f(&mut m);
+        *at = at.max(start.elapsed().as_secs_f64());
+    };
+    let queue = Mutex::new(jobs.iter().enumerate());
+    let out = Mutex::new(Vec::new());
     std::thread::scope(|scope| {
+        for (i, set) in sets.into_iter().enumerate() {
+            let (spec, modal_done, mark) = (&spec, &modal_done, &mark);
+            scope.spawn(move || {
+                let r = guarded(|| modal_report(spec, set, false));
+                mark(|m| &mut m.modal_done);
+                let _ = modal_done[i].set(r);
+            });
+        }
+        for (i, variant) in [Variant::Imperfect, Variant::Perfect]
+            .into_iter()
+            .enumerate()
+        {
+            let (spec, calibrated, point, mark) = (&spec, &calibrated, &point, &mark);
+            scope.spawn(move || {
+                let r = guarded(|| spec.calibrate(point, variant));
+                mark(|m| &mut m.calibrations_done);
+                let _ = calibrated[i].set(r);
+            });
+        }
         for _ in 0..threads.min(jobs.len()) {
             scope.spawn(|| {
                 loop {
@@ -451,12 +454,22 @@ fn main() -> anyhow::Result<()> {
                     else {
                         break;
                     };
-                    let cal = match variant {
-                        Variant::Imperfect => &cal_imperfect,
-                        Variant::Perfect => &cal_perfect,
-                    };
-                    eprintln!("{label} ...");
                     let r = (|| -> anyhow::Result<(Case, Option<f64>)> {
+                        let (_, identified) = modal_done[set_index(*set)]
+                            .wait()
+                            .as_ref()
+                            .map_err(|e| anyhow::anyhow!("{e}"))
+                            .context("the quiescent modal analysis")?;
+                        let cal = calibrated[usize::from(*variant == Variant::Perfect)]
+                            .wait()
+                            .as_ref()
+                            .map_err(|e| anyhow::anyhow!("{e}"))
+                            .context("calibrating the cylinders")?;
+                        let mut spec = spec.clone();
+                        if let MountsArg::Identified = args.mounts {
+                            spec.params_mut(*set).mounts = identified.clone();
+                        }
+                        eprintln!("{label} ...");
                         let (run, work) = if *fcm {
                             let r = run_fcm(&spec, *set, *variant, &point, cal, &opts)
                                 .map_err(anyhow::Error::msg)?;
@@ -491,7 +504,27 @@ fn main() -> anyhow::Result<()> {
             });
         }
     });
-    parts.runs = start.elapsed().as_secs_f64() - parts.modal - parts.calibration;
+    mark(|m| &mut m.runs_done);
+    let mut modal = BTreeMap::new();
+    for (set, done) in sets.into_iter().zip(modal_done) {
+        let (report, _) = done
+            .into_inner()
+            .expect("set by its thread")
+            .map_err(anyhow::Error::msg)
+            .context("the quiescent modal analysis")?;
+        modal.insert(set_name(set).to_string(), report);
+    }
+    let this_modal = &modal[set_name(params)];
+    let modes_run = match args.mounts {
+        MountsArg::Identified => this_modal.modes.clone(),
+        MountsArg::Chosen => this_modal.modes_at_chosen_positions.clone(),
+    };
+    let cal_imperfect = calibrated[0]
+        .get()
+        .expect("set by its thread")
+        .as_ref()
+        .map_err(|e| anyhow::anyhow!("{e}"))
+        .context("calibrating the cylinders")?;
     let mut results: Vec<(usize, JobResult)> = out.into_inner().expect("results");
     results.sort_by_key(|(k, _)| *k);
     let mut cases: Vec<Case> = Vec::new();
@@ -605,7 +638,7 @@ fn main() -> anyhow::Result<()> {
                 )
             })
             .collect(),
-        wall_time_parts_s: WallTimeParts::default(),
+        wall_time_marks_s: WallTimeMarks::default(),
         wall_time_s: 0.0,
         simulated_s: simulated,
     };
@@ -679,9 +712,9 @@ fn main() -> anyhow::Result<()> {
     )?;
     let wall = start.elapsed().as_secs_f64();
     let summary = Summary {
-        wall_time_parts_s: WallTimeParts {
-            outputs: wall - parts.modal - parts.calibration - parts.runs,
-            ..parts
+        wall_time_marks_s: WallTimeMarks {
+            outputs_done: wall,
+            ..*marks.lock().expect("marks")
         },
         wall_time_s: wall,
         ..summary
