@@ -189,3 +189,56 @@ fn owcm_is_within_five_per_cent_of_fcm_and_the_perfect_engine_far_below() {
         "{ratio} vs {ratio_undamped} undamped"
     );
 }
+
+/// The looser first half of the settling (`settle_rtol` 1e-6 while the settling damper is
+/// at or above half its rate, then the run's 1e-8) leaves the settled state: ten settling
+/// cycles and two analysed, the FCM's imperfect engine, against the same run at 1e-8
+/// throughout. Every channel's orders 0.5, 1, 2 and 3 agree within 0.6 % of the channel's
+/// largest of them (the settled-state error the default settling leaves,
+/// docs/engine-mounts.md), and the looser run takes at least 15 % fewer steps.
+#[test]
+fn the_looser_settling_leaves_the_settled_orders() {
+    let spec = MountedEngineSpec::seed();
+    let point = spec.operating_points[0];
+    let cal = spec.calibrate(&point, Variant::Imperfect).unwrap();
+    let base = RunOptions {
+        settle_cycles: 10,
+        cycles: 2,
+        ..Default::default()
+    };
+    assert!(base.settle_rtol > base.rtol);
+    let run = |opts: &RunOptions| {
+        run_fcm(
+            &spec,
+            Params::Optimized,
+            Variant::Imperfect,
+            &point,
+            &cal,
+            opts,
+        )
+        .unwrap()
+    };
+    let loose = run(&base);
+    let tight = run(&RunOptions {
+        settle_rtol: base.rtol,
+        ..base
+    });
+    let o = [0.5, 1.0, 2.0, 3.0];
+    let (a, b): (Vec<_>, Vec<_>) = o
+        .iter()
+        .map(|&o| (orders(&loose, 2, o), orders(&tight, 2, o)))
+        .unzip();
+    let mut worst = 0.0f64;
+    for ch in 0..9 {
+        let norm = |p: (f64, f64)| p.0.hypot(p.1);
+        let scale = b.iter().map(|b| norm(b[ch])).fold(0.0f64, f64::max);
+        for (a, b) in a.iter().zip(&b) {
+            let d = norm((a[ch].0 - b[ch].0, a[ch].1 - b[ch].1)) / scale;
+            worst = worst.max(d);
+        }
+    }
+    let (s_loose, s_tight) = (loose.statistics.steps, tight.statistics.steps);
+    println!("largest order difference {:.3} %, steps {s_loose} against {s_tight}", 100.0 * worst);
+    assert!(worst < 6e-3, "{worst}");
+    assert!((s_loose as f64) < 0.85 * s_tight as f64, "{s_loose} vs {s_tight}");
+}

@@ -31,6 +31,11 @@ fn engine_mounts_flags_are_checked_at_parse_time() {
             &["'--points-per-cycle <POINTS_PER_CYCLE>'"],
         ),
         (&["--rtol", "2"], &["'--rtol <RTOL>'"]),
+        (&["--settle-rtol", "0"], &["'--settle-rtol <SETTLE_RTOL>'"]),
+        (
+            &["--threads", "65"],
+            &["'--threads <THREADS>'", "65 is not in 0..=64"],
+        ),
         (
             &["--rpm", "1500"],
             &["not an operating point", "give --load"],
