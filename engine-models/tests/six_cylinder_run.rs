@@ -107,8 +107,8 @@ fn orders(run: &engine_models::mounted::run::MountRun, cycles: usize, o: f64) ->
 /// optimized set, after 10 settling cycles (2 analysed): at orders 1 and 3, the largest
 /// complex difference over the nine channels is below 5 % of the largest FCM amplitude
 /// (measured here 1.7 % and 1.1 %); the perfect engine's order 1 is below a tenth of the
-/// imperfect's (RMS over the channels; measured here 0.0007: the remainder of the start-up
-/// transient, so an upper bound), and below a fifth of what it is without the settling
+/// imperfect's (RMS over the channels; measured here 0.0010, 0.0007 at rtol 1e-8 throughout:
+/// the remainder of the start-up transient and integration noise, so an upper bound), and below a fifth of what it is without the settling
 /// damper (measured 0.055: the damper takes the transient out).
 #[test]
 fn owcm_is_within_five_per_cent_of_fcm_and_the_perfect_engine_far_below() {
@@ -195,7 +195,8 @@ fn owcm_is_within_five_per_cent_of_fcm_and_the_perfect_engine_far_below() {
 /// cycles and two analysed, the FCM's imperfect engine, against the same run at 1e-8
 /// throughout. Every channel's orders 0.5, 1, 2 and 3 agree within 0.6 % of the channel's
 /// largest of them (the settled-state error the default settling leaves,
-/// docs/engine-mounts.md), and the looser run takes at least 15 % fewer steps.
+/// docs/engine-mounts.md; measured 0.30 %), and the looser run takes at least 15 % fewer
+/// steps (measured 3 769 against 5 100).
 #[test]
 fn the_looser_settling_leaves_the_settled_orders() {
     let spec = MountedEngineSpec::seed();
@@ -238,7 +239,13 @@ fn the_looser_settling_leaves_the_settled_orders() {
         }
     }
     let (s_loose, s_tight) = (loose.statistics.steps, tight.statistics.steps);
-    println!("largest order difference {:.3} %, steps {s_loose} against {s_tight}", 100.0 * worst);
+    println!(
+        "largest order difference {:.3} %, steps {s_loose} against {s_tight}",
+        100.0 * worst
+    );
     assert!(worst < 6e-3, "{worst}");
-    assert!((s_loose as f64) < 0.85 * s_tight as f64, "{s_loose} vs {s_tight}");
+    assert!(
+        (s_loose as f64) < 0.85 * s_tight as f64,
+        "{s_loose} vs {s_tight}"
+    );
 }

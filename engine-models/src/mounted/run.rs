@@ -439,12 +439,13 @@ fn tightening(options: &RunOptions, first: usize) -> Option<(usize, f64)> {
     (options.settle_rtol > options.rtol && at > 0).then_some((at, options.settle_rtol))
 }
 
-/// Crank angle between the outputs visited in the looser part of the settling, degrees
-/// (the crank angle is followed through them; in the OWCM the reactions that drive the
-/// block there are sampled at this spacing: 15 samples per period of order 6).
+/// Crank angle between the outputs visited where nothing is sampled, degrees: the settling
+/// of the FCM and of the OWCM's block, and the looser part of the settling of the OWCM's
+/// crank train, whose reactions that drive the block are sampled at this spacing there (15
+/// samples per period of order 6). The crank angle is followed through them.
 pub const SETTLING_OUTPUT_DEG: f64 = 8.0;
 
-/// Every how many outputs one is visited in the looser part of the settling: about
+/// Every how many outputs one is visited where nothing is sampled: about
 /// [`SETTLING_OUTPUT_DEG`], and at least every eighth of a cycle (90°, so that the crank
 /// angle is followed).
 fn settling_stride(points_per_cycle: usize) -> usize {
@@ -484,10 +485,10 @@ type Sweep = (Vec<Sample>, Vec<f64>, Vec<f64>, Vec<f64>);
 /// `extra(sim)` too; also the unwrapped crank angle and speed of `crank` (or of the set
 /// speed when there is none).
 ///
-/// With `tighten = Some((at, _))`, the tolerance becomes `rtol` at output `at`, and before
-/// it only every `stride`-th output is visited (the others get a default sample, `NaN`
-/// angle and speed, and `sampled` false): the looser first part of the settling is
-/// discarded, and IDA's steps do not depend on where its outputs are.
+/// With `tighten = Some((at, _))`, the tolerance becomes `rtol` at output `at`. Before it,
+/// and before `sample_from`, only every `stride`-th output is visited (the others get a
+/// default sample, `NaN` angle and speed, and `sampled` false): nothing reads them but the
+/// crank angle's unwrapping, and IDA's steps do not depend on where its outputs are.
 #[allow(clippy::too_many_arguments)]
 fn sweep(
     sim: &mut Simulation,
@@ -504,7 +505,13 @@ fn sweep(
     let mut last = 0.0;
     let mut turns = 0.0;
     for k in 0..=total {
-        if tighten.is_some_and(|(at, _)| k < at && !k.is_multiple_of(stride)) {
+        let at = tighten.map(|(at, _)| at);
+        // Outputs nothing reads: before the tightening, and before the samples when there
+        // is no drive to record.
+        let skipped = !k.is_multiple_of(stride)
+            && at != Some(k)
+            && (at.is_some_and(|at| k < at) || k < sample_from);
+        if skipped {
             samples.push(Sample::default());
             extras.push(0.0);
             angle.push(f64::NAN);
