@@ -91,8 +91,9 @@ struct Args {
     /// the value of `--rtol` (or any tighter) for `--rtol` throughout.
     #[arg(long, default_value_t = RunOptions::default().settle_rtol, allow_hyphen_values = true, value_parser = examples::flags::rtol)]
     settle_rtol: f64,
-    /// Threads the five runs share (0: one per run, all at once: measured on 2 cores, 17 %
-    /// faster than one per core, which leaves a core idle through the fifth run).
+    /// Threads the five runs share (0: one per run, all at once: on two cores, two threads
+    /// run the five equal runs in three rounds, the last with a core idle; five share the
+    /// cores throughout).
     #[arg(long, default_value_t = 0, value_parser = examples::flags::count(0..=64))]
     threads: usize,
     /// Mount positions of the running engine: identified from the measured modal
@@ -249,6 +250,9 @@ struct PerfectRatio {
     rms: f64,
     per_channel: BTreeMap<String, f64>,
 }
+
+/// A parameter set's modal report and its mounts at the identified positions.
+type ModalResult = Result<(ModalReport, Vec<MountSpec>), String>;
 
 /// A run's case and, for the OWCM, the work of the applied reactions, J.
 type JobResult = anyhow::Result<(Case, Option<f64>)>;
@@ -415,8 +419,7 @@ fn main() -> anyhow::Result<()> {
     };
     let sets = [params, other];
     let set_index = |set: Params| usize::from(set != params);
-    let modal_done: [OnceLock<Result<(ModalReport, Vec<MountSpec>), String>>; 2] =
-        Default::default();
+    let modal_done: [OnceLock<ModalResult>; 2] = Default::default();
     let calibrated: [OnceLock<Result<Calibration, String>>; 2] = Default::default();
     let marks = Mutex::new(WallTimeMarks::default());
     let mark = |f: fn(&mut WallTimeMarks) -> &mut f64| {
