@@ -31,6 +31,14 @@
 //! goes (it changes slowly against the beat of every mode with the orders near it). The
 //! OWCM's mounted block gets the same damper.
 //!
+//! **Looser settling.** The first [`TIGHTEN_AT`] of the settling (to the middle of the
+//! damper's fall) runs at [`RunOptions::settle_rtol`] (default [`SETTLE_RTOL`]), then at
+//! [`RunOptions::rtol`] ([`mbd_core::Simulation::set_rtol`], no restart): what the looser
+//! steps leave in the mount modes decays with the start-up transient while the damper is
+//! still strong (measured, docs/engine-mounts.md: the analysed orders move by less than the
+//! 0.6 % the settling leaves anyway, in a quarter fewer steps). Outputs nothing reads are
+//! visited every [`SETTLING_OUTPUT_DEG`] only; IDA's steps do not depend on its outputs.
+//!
 //! **Energy balance.** Over the analysis window `[t₀, t₁]`:
 //! `residual = ΔE − (W_gas + W_load − D)`, with `E` = kinetic energy of every body + the
 //! mounts' elastic energy (`½ k d² − f₀ d` per axis, `f₀` the preload), `W_gas = ∫ Σ f_k ·
@@ -66,7 +74,7 @@ pub struct RunOptions {
     /// IDA's relative tolerance.
     pub rtol: f64,
     /// IDA's relative tolerance for the first [`TIGHTEN_AT`] of the settling cycles (module
-    /// docs), then `rtol`; equal to `rtol` (or above it) for none looser.
+    /// docs), then `rtol`; `rtol` (or any tighter value) for `rtol` throughout.
     pub settle_rtol: f64,
     /// The settling damper's full rate `α`, 1/s (module docs); 0 for none.
     pub settling_damping: f64,
