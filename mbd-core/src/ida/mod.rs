@@ -840,8 +840,10 @@ impl<P: DaeProblem> Ida<P> {
     /// history (after a tightening the next steps fail their error test and shorten, as
     /// after any change of conditions).
     ///
-    /// Only with the error-weight rule of [`IdaOptions::magnitude_cap`] (some cap finite),
-    /// whose weight function reads the tolerances from the user data: IDASVtolerances and
+    /// Only with the crate's error-weight rule (installed when some cap of
+    /// [`IdaOptions::magnitude_cap`] is finite or the problem has a
+    /// [`DaeProblem::tolerance_floor`]), whose weight function reads the tolerances from the
+    /// user data: IDASVtolerances and
     /// IDAWFtolerances clear IDA's pointer to the weight function's data, which IDA sets only
     /// in the setup of its first step, so neither may be called during a run (the next step
     /// would dereference a null pointer). Without the rule: [`IdaError::IllegalInput`].
@@ -865,7 +867,8 @@ impl<P: DaeProblem> Ida<P> {
             }
             None => Err(IdaError::IllegalInput {
                 message: "the tolerances can change during a run only with the error-weight \
-                          rule (IdaOptions::magnitude_cap with a finite cap)"
+                          rule (IdaOptions::magnitude_cap with a finite cap, or a problem with a \
+                          tolerance floor)"
                     .into(),
             }),
         }
