@@ -14,14 +14,19 @@
 //! rtol 1e-10 that is 7.5 tolerances: every Newton iteration stalled at round-off, IDA cut
 //! the step to 1e-8 s and stopped.
 //!
-//! So at every setup of the iteration matrix the uncertainty is estimated and each
-//! component's tolerance raised to it where it is larger ([`DaeProblem::tolerance_floor`]):
+//! So after a setup of the iteration matrix (every setup once a floor comes within
+//! [`FAR_BELOW`] of its tolerance, every [`SPARSE_EVERY`]-th before) the uncertainty is
+//! estimated and each component's tolerance raised to it where it is larger ([`DaeProblem::tolerance_floor`]):
 //! `J x = n ∘ s` is solved for [`SAMPLES`] vectors of pseudo-random signs `s`, and the floor
 //! of component `j` is [`SAFETY`] times the largest `|x_j|`. The round-off `n_i` is taken
 //! as the largest of its group (the three rows of one kind of a body; the position or the
 //! velocity rows of a constraint), so that a row whose own terms happen to vanish is not
 //! credited with a round-off far below its neighbours'. Where the floors are below the
-//! tolerances (everywhere but near a rank loss) the weights are IDA's to the bit.
+//! tolerances (everywhere but near a rank loss) the weights are IDA's to the bit. IDA
+//! computes its weights once per step, so a floor estimated during a step's retries takes
+//! effect from the next step; a finite floor has no ceiling (a component whose floor is far
+//! above its tolerance is then barely tested; a mechanism driven through a dead centre still
+//! stops there, test `a_failure_at_a_dead_centre_names_the_dependent_rows`).
 //!
 //! [`DaeProblem::tolerance_floor`]: crate::ida::DaeProblem::tolerance_floor
 
@@ -85,7 +90,10 @@ impl Dae<'_> {
     /// The round-off floors of the tolerances at `(y, y')`, from the iteration matrix just
     /// factored (module docs); none when the sparse solver is not in use.
     pub(crate) fn update_tolerance_floor(&mut self, y: &[f64], yp: &[f64]) {
-        if self.floor_scratch.ratio < FAR_BELOW && self.floor_scratch.skipped + 1 < SPARSE_EVERY {
+        if !self.floor.is_empty()
+            && self.floor_scratch.ratio < FAR_BELOW
+            && self.floor_scratch.skipped + 1 < SPARSE_EVERY
+        {
             self.floor_scratch.skipped += 1;
             return;
         }

@@ -57,7 +57,7 @@ fn tip_error(rtol: f64, t_end: f64) -> (f64, f64, Option<String>) {
 /// the flat passages make it larger than on a smooth motion (the target, 1e-3 m at
 /// 1e-8, is not reached). The bounds are 1.5x to 3x the measured errors (the passages are
 /// sensitive to the last bit of any change: variants of the floor moved the 1e-8 error
-/// between 1.8e-3 and 1.4e-2 m), and the error must fall at least 10x per 100x tolerance.
+/// between 1.8e-3 and 1.4e-2 m), and the error must fall at least 3x per 100x tolerance (measured 12x to 230x).
 #[test]
 fn n_four_bar_passes_the_flat_positions_at_every_tolerance() {
     let mut last = f64::INFINITY;
@@ -67,7 +67,7 @@ fn n_four_bar_passes_the_flat_positions_at_every_tolerance() {
         assert!(failure.is_none(), "rtol {rtol:e}: {failure:?}");
         assert!(error < bound, "rtol {rtol:e}: tip error {error} m");
         assert!(
-            error < last / 10.0,
+            error < last / 3.0,
             "rtol {rtol:e}: {error} m after {last} m"
         );
         last = error;

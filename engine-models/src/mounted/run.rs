@@ -37,7 +37,9 @@
 //! steps leave in the mount modes decays with the start-up transient while the damper is
 //! still strong (measured, docs/engine-mounts.md: the analysed orders move by less than the
 //! 0.6 % the settling leaves anyway, in a quarter fewer steps). Outputs nothing reads are
-//! visited every [`SETTLING_OUTPUT_DEG`] only; IDA's steps do not depend on its outputs.
+//! visited every [`SETTLING_OUTPUT_DEG`] only (IDA's steps depend on its output times only
+//! through its first step and the order-1 lock watch, which looks at outputs; measured, the
+//! FCM's analysis window is unchanged to the digit).
 //!
 //! **Energy balance.** Over the analysis window `[t₀, t₁]`:
 //! `residual = ΔE − (W_gas + W_load − D)`, with `E` = kinetic energy of every body + the
@@ -496,7 +498,8 @@ type Sweep = (Vec<Sample>, Vec<f64>, Vec<f64>, Vec<f64>);
 /// With `tighten = Some((at, _))`, the tolerance becomes `rtol` at output `at`. Before it,
 /// and before `sample_from`, only every `stride`-th output is visited (the others get a
 /// default sample, `NaN` angle and speed, and `sampled` false): nothing reads them but the
-/// crank angle's unwrapping, and IDA's steps do not depend on where its outputs are.
+/// crank angle's unwrapping (IDA's steps depend on its output times only through its first
+/// step and the order-1 lock watch).
 #[allow(clippy::too_many_arguments)]
 fn sweep(
     sim: &mut Simulation,
@@ -522,8 +525,10 @@ fn sweep(
         if skipped {
             samples.push(Sample::default());
             extras.push(0.0);
-            angle.push(f64::NAN);
-            speed.push(f64::NAN);
+            if probe.crank.is_some() {
+                angle.push(f64::NAN);
+                speed.push(f64::NAN);
+            }
             continue;
         }
         if k > 0 {

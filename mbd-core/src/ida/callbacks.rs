@@ -252,10 +252,12 @@ pub(super) unsafe extern "C" fn error_weights<P: DaeProblem>(
     let Ok(floor) = catch_unwind(AssertUnwindSafe(|| data.problem.tolerance_floor())) else {
         return -1;
     };
-    let mut ratio = 0.0f64;
+    // No floor applied: reported as infinite, so that the next setup estimates one.
+    let mut ratio = f64::INFINITY;
     if let Some(floor) = floor.filter(|f| f.len() == n) {
+        ratio = 0.0;
         for (w, f) in w.iter_mut().zip(floor) {
-            // A floor that is not a positive finite number is no floor.
+            // A floor that is not finite is no floor.
             if f.is_finite() {
                 ratio = ratio.max(*f * *w);
                 if *f * *w > 1.0 {
