@@ -43,9 +43,11 @@ pub const SAMPLES: usize = 3;
 pub const SAFETY: f64 = 4.0;
 
 /// While every floor is below this fraction of its tolerance, the estimate is made at
-/// every [`SPARSE_EVERY`]-th setup only (its cost is three solves; a floor approaches its
-/// tolerance as `1/σ`, slowly against the setups: on the N-four-bar it passes from 1e-3 of
-/// the tolerance to the tolerance over hundreds of steps).
+/// every [`SPARSE_EVERY`]-th setup only, with one sample instead of [`SAMPLES`] (a floor
+/// approaches its tolerance as `1/σ`, slowly against the setups: on the N-four-bar it passes
+/// from 1e-3 of the tolerance to the tolerance over hundreds of steps). Measured, `mbd-bench`
+/// against the build without floors, same steps everywhere: three samples at every 8th
+/// setup made chain-1000 about 15 % slower (9.9-13.7 s against 8.6-10.0 s, interleaved).
 pub const FAR_BELOW: f64 = 1e-3;
 
 /// Setups per estimate while the floors are [`FAR_BELOW`] the tolerances.
@@ -143,9 +145,13 @@ impl Dae<'_> {
                 group_max(&mut s.noise[start + rows.start..start + rows.end]);
             }
         }
+        // Far below every tolerance the estimate only watches for the floors' approach: one
+        // sample is enough for that (the floors then change no weight).
+        let far = !self.floor.is_empty() && s.ratio < FAR_BELOW;
+        let samples = if far { 1 } else { SAMPLES };
         self.floor.clear();
         self.floor.resize(n, 0.0);
-        for k in 0..SAMPLES {
+        for k in 0..samples {
             for (i, (x, v)) in s.x.iter_mut().zip(&s.noise).enumerate() {
                 *x = v * sign(i, k);
             }
