@@ -12,7 +12,12 @@ use mbd_joints::{DisplacementMotion, Distance, Joint};
 /// 400 output steps over 20 s), and returns the largest distance of the tip `B_0` from the
 /// rigid parallelogram's, m, and the time reached (or the error).
 fn tip_error(rtol: f64, t_end: f64) -> (f64, f64, Option<String>) {
-    let (model, ids) = n_four_bar(40).unwrap();
+    loops_tip_error(40, rtol, t_end)
+}
+
+/// [`tip_error`] for `n` loops (0: the first rocker alone, a pendulum going over the top).
+fn loops_tip_error(n: usize, rtol: f64, t_end: f64) -> (f64, f64, Option<String>) {
+    let (model, ids) = n_four_bar(n).unwrap();
     let mut sim = match Simulation::new(
         &model,
         &SimulationOptions {
@@ -25,7 +30,7 @@ fn tip_error(rtol: f64, t_end: f64) -> (f64, f64, Option<String>) {
     };
     let n_out = (t_end / 0.05).round() as usize;
     let times: Vec<f64> = (1..=n_out).map(|k| k as f64 * 0.05).collect();
-    let reference = reference_angles(40, &times, 100_000);
+    let reference = reference_angles(n, &times, 100_000);
     let mut worst: f64 = 0.0;
     for (t, (phi, _)) in times.iter().zip(&reference) {
         if let Err(e) = sim.advance_to(*t) {
@@ -57,15 +62,28 @@ fn tip_error(rtol: f64, t_end: f64) -> (f64, f64, Option<String>) {
 /// the flat passages make it larger than on a smooth motion (the target, 1e-3 m at
 /// 1e-8, is not reached). The bounds are 1.5x to 3x the measured errors (the passages are
 /// sensitive to the last bit of any change: variants of the floor moved the 1e-8 error
-/// between 1.8e-3 and 1.4e-2 m), and the error must fall at least 3x per 100x tolerance (measured 12x to 230x).
+/// between 1.8e-3 and 1.4e-2 m), and the error must fall at least 3x per 100x tolerance
+/// (measured 12x to 230x).
+///
+/// Why 1e-3 m at 1e-8 is out of reach: the rockers pass over the top at 1 rad/s, close to
+/// the separatrix of a pendulum, where the period is very sensitive to the energy, so the
+/// phase error of the motion itself is large. The first rocker alone (no loop, no singular
+/// position; `n_four_bar(0)`, 20 turns in 20 s) is 4.7e-3 m off at 1e-8; the 40 loops,
+/// flat positions and all, must not be worse than that.
 #[test]
 fn n_four_bar_passes_the_flat_positions_at_every_tolerance() {
+    let (alone, _, failure) = loops_tip_error(0, 1e-8, 20.0);
+    assert!(failure.is_none(), "{failure:?}");
+    println!("rtol 1e-8, the first rocker alone: tip error {alone:.2e} m");
     let mut last = f64::INFINITY;
     for (rtol, bound) in [(1e-6, 0.54), (1e-8, 5e-3), (1e-10, 4.5e-4), (1e-12, 2e-6)] {
         let (error, reached, failure) = tip_error(rtol, 20.0);
         println!("rtol {rtol:e}: tip error {error:.2e} m, reached {reached} s");
         assert!(failure.is_none(), "rtol {rtol:e}: {failure:?}");
         assert!(error < bound, "rtol {rtol:e}: tip error {error} m");
+        if rtol == 1e-8 {
+            assert!(error < alone, "{error} m with 40 loops, {alone} m alone");
+        }
         assert!(
             error < last / 3.0,
             "rtol {rtol:e}: {error} m after {last} m"
