@@ -16,9 +16,10 @@
 //!
 //! So after a setup of the iteration matrix (every setup once a floor comes within
 //! [`FAR_BELOW`] of its tolerance, every [`SPARSE_EVERY`]-th before) the uncertainty is
-//! estimated and each component's tolerance raised to it where it is larger ([`DaeProblem::tolerance_floor`]):
-//! `J x = n ∘ s` is solved for [`SAMPLES`] vectors of pseudo-random signs `s`, and the floor
-//! of component `j` is [`SAFETY`] times the largest `|x_j|`. The round-off `n_i` is taken
+//! estimated and each component's tolerance raised to it where it is larger
+//! ([`DaeProblem::tolerance_floor`]): `J x = n ∘ s` is solved for [`SAMPLES`] vectors of
+//! pseudo-random signs `s` (one while far below), and the floor of component `j` is
+//! [`SAFETY`] times the largest `|x_j|`. The round-off `n_i` is taken
 //! as the largest of its group (the three rows of one kind of a body; the position or the
 //! velocity rows of a constraint), so that a row whose own terms happen to vanish is not
 //! credited with a round-off far below its neighbours'. Where the floors are below the
@@ -37,17 +38,20 @@ use crate::layout::BODY_SLOTS;
 pub const SAMPLES: usize = 3;
 
 /// The floor is this multiple of the largest sampled uncertainty: the sampled `|x_j|` are
-/// a typical size of `J⁻¹ n`, not a bound. Measured on the N-four-bar over 20 s at rtol
-/// 1e-6 to 1e-12: 2, 4, 8 and 16 all pass; the tip error at 1e-12 is 3.9e-6, 8.5e-7,
-/// 2.7e-6 and 1.1e-6 m (the flat passages are sensitive to any change).
+/// a typical size of `J⁻¹ n`, not a bound. Measured on the 40-loop N-four-bar over 20 s:
+/// with 4 every tolerance from 1e-6 to 1e-12 passes (tip errors 0.36, 1.8e-3, 1.5e-4,
+/// 6.3e-7 m), and 5 and 20 loops pass 1e-8 to 1e-12; 60 loops stop at a flat position at
+/// 4.65 s at 1e-11 and 1e-12. In an earlier form of the rule (tolerance plus floor, the
+/// floors also applied at once in the Newton test) 2, 4, 8 and 16 all passed the 40 loops.
+/// With one sample instead of three the 40 loops stopped even at 1e-8 (at 10.5 s).
 pub const SAFETY: f64 = 4.0;
 
 /// While every floor is below this fraction of its tolerance, the estimate is made at
 /// every [`SPARSE_EVERY`]-th setup only, with one sample instead of [`SAMPLES`] (a floor
 /// approaches its tolerance as `1/σ`, slowly against the setups: on the N-four-bar it passes
 /// from 1e-3 of the tolerance to the tolerance over hundreds of steps). Measured, `mbd-bench`
-/// against the build without floors, same steps everywhere: three samples at every 8th
-/// setup made chain-1000 about 15 % slower (9.9-13.7 s against 8.6-10.0 s, interleaved).
+/// against the build without floors, same steps in every case: chain-1000 8.3-8.9 s
+/// without, 9.1-9.9 s with (interleaved), of which `perf` puts 2-3 % in the floors.
 pub const FAR_BELOW: f64 = 1e-3;
 
 /// Setups per estimate while the floors are [`FAR_BELOW`] the tolerances.
