@@ -2,7 +2,9 @@
 //!
 //! No panic may unwind into C: every trampoline that calls the problem runs it inside
 //! `catch_unwind`, records the failure in [`UserData`] and returns a flag (the Newton
-//! convergence test calls no problem code and cannot panic).
+//! convergence test calls no problem code and cannot panic; the error-weight function's
+//! calls of the problem's tolerance floor are caught but not recorded: IDA then stops with
+//! its error-weight failure).
 #![allow(unsafe_code)]
 
 use std::any::Any;
