@@ -509,6 +509,11 @@ impl DaeProblem for Dae<'_> {
         self.floor_scratch.ratio = ratio;
     }
 
+    fn forget_tolerance_floor(&mut self) {
+        self.floor.clear();
+        self.floor_scratch.ratio = f64::INFINITY;
+    }
+
     fn setup_linear(
         &mut self,
         t: f64,

@@ -27,9 +27,13 @@
 //! computes its weights once per step, so a floor estimated during a step's retries takes
 //! effect from the next step; a finite floor has no ceiling (a component whose floor is far
 //! above its tolerance is then barely tested; a mechanism driven through a dead centre still
-//! stops there, test `a_failure_at_a_dead_centre_names_the_dependent_rows`).
+//! stops there, test `a_failure_at_a_dead_centre_names_the_dependent_rows`). A restart
+//! ([`crate::ida::Ida::reinit`], as at a re-basing of a body's angles) drops the floors
+//! ([`DaeProblem::forget_tolerance_floor`]): the restart's first step is weighed by the
+//! tolerances alone, and its first setup estimates them afresh with all samples.
 //!
 //! [`DaeProblem::tolerance_floor`]: crate::ida::DaeProblem::tolerance_floor
+//! [`DaeProblem::forget_tolerance_floor`]: crate::ida::DaeProblem::forget_tolerance_floor
 
 use crate::dae::Dae;
 use crate::layout::BODY_SLOTS;

@@ -227,11 +227,13 @@ pub(super) struct WeightRule {
 /// [`WeightRule`] at `y`, each tolerance raised to the problem's
 /// [`DaeProblem::tolerance_floor`] where that is larger. Returns 0, or −1 if `y` is not
 /// finite, a weight would not be positive and finite (IDA then stops with IDA_ILL_INPUT), or
-/// the floor's getter panicked.
+/// one of the problem's floor methods panicked (recorded as the callbacks' panics are, so
+/// that [`super::Ida::solve`] reports [`super::IdaError::CallbackPanicked`]).
 ///
 /// # Safety
-/// `user` must be the live `UserData<P>` (no other reference during the call) and `y`,
-/// `ewt` distinct live serial vectors of the problem's length.
+/// `user` must be the live `UserData<P>` (no other reference during the call), its
+/// `ida_mem` NULL or the live IDA memory, and `y`, `ewt` distinct live serial vectors of the
+/// problem's length.
 pub(super) unsafe extern "C" fn error_weights<P: DaeProblem>(
     y: sys::N_Vector,
     ewt: sys::N_Vector,
@@ -251,8 +253,15 @@ pub(super) unsafe extern "C" fn error_weights<P: DaeProblem>(
             return -1;
         }
     }
-    let Ok(floor) = catch_unwind(AssertUnwindSafe(|| data.problem.tolerance_floor())) else {
-        return -1;
+    let floor = match catch_unwind(AssertUnwindSafe(|| data.problem.tolerance_floor())) {
+        Ok(floor) => floor,
+        Err(payload) => {
+            let message = panic_message(payload.as_ref());
+            // SAFETY: `ida_mem` is NULL or the live IDA memory (caller contract).
+            let t = unsafe { current_time(data.ida_mem) };
+            data.record(Failure::Panicked { t, message });
+            return -1;
+        }
     };
     // No floor applied: reported as infinite, so that the next setup estimates one.
     let mut ratio = f64::INFINITY;
@@ -269,11 +278,13 @@ pub(super) unsafe extern "C" fn error_weights<P: DaeProblem>(
         }
     }
     let problem = &mut data.problem;
-    if catch_unwind(AssertUnwindSafe(|| {
+    if let Err(payload) = catch_unwind(AssertUnwindSafe(|| {
         problem.note_tolerance_floor_ratio(ratio)
-    }))
-    .is_err()
-    {
+    })) {
+        let message = panic_message(payload.as_ref());
+        // SAFETY: `ida_mem` is NULL or the live IDA memory (caller contract).
+        let t = unsafe { current_time(data.ida_mem) };
+        data.record(Failure::Panicked { t, message });
         return -1;
     }
     0

@@ -96,6 +96,12 @@ pub trait DaeProblem {
     /// often while they are far below every tolerance. Must not panic.
     fn note_tolerance_floor_ratio(&mut self, _ratio: f64) {}
 
+    /// Drop the current [`tolerance_floor`](Self::tolerance_floor), so that the next
+    /// setup estimates a new one. Called by [`Ida::reinit`]: a floor estimated at another
+    /// state (before a re-basing of the angles, say) must not weigh the restart's first
+    /// step. Must not panic.
+    fn forget_tolerance_floor(&mut self) {}
+
     /// Number of root functions `g_i(t, y, y')`. Default: none.
     fn n_roots(&self) -> usize {
         0
@@ -771,6 +777,7 @@ impl<P: DaeProblem> Ida<P> {
         self.root_info.fill(0);
         self.user.get_mut().newton.reset_counters();
         self.user.get_mut().test.reset();
+        self.user.get_mut().problem.forget_tolerance_floor();
         self.reinit_pending = true;
         Ok(())
     }

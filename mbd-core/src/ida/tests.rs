@@ -139,8 +139,7 @@ impl DaeProblem for Oscillator {
         r: &mut [f64],
     ) -> Result<(), CallbackError> {
         (self.failure)(self, t)?;
-        r[0] = yp[0] - y[1];
-        r[1] = yp[1] + y[0];
+        harmonic(y, yp, r);
         Ok(())
     }
 
@@ -164,7 +163,18 @@ impl DaeProblem for Oscillator {
     }
 }
 
+/// The residual of `x'' + x = 0` as `(x, x')`.
+fn harmonic(y: &[f64], yp: &[f64], r: &mut [f64]) {
+    r[0] = yp[0] - y[1];
+    r[1] = yp[1] + y[0];
+}
+
 fn oscillator(problem: Oscillator) -> Ida<Oscillator> {
+    from_cosine(problem)
+}
+
+/// `problem`, a form of `x'' + x = 0`, started at `x = cos t` (rtol 1e-10, atol 1e-12).
+fn from_cosine<P: DaeProblem>(problem: P) -> Ida<P> {
     let options = IdaOptions {
         rtol: 1e-10,
         atol: vec![1e-12; 2],
@@ -1590,4 +1600,88 @@ fn a_zero_rate_floor_is_idas_own_test() {
         format!("{:?}", ida.statistics()),
         format!("{:?}", floored.statistics())
     );
+}
+
+/// The harmonic oscillator of [`Oscillator`] with a fixed tolerance floor on both
+/// components (the problem's own estimate stands in for [`crate::round_off`]), which may
+/// panic when read; [`DaeProblem::forget_tolerance_floor`] drops it.
+struct FlooredOscillator {
+    floor: Vec<f64>,
+    panic_on_read: bool,
+    forgotten: usize,
+}
+
+impl DaeProblem for FlooredOscillator {
+    fn len(&self) -> usize {
+        2
+    }
+
+    fn residual(
+        &mut self,
+        _t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), CallbackError> {
+        harmonic(y, yp, r);
+        Ok(())
+    }
+
+    fn tolerance_floor(&self) -> Option<&[f64]> {
+        if self.panic_on_read {
+            panic!("floor estimate exploded");
+        }
+        (!self.floor.is_empty()).then_some(self.floor.as_slice())
+    }
+
+    fn has_tolerance_floor(&self) -> bool {
+        true
+    }
+
+    fn forget_tolerance_floor(&mut self) {
+        self.floor.clear();
+        self.forgotten += 1;
+    }
+}
+
+fn floored_oscillator(floor: f64, panic_on_read: bool) -> Ida<FlooredOscillator> {
+    from_cosine(FlooredOscillator {
+        floor: vec![floor; 2],
+        panic_on_read,
+        forgotten: 0,
+    })
+}
+
+#[test]
+fn a_panicking_tolerance_floor_becomes_an_error() {
+    let mut ida = floored_oscillator(1e-12, true);
+    match ida.solve(1.0) {
+        Err(IdaError::CallbackPanicked { message, .. }) => {
+            assert!(
+                message.contains("floor estimate exploded"),
+                "message: {message}"
+            );
+        }
+        other => panic!("expected CallbackPanicked, got {other:?}"),
+    }
+}
+
+#[test]
+fn reinit_forgets_the_tolerance_floor() {
+    // A floor of 1e-3 on both components: IDA's error test then allows errors of that
+    // size, far above the tolerances (1e-10 relative, 1e-12 absolute).
+    let mut ida = floored_oscillator(1e-3, false);
+    ida.solve(PI).unwrap();
+    let floored = (ida.y()[0] + 1.0).abs();
+    assert!(
+        floored > 1e-7,
+        "with the floor, x(π) off by only {floored:.1e}"
+    );
+    // From x = 2 cos(t − π) at t = π: without the floor, to the tolerances.
+    ida.reinit(PI, &[2.0, 0.0], &[0.0, -2.0]).unwrap();
+    assert_eq!(ida.problem().forgotten, 1);
+    assert!(ida.problem().tolerance_floor().is_none());
+    ida.solve(2.0 * PI).unwrap();
+    let error = (ida.y()[0] + 2.0).abs();
+    assert!(error < 1e-7, "after reinit, x(2π) off by {error:.1e}");
 }
