@@ -382,17 +382,36 @@ impl<'m> Dae<'m> {
             &y[l.u(b)][..3],
             &y[l.u(b)][3..],
         );
+        self.set_body_motion(b, y, k.r, k.a, k.v, k.omega_body);
+    }
+
+    /// Write body `b`'s motion into `y`: centre of mass `r` (m), orientation `a` (body to
+    /// global), velocity `v` (m/s) and angular velocity `omega_body` (rad/s, body axes), its Euler
+    /// angles re-based on `a` (at `θ = π/2`, as [`Dae::rebase`]) and its momenta `Γ` from the
+    /// rates. The multipliers are left as they are.
+    pub(crate) fn set_body_motion(
+        &mut self,
+        b: usize,
+        y: &mut [f64],
+        r: Vec3,
+        a: Mat3,
+        v: Vec3,
+        omega_body: Vec3,
+    ) {
+        let l = self.layout;
         let home = Euler313::new(0.0, std::f64::consts::FRAC_PI_2, 0.0);
-        self.reference[b] = k.a * home.matrix().transpose();
+        self.reference[b] = a * home.matrix().transpose();
         let rates = home
-            .rates_from_body_omega(&k.omega_body)
+            .rates_from_body_omega(&omega_body)
             .expect("sin(pi/2) = 1");
         let q = l.q(b);
+        y[q.start..q.start + 3].copy_from_slice(r.as_slice());
         y[q.start + 3..q.end].copy_from_slice(&home.to_array());
         let u = l.u(b);
+        y[u.start..u.start + 3].copy_from_slice(v.as_slice());
         y[u.start + 3..u.end].copy_from_slice(rates.as_slice());
         let b_mat = home.omega_map_body();
-        let gamma = b_mat.transpose() * (self.model.bodies()[b].inertia * k.omega_body);
+        let gamma = b_mat.transpose() * (self.model.bodies()[b].inertia * omega_body);
         y[l.gamma(b)].copy_from_slice(gamma.as_slice());
     }
 

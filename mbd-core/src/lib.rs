@@ -29,6 +29,6 @@ pub mod sparse_lu;
 pub use body::{Body, BodyId, BodyRef, Marker, MarkerId};
 pub use model::{Model, ModelBuilder, ModelError};
 pub use simulation::{
-    MAX_ROTATION_FACTOR, RotationTolerance, Simulation, SimulationError, SimulationOptions,
-    Tolerances,
+    MAX_ROTATION_FACTOR, RIGID_MOVE_RESIDUAL, RigidMove, RotationTolerance, Simulation,
+    SimulationError, SimulationOptions, Tolerances,
 };

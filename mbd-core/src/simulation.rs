@@ -420,6 +420,21 @@ pub enum SimulationError {
         #[source]
         source: IdaError,
     },
+    /// [`Simulation::move_rigidly`] would break a constraint: a moved body is jointed to one
+    /// that was not moved (the state is left as it was).
+    #[error(
+        "at t = {t} s: moving the bodies rigidly breaks constraint \"{constraint}\" (residual \
+         {residual:.3e}, more than {RIGID_MOVE_RESIDUAL:e} of the length scale): it joins a moved \
+         body to one that is not moved"
+    )]
+    BrokenConstraint {
+        /// Time, s.
+        t: f64,
+        /// The constraint's name.
+        constraint: String,
+        /// Its largest residual after the move (m or rad).
+        residual: f64,
+    },
     /// A stop was requested through [`Simulation::set_interrupt`] during an integration: the
     /// state is that of the last completed internal step.
     #[error("stopped on request at t = {t} s")]
@@ -453,6 +468,33 @@ pub enum SimulationError {
         source: std::io::Error,
     },
 }
+
+/// A rigid motion given at once to a set of bodies ([`Simulation::move_rigidly`]): every
+/// point `x` of them goes to `about + translation + rotation (x − about)`, and every velocity
+/// `w` at it to `rotation w + velocity + angular_velocity × (x' − about − translation)`,
+/// `x'` the moved point; angular velocities `ω` become `rotation ω + angular_velocity`.
+/// Their motion relative to one another is kept: what a body carried by the others (an
+/// engine block carrying its crank train) does when its own state is changed. Global axes,
+/// SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RigidMove {
+    /// The point the rotation is about, m.
+    pub about: Vec3,
+    /// The rotation.
+    pub rotation: Rot3,
+    /// The displacement of `about`, m.
+    pub translation: Vec3,
+    /// The velocity added at the moved `about`, m/s.
+    pub velocity: Vec3,
+    /// The angular velocity added, rad/s.
+    pub angular_velocity: Vec3,
+}
+
+/// Largest constraint residual, relative to the model's length scale (velocity residuals
+/// relative to the largest speed), a [`Simulation::move_rigidly`] may leave; a larger one
+/// means a moved body is jointed to one that was not moved (1e-9 m on a 1 m model: far
+/// below any position tolerance).
+pub const RIGID_MOVE_RESIDUAL: f64 = 1e-9;
 
 /// Kinematic state of one body.
 #[derive(Debug, Clone, Copy)]
@@ -953,6 +995,77 @@ impl<'m> Simulation<'m> {
                 self.output_yp.copy_from_slice(self.ida.yp());
             }
         }
+    }
+
+    /// Move `bodies` at the current time as one rigid whole by `motion` ([`RigidMove`]), and
+    /// restart IDA from there: their multipliers and accelerations re-solved (at order 1,
+    /// as after an event). Every constraint must hold after the move to
+    /// [`RIGID_MOVE_RESIDUAL`] of the length scale, which is the case when the moved bodies are
+    /// jointed only to one another (forces, such as bushings to ground, may join them to
+    /// anything), in position and in velocity (`Φ_q u + Φ_t`, as a fraction of the largest
+    /// speed times the length scale); otherwise nothing changes and the error names the
+    /// constraint. A shooting method's
+    /// correction of a mounted engine's block (`engine_models::mounted::run`) is one use.
+    pub fn move_rigidly(
+        &mut self,
+        bodies: &[BodyId],
+        motion: &RigidMove,
+    ) -> Result<(), SimulationError> {
+        let t = self.ida.t();
+        let (y, yp) = &mut self.scratch;
+        y.copy_from_slice(self.ida.y());
+        yp.copy_from_slice(self.ida.yp());
+        let dae = self.ida.problem_mut();
+        let l = dae.layout();
+        let rot = motion.rotation.matrix();
+        let centre = motion.about + motion.translation;
+        let references: Vec<Mat3> = (0..l.n_bodies).map(|b| *dae.reference(b)).collect();
+        for id in bodies {
+            let b = id.0;
+            let k = BodyKin::new(&references[b], &y[l.q(b)], &y[l.u(b)][..3], &y[l.u(b)][3..]);
+            let r = centre + rot * (k.r - motion.about);
+            let a = rot * k.a;
+            let v = rot * k.v + motion.velocity + motion.angular_velocity.cross(&(r - centre));
+            let omega = rot * k.omega() + motion.angular_velocity;
+            dae.set_body_motion(b, y, r, a, v, a.transpose() * omega);
+        }
+        dae.update_kinematics(y);
+        dae.update_constraints(t, false);
+        let model = dae.model();
+        // The velocity constraints `Φ_q u + Φ_t`, relative to the largest speed.
+        let mut rates = dae.ws.phi_t.clone();
+        dae.for_each_jacobian_entry(|row, b, col, v| rates[row] += v * y[l.u(b).start + col]);
+        let speed = (0..l.n_bodies).fold(1.0f64, |s, b| {
+            y[l.u(b)].iter().fold(s, |s, u| s.max(u.abs()))
+        });
+        let limit = RIGID_MOVE_RESIDUAL * model.length_scale();
+        let broken = (0..model.constraints().len())
+            .map(|c| {
+                let rows = model.constraint_rows(c);
+                let worst = |x: &[f64]| x.iter().fold(0.0f64, |w, p| w.max(p.abs()));
+                let position = worst(&dae.ws.phi[rows.clone()]);
+                let rate = worst(&rates[rows]) / speed * model.length_scale();
+                (c, position.max(rate))
+            })
+            .find(|&(_, worst)| worst.is_nan() || worst > limit);
+        if let Some((c, residual)) = broken {
+            let constraint = model.constraints()[c].name().to_owned();
+            dae.set_references(&references);
+            return Err(SimulationError::BrokenConstraint {
+                t,
+                constraint,
+                residual,
+            });
+        }
+        let restarted = self.reinit_from_scratch(t);
+        if restarted.is_err() {
+            // IDA's state is the one before the move: so must the angles' references be.
+            self.ida.problem_mut().set_references(&references);
+        }
+        restarted?;
+        self.output_fresh = false;
+        self.ensure_output();
+        Ok(())
     }
 
     fn rebase(&mut self, t: f64) -> Result<(), SimulationError> {
