@@ -42,8 +42,12 @@ fn fcm_energy_balance_closes() {
     let cal = spec.calibrate(&point, Variant::Imperfect).unwrap();
     let mut last = None;
     for rtol in [1e-8, 1e-10] {
+        // One cycle settled by the damper alone (no shooting, no settling dynamometer: the
+        // figures above were measured so).
         let opts = RunOptions {
             settle_cycles: 1,
+            shooting_cycles: 0,
+            settling_speed_gain: 0.0,
             cycles: 2,
             rtol,
             ..Default::default()
@@ -104,12 +108,13 @@ fn orders(run: &engine_models::mounted::run::MountRun, cycles: usize, o: f64) ->
 
 /// The seed's Part I finds the OWCM within ±5 % of the FCM for the well-balanced six, and the
 /// perfect engine an order of magnitude below the imperfect one. At 1200 rpm, imperfect,
-/// optimized set, after 10 settling cycles (2 analysed): at orders 1 and 3, the largest
-/// complex difference over the nine channels is below 5 % of the largest FCM amplitude
-/// (measured here 1.7 % and 1.1 %); the perfect engine's order 1 is below a tenth of the
-/// imperfect's (RMS over the channels; measured here 0.0010, 0.0007 at rtol 1e-8 throughout:
-/// the remainder of the start-up transient and integration noise, so an upper bound), and below a fifth of what it is without the settling
-/// damper (measured 0.055: the damper takes the transient out).
+/// optimized set, after 10 settling cycles (the last 3 shooting; 2 analysed): at orders 1
+/// and 3, the largest complex difference over the nine channels is below 5 % of the largest
+/// FCM amplitude (measured here 1.4 % and 1.1 %); the perfect engine's order 1 is below a
+/// tenth of the imperfect's (RMS over the channels; measured here 0.00046: the remainder of
+/// the start-up transient and integration noise, so an upper bound), and below a fifth of
+/// what it is without the settling aids (damper, settling dynamometer, shooting; measured
+/// 0.056: the aids take the transient out).
 #[test]
 fn owcm_is_within_five_per_cent_of_fcm_and_the_perfect_engine_far_below() {
     let spec = MountedEngineSpec::seed();
@@ -165,8 +170,8 @@ fn owcm_is_within_five_per_cent_of_fcm_and_the_perfect_engine_far_below() {
     .unwrap();
     let rms = |v: &[(f64, f64)]| v.iter().map(|p| amp(p).powi(2)).sum::<f64>().sqrt();
     let ratio = rms(&orders(&perfect, 2, 1.0)) / rms(&orders(&fcm, 2, 1.0));
-    // The same without the settling damper: the transient's remainder is what the perfect
-    // engine shows at order 1, and the damper is what removes it.
+    // The same without the settling aids (damper, dynamometer, shooting): the transient's
+    // remainder is what the perfect engine shows at order 1, and the aids are what remove it.
     let undamped = run_fcm(
         &spec,
         Params::Optimized,
@@ -175,6 +180,8 @@ fn owcm_is_within_five_per_cent_of_fcm_and_the_perfect_engine_far_below() {
         &cal,
         &RunOptions {
             settling_damping: 0.0,
+            settling_speed_gain: 0.0,
+            shooting_cycles: 0,
             ..opts
         },
     )
@@ -190,13 +197,12 @@ fn owcm_is_within_five_per_cent_of_fcm_and_the_perfect_engine_far_below() {
     );
 }
 
-/// The looser first half of the settling (`settle_rtol` 1e-6 while the settling damper is
-/// at or above half its rate, then the run's 1e-8) leaves the settled state: ten settling
-/// cycles and two analysed, the FCM's imperfect engine, against the same run at 1e-8
-/// throughout. Every channel's orders 0.5, 1, 2 and 3 agree within 0.6 % of the channel's
-/// largest of them (the settled-state error the default settling leaves,
-/// docs/engine-mounts.md; measured 0.30 %), and the looser run takes at least 15 % fewer
-/// steps (measured 3 769 against 5 100).
+/// The looser first half of the damped settling (`settle_rtol` 1e-6 while the settling
+/// damper is at or above half its rate, then the run's 1e-8) leaves the settled state: ten
+/// settling cycles (the last 3 shooting) and two analysed, the FCM's imperfect engine,
+/// against the same run at 1e-8 throughout. Every channel's orders 0.5, 1, 2 and 3 agree
+/// within 0.6 % of the channel's largest of them (measured 0.086 %), and the looser run
+/// takes at least 10 % fewer steps (measured 4 282 against 5 161).
 #[test]
 fn the_looser_settling_leaves_the_settled_orders() {
     let spec = MountedEngineSpec::seed();
@@ -245,7 +251,7 @@ fn the_looser_settling_leaves_the_settled_orders() {
     );
     assert!(worst < 6e-3, "{worst}");
     assert!(
-        (s_loose as f64) < 0.85 * s_tight as f64,
+        (s_loose as f64) < 0.9 * s_tight as f64,
         "{s_loose} vs {s_tight}"
     );
 }

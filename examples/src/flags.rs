@@ -44,6 +44,16 @@ pub fn settling_damping(s: &str) -> Result<f64, String> {
     SETTLING_DAMPING.parse(s)
 }
 
+/// The settling dynamometer's gain of `engine-mounts`, a multiple of the dynamometer's: 0
+/// (none) to 1000 (a crank-speed time constant of 0.3 ms on the bundled engine, far below
+/// its cycle: more cannot settle it sooner).
+pub const SETTLING_SPEED_GAIN: Allowed = Allowed::closed(0.0, 1000.0, "");
+
+/// A settling dynamometer's gain ([`SETTLING_SPEED_GAIN`]).
+pub fn settling_speed_gain(s: &str) -> Result<f64, String> {
+    SETTLING_SPEED_GAIN.parse(s)
+}
+
 /// An engine speed ([`RPM`]).
 pub fn rpm(s: &str) -> Result<f64, String> {
     RPM.parse(s)

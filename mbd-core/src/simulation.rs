@@ -423,16 +423,17 @@ pub enum SimulationError {
     /// [`Simulation::move_rigidly`] would break a constraint: a moved body is jointed to one
     /// that was not moved (the state is left as it was).
     #[error(
-        "at t = {t} s: moving the bodies rigidly breaks constraint \"{constraint}\" (residual \
-         {residual:.3e}, more than {RIGID_MOVE_RESIDUAL:e} of the length scale): it joins a moved \
-         body to one that is not moved"
+        "at t = {t} s: moving the bodies rigidly breaks constraint \"{constraint}\" (its \
+         residual grows by {residual:.3e} m, more than {RIGID_MOVE_RESIDUAL:e} of the length \
+         scale): it joins a moved body to one that is not moved"
     )]
     BrokenConstraint {
         /// Time, s.
         t: f64,
         /// The constraint's name.
         constraint: String,
-        /// Its largest residual after the move (m or rad).
+        /// How much its residual grew, m (the position residual's 2-norm, or the velocity
+        /// residual's times the length scale over the largest speed, whichever grew more).
         residual: f64,
     },
     /// A stop was requested through [`Simulation::set_interrupt`] during an integration: the
@@ -490,11 +491,32 @@ pub struct RigidMove {
     pub angular_velocity: Vec3,
 }
 
-/// Largest constraint residual, relative to the model's length scale (velocity residuals
-/// relative to the largest speed), a [`Simulation::move_rigidly`] may leave; a larger one
-/// means a moved body is jointed to one that was not moved (1e-9 m on a 1 m model: far
-/// below any position tolerance).
+/// Largest growth of a constraint's residual, relative to the model's length scale
+/// (velocity residuals relative to the largest speed), a [`Simulation::move_rigidly`] may
+/// make; a larger one means a moved body is jointed to one that was not moved (1e-9 m on a
+/// 1 m model: far below any position tolerance).
 pub const RIGID_MOVE_RESIDUAL: f64 = 1e-9;
+
+/// Per constraint of `dae`'s model at `(t, y)`: the 2-norms of its position residual `Φ`
+/// and of its velocity residual `Φ_q u + Φ_t` times the length scale over `speed` (m).
+fn constraint_residuals(dae: &mut Dae, t: f64, y: &[f64], speed: f64) -> Vec<(f64, f64)> {
+    let l = dae.layout();
+    dae.update_kinematics(y);
+    dae.update_constraints(t, false);
+    let mut rates = dae.ws.phi_t.clone();
+    dae.for_each_jacobian_entry(|row, b, col, v| rates[row] += v * y[l.u(b).start + col]);
+    let model = dae.model();
+    let norm = |x: &[f64]| x.iter().map(|v| v * v).sum::<f64>().sqrt();
+    (0..model.constraints().len())
+        .map(|c| {
+            let rows = model.constraint_rows(c);
+            (
+                norm(&dae.ws.phi[rows.clone()]),
+                norm(&rates[rows]) / speed * model.length_scale(),
+            )
+        })
+        .collect()
+}
 
 /// Kinematic state of one body.
 #[derive(Debug, Clone, Copy)]
@@ -1000,11 +1022,12 @@ impl<'m> Simulation<'m> {
     /// Move `bodies` at the current time as one rigid whole by `motion` ([`RigidMove`]), and
     /// restart IDA from there: their multipliers and accelerations re-solved (at order 1,
     /// as after an event). Every constraint must hold after the move to
-    /// [`RIGID_MOVE_RESIDUAL`] of the length scale, which is the case when the moved bodies are
-    /// jointed only to one another (forces, such as bushings to ground, may join them to
-    /// anything), in position and in velocity (`Φ_q u + Φ_t`, as a fraction of the largest
-    /// speed times the length scale); otherwise nothing changes and the error names the
-    /// constraint. A shooting method's
+    /// [`RIGID_MOVE_RESIDUAL`] of the length scale as well as before it (its residual may grow
+    /// by no more: IDA meets the constraints to its Newton tolerance only), which is the case
+    /// when the moved bodies are jointed only to one another (forces, such as bushings to
+    /// ground, may join them to anything), in position and in velocity (`Φ_q u + Φ_t`, as a
+    /// fraction of the largest speed times the length scale); otherwise nothing changes and
+    /// the error names the constraint. A shooting method's
     /// correction of a mounted engine's block (`engine_models::mounted::run`) is one use.
     pub fn move_rigidly(
         &mut self,
@@ -1020,6 +1043,13 @@ impl<'m> Simulation<'m> {
         let rot = motion.rotation.matrix();
         let centre = motion.about + motion.translation;
         let references: Vec<Mat3> = (0..l.n_bodies).map(|b| *dae.reference(b)).collect();
+        // Each constraint's position and velocity residuals (2-norms, the latter scaled to
+        // a length by the largest speed) before the move: IDA meets the constraints to its
+        // Newton tolerance only, and a rigid move keeps these norms.
+        let speed = (0..l.n_bodies).fold(1.0f64, |s, b| {
+            y[l.u(b)].iter().fold(s, |s, u| s.max(u.abs()))
+        });
+        let before = constraint_residuals(dae, t, y, speed);
         for id in bodies {
             let b = id.0;
             let k = BodyKin::new(&references[b], &y[l.q(b)], &y[l.u(b)][..3], &y[l.u(b)][3..]);
@@ -1029,25 +1059,15 @@ impl<'m> Simulation<'m> {
             let omega = rot * k.omega() + motion.angular_velocity;
             dae.set_body_motion(b, y, r, a, v, a.transpose() * omega);
         }
-        dae.update_kinematics(y);
-        dae.update_constraints(t, false);
+        let after = constraint_residuals(dae, t, y, speed);
         let model = dae.model();
-        // The velocity constraints `Φ_q u + Φ_t`, relative to the largest speed.
-        let mut rates = dae.ws.phi_t.clone();
-        dae.for_each_jacobian_entry(|row, b, col, v| rates[row] += v * y[l.u(b).start + col]);
-        let speed = (0..l.n_bodies).fold(1.0f64, |s, b| {
-            y[l.u(b)].iter().fold(s, |s, u| s.max(u.abs()))
-        });
         let limit = RIGID_MOVE_RESIDUAL * model.length_scale();
-        let broken = (0..model.constraints().len())
-            .map(|c| {
-                let rows = model.constraint_rows(c);
-                let worst = |x: &[f64]| x.iter().fold(0.0f64, |w, p| w.max(p.abs()));
-                let position = worst(&dae.ws.phi[rows.clone()]);
-                let rate = worst(&rates[rows]) / speed * model.length_scale();
-                (c, position.max(rate))
-            })
-            .find(|&(_, worst)| worst.is_nan() || worst > limit);
+        let broken = before
+            .iter()
+            .zip(&after)
+            .enumerate()
+            .map(|(c, (b, a))| (c, (a.0 - b.0).max(a.1 - b.1)))
+            .find(|&(_, growth)| growth.is_nan() || growth > limit);
         if let Some((c, residual)) = broken {
             let constraint = model.constraints()[c].name().to_owned();
             dae.set_references(&references);

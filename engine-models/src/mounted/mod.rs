@@ -46,6 +46,7 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 pub mod run;
+pub mod shooting;
 
 /// The seed-000 engine's description, bundled: `engine-models/models/six_cylinder_12_7l.ron`.
 pub const SIX_CYLINDER_RON: &str = include_str!("../../models/six_cylinder_12_7l.ron");

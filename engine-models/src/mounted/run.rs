@@ -53,8 +53,10 @@
 //! the moving block has no source in the crank train, so it is the residual
 //! (`owcm_residual_relative`).
 
+use super::shooting::Shooting;
 use super::{Calibration, Drive, MountedEngineSpec, MountedParts, OperatingPoint, Params, Variant};
 use crate::block::{MountSpec, add_mounts};
+use crate::mounts::modal::RigidEngine;
 use mbd_core::body::{Body, BodyRef};
 use mbd_core::force::{Applied, Direction};
 use mbd_core::function::{CubicSpline, Extrapolation, ScalarFunction};
@@ -80,6 +82,14 @@ pub struct RunOptions {
     pub settle_rtol: f64,
     /// The settling damper's full rate `α`, 1/s (module docs); 0 for none.
     pub settling_damping: f64,
+    /// The settling dynamometer's gain as a multiple of the dynamometer's own (module docs),
+    /// over the damped settling; 0 for none.
+    pub settling_speed_gain: f64,
+    /// The last settling cycles run as shooting iterations ([`super::shooting`]): the
+    /// settling damper and the looser tolerance act over the cycles before them, and the
+    /// block is moved to the fixed-point estimate at the end of each; 0 for none (then
+    /// fewer than `settle_cycles`).
+    pub shooting_cycles: usize,
 }
 
 impl Default for RunOptions {
@@ -91,12 +101,14 @@ impl Default for RunOptions {
     /// (docs/engine-mounts.md, against 40 damped cycles).
     fn default() -> Self {
         RunOptions {
-            settle_cycles: 20,
+            settle_cycles: 7,
             cycles: 4,
             points_per_cycle: 360,
             rtol: 1e-8,
             settle_rtol: SETTLE_RTOL,
             settling_damping: SETTLING_DAMPING,
+            settling_speed_gain: SETTLING_SPEED_GAIN,
+            shooting_cycles: SHOOTING_CYCLES,
         }
     }
 }
@@ -113,6 +125,15 @@ pub const TIGHTEN_AT: f64 = 0.5;
 /// The default settling damper's rate `α`, 1/s: `ζ = α / 2ω`, 0.2 at the fourth mount mode
 /// (13.9 Hz, whose transient is the slowest), 0.5 at the first (5.7 Hz), 0.1 at the sixth.
 pub const SETTLING_DAMPING: f64 = 35.0;
+
+/// The default [`RunOptions::settling_speed_gain`]: the settling dynamometer adds nine
+/// times the dynamometer's gain, so that the crank speed's time constant, `J/g` = 0.29 s
+/// with the bundled engine's 2.9 kg m² and 10 N m s/rad, is 29 ms while it acts at full
+/// rate.
+pub const SETTLING_SPEED_GAIN: f64 = 9.0;
+
+/// The default [`RunOptions::shooting_cycles`].
+pub const SHOOTING_CYCLES: usize = 3;
 
 /// The settling damper's share of its full rate at `t` for `settle` s of settling (module
 /// docs): 1, then a half cosine down to 0 from `settle / 4` to `3 settle / 4`, then 0.
@@ -160,6 +181,35 @@ fn add_settling_damper(
             let a = kin.body.a;
             let i_global = a * inertia * a.transpose();
             -alpha * settling_schedule(t, settle) * (i_global * kin.body.omega())
+        },
+    ));
+}
+
+/// Add the settling dynamometer (module docs) to the crank: a torque `−g_s s(t) (ω − ω_set)`
+/// about global x, `g_s` N m s/rad, `s` the [`settling_schedule`] over `settle` s; nothing
+/// when `gain` or `settle` is zero.
+fn add_settling_dynamometer(
+    mb: &mut ModelBuilder,
+    crank: BodyId,
+    gain: f64,
+    omega_set: f64,
+    settle: f64,
+) {
+    if gain <= 0.0 || settle <= 0.0 {
+        return;
+    }
+    let at = mb.add_marker(
+        "crankshaft.settling",
+        BodyRef::Body(crank),
+        Frame::at(Vec3::zeros()),
+    );
+    mb.add_force(Applied::torque(
+        "settling_dynamometer",
+        at,
+        Direction::Global,
+        move |t, kin| {
+            let s = settling_schedule(t, settle);
+            Vec3::new(-gain * s * (kin.body.omega().x - omega_set), 0.0, 0.0)
         },
     ));
 }
@@ -219,6 +269,9 @@ pub struct MountRun {
     pub statistics: mbd_core::ida::Statistics,
     /// Wall time spent stepping and sampling, s.
     pub wall_time_s: f64,
+    /// The largest mount-force change of each shooting correction, N (empty without
+    /// shooting; the OWCM: of its block's).
+    pub shooting_corrections_n: Vec<f64>,
 }
 
 /// Composite Simpson over uniformly spaced samples `y` (odd count) with step `h`.
@@ -427,11 +480,24 @@ fn grid(options: &RunOptions, omega: f64) -> Result<(f64, usize, usize, usize), 
             options.settling_damping
         ));
     }
+    if !(options.settling_speed_gain.is_finite() && options.settling_speed_gain >= 0.0) {
+        return Err(format!(
+            "settling_speed_gain must be a finite multiple of at least 0 ({})",
+            options.settling_speed_gain
+        ));
+    }
     if !(options.settle_rtol.is_finite() && options.settle_rtol > 0.0 && options.settle_rtol < 1.0)
     {
         return Err(format!(
             "settle_rtol must be a relative tolerance in (0, 1) ({})",
             options.settle_rtol
+        ));
+    }
+    if options.shooting_cycles > 0 && options.shooting_cycles >= options.settle_cycles {
+        return Err(format!(
+            "shooting_cycles ({}) must be fewer than settle_cycles ({}): the cycles before the \
+             shooting settle the start with the damper",
+            options.shooting_cycles, options.settle_cycles
         ));
     }
     let h = 4.0 * PI / omega / ppc as f64;
@@ -442,11 +508,29 @@ fn grid(options: &RunOptions, omega: f64) -> Result<(f64, usize, usize, usize), 
     Ok((h, total, first, window))
 }
 
+/// The outputs of the damped settling: those before the shooting cycles (all of the
+/// settling without them; `first`: the first output of the analysis window).
+fn damped_outputs(options: &RunOptions, first: usize) -> usize {
+    first - options.shooting_cycles * options.points_per_cycle
+}
+
 /// The output after which the tolerance is tightened to `rtol` and the looser one run to
-/// it, when the run starts looser (`first`: the first output of the analysis window).
+/// it, when the run starts looser: [`TIGHTEN_AT`] of the damped settling.
 fn tightening(options: &RunOptions, first: usize) -> Option<(usize, f64)> {
-    let at = (TIGHTEN_AT * first as f64).round() as usize;
+    let at = (TIGHTEN_AT * damped_outputs(options, first) as f64).round() as usize;
     (options.settle_rtol > options.rtol && at > 0).then_some((at, options.settle_rtol))
+}
+
+/// The outputs at which the shooting records or corrects the state: the start of each
+/// shooting cycle and the start of the window (none without shooting).
+fn shooting_boundaries(options: &RunOptions, first: usize) -> Vec<usize> {
+    if options.shooting_cycles == 0 {
+        return Vec::new();
+    }
+    let ppc = options.points_per_cycle;
+    (0..=options.shooting_cycles)
+        .map(|i| damped_outputs(options, first) + i * ppc)
+        .collect()
 }
 
 /// Crank angle between the outputs visited where nothing is sampled, degrees: the settling
@@ -511,7 +595,10 @@ fn sweep(
     stride: usize,
     rtol: f64,
     mut extra: impl FnMut(&mut Simulation) -> f64,
+    boundaries: &[usize],
+    shooting: Option<(&mut Shooting, Option<&[f64]>)>,
 ) -> Result<Sweep, String> {
+    let mut shooting = shooting;
     let (mut samples, mut extras, mut angle, mut speed) = (vec![], vec![], vec![], vec![]);
     let mut last = 0.0;
     let mut turns = 0.0;
@@ -521,6 +608,7 @@ fn sweep(
         // is no drive to record.
         let skipped = !k.is_multiple_of(stride)
             && at != Some(k)
+            && !boundaries.contains(&k)
             && (at.is_some_and(|at| k < at) || k < sample_from);
         if skipped {
             samples.push(Sample::default());
@@ -538,6 +626,20 @@ fn sweep(
         if tighten.is_some_and(|(at, _)| at == k) {
             sim.set_rtol(rtol)
                 .map_err(|e| format!("at t = {:.4} s: {e}", k as f64 * h))?;
+        }
+        if let Some((s, angles)) = shooting.as_mut()
+            && boundaries.contains(&k)
+        {
+            // The crank angle: this run's, or that of the run whose forces drive it.
+            let crank_angle = match (probe.crank, angles) {
+                (Some(c), _) => {
+                    let a = crank_angle_of(&sim.body(c).orientation);
+                    a + turns + if a < last - PI { 2.0 * PI } else { 0.0 }
+                }
+                (None, Some(angles)) => angles[k],
+                (None, None) => return Err("shooting needs the crank angle".into()),
+            };
+            s.boundary(sim, crank_angle)?;
         }
         if k >= sample_from {
             samples.push(Sample {
@@ -574,8 +676,9 @@ fn history(samples: &[Sample], angle: &[f64], speed: &[f64], first: usize, h: f6
 }
 
 /// The engine running at `point` on its calibrated traces, mounted (the FCM) or on a fixed
-/// block (the OWCM's first step), built into a model; mounted, with the settling damper
-/// `settling = (α, settling time)`.
+/// block (the OWCM's first step), built into a model, with the settling aids `settling =
+/// (α, speed gain factor, damped settling time)`: the settling dynamometer, and mounted the
+/// settling damper.
 fn running_model(
     spec: &MountedEngineSpec,
     params: Params,
@@ -583,7 +686,7 @@ fn running_model(
     mounted: bool,
     point: &OperatingPoint,
     calibration: &Calibration,
-    settling: (f64, f64),
+    settling: (f64, f64, f64),
 ) -> Result<(Model, MountedParts), String> {
     let drive = Drive::Running {
         point: *point,
@@ -591,9 +694,16 @@ fn running_model(
     };
     let mut mb = ModelBuilder::new();
     let parts = spec.build(&mut mb, params, variant, mounted, &drive)?;
+    let (alpha, speed_gain, settle) = settling;
+    add_settling_dynamometer(
+        &mut mb,
+        parts.crank,
+        speed_gain * spec.dynamometer.speed_gain,
+        point.omega(),
+        settle,
+    );
     if let Some(block) = parts.block {
         let set = spec.params(params);
-        let (alpha, settle) = settling;
         add_settling_damper(
             &mut mb,
             block,
@@ -621,7 +731,7 @@ pub fn run_fcm(
     let tighten = tightening(options, first);
     let stride = settling_stride(options.points_per_cycle);
     let start_rtol = tighten.map_or(options.rtol, |(_, r)| r);
-    let settle = first as f64 * h;
+    let settle = damped_outputs(options, first) as f64 * h;
     let (model, parts) = running_model(
         spec,
         params,
@@ -629,7 +739,11 @@ pub fn run_fcm(
         true,
         point,
         calibration,
-        (options.settling_damping, settle),
+        (
+            options.settling_damping,
+            options.settling_speed_gain,
+            settle,
+        ),
     )?;
     let mut sim = Simulation::new(&model, &options_of(start_rtol)).map_err(|e| e.to_string())?;
     let mut probe = Probe::new(
@@ -642,6 +756,17 @@ pub fn run_fcm(
         Some(point),
         spec.dynamometer.speed_gain,
     );
+    let boundaries = shooting_boundaries(options, first);
+    let mut shooting = match (boundaries.is_empty(), parts.block) {
+        (false, Some(block)) => Some(Shooting::new(
+            &RigidEngine::of(spec, params),
+            &parts.mount_specs,
+            point.omega(),
+            block,
+            (0..model.bodies().len()).map(BodyId).collect(),
+        )?),
+        _ => None,
+    };
     let clock = std::time::Instant::now();
     let (samples, extra, angle, speed) = sweep(
         &mut sim,
@@ -653,6 +778,8 @@ pub fn run_fcm(
         stride,
         options.rtol,
         |_| 0.0,
+        &boundaries,
+        shooting.as_mut().map(|s| (s, None)),
     )?;
     Ok(MountRun {
         energy: balance(&samples, &extra, first, window, h),
@@ -660,6 +787,7 @@ pub fn run_fcm(
         simulated_s: total as f64 * h,
         statistics: sim.statistics(),
         wall_time_s: clock.elapsed().as_secs_f64(),
+        shooting_corrections_n: shooting.map_or_else(Vec::new, |s| s.corrections().to_vec()),
     })
 }
 
@@ -696,8 +824,19 @@ pub fn run_owcm(
     let stride = settling_stride(options.points_per_cycle);
     let start_rtol = tighten.map_or(options.rtol, |(_, r)| r);
     // Step 1: the crank train on ground.
-    let (model, parts) =
-        running_model(spec, params, variant, false, point, calibration, (0.0, 0.0))?;
+    let (model, parts) = running_model(
+        spec,
+        params,
+        variant,
+        false,
+        point,
+        calibration,
+        (
+            0.0,
+            options.settling_speed_gain,
+            damped_outputs(options, first) as f64 * h,
+        ),
+    )?;
     let mut sim = Simulation::new(&model, &options_of(start_rtol)).map_err(|e| e.to_string())?;
     let mut probe = Probe::new(
         &sim,
@@ -721,6 +860,9 @@ pub fn run_owcm(
         stride,
         options.rtol,
         |_| 0.0,
+        // Visited (their crank angles drive the block's shooting), not corrected.
+        &shooting_boundaries(options, first),
+        None,
     )?;
     let statistics = sim.statistics();
     let crank_train = balance(&s1, &e1, first, window, h);
@@ -760,7 +902,7 @@ pub fn run_owcm(
         spec.mass(),
         set.inertia.tensor(),
         options.settling_damping,
-        first as f64 * h,
+        damped_outputs(options, first) as f64 * h,
     );
     let mounts = super::preloaded(
         &set.mounts,
@@ -789,6 +931,18 @@ pub fn run_owcm(
     let model = mb.build().map_err(|e| e.to_string())?;
     let mut sim = Simulation::new(&model, &options_of(start_rtol)).map_err(|e| e.to_string())?;
     let mut probe = Probe::new(&sim, Some(block), None, vec![], &mounts, vec![], None, 0.0);
+    let boundaries = shooting_boundaries(options, first);
+    let mut shooting = if boundaries.is_empty() {
+        None
+    } else {
+        Some(Shooting::new(
+            &RigidEngine::of(spec, params),
+            &mounts,
+            point.omega(),
+            block,
+            vec![block],
+        )?)
+    };
     let c0 = set.inertia.centre();
     let (s2, applied, _, _) = sweep(
         &mut sim,
@@ -817,6 +971,8 @@ pub fn run_owcm(
             let v = b.velocity + b.angular_velocity.cross(&arm);
             f.dot(&v) + m.dot(&b.angular_velocity)
         },
+        &boundaries,
+        shooting.as_mut().map(|s| (s, Some(angle.as_slice()))),
     )?;
     // The whole OWCM: the crank train's terms and the block's, the applied reactions' work
     // not counted as work in (nothing pays for it).
@@ -839,6 +995,7 @@ pub fn run_owcm(
             simulated_s: 2.0 * total as f64 * h,
             statistics,
             wall_time_s: clock.elapsed().as_secs_f64(),
+            shooting_corrections_n: shooting.map_or_else(Vec::new, |s| s.corrections().to_vec()),
         },
         crank_train,
         reactions: (times, wrenches),

@@ -132,22 +132,7 @@ pub fn rigid_engine_frequencies(
     engine: &RigidEngine,
     mounts: &[MountSpec],
 ) -> Result<Vec<(f64, f64)>, String> {
-    type M6 = nalgebra::SMatrix<f64, 6, 6>;
-    let (mut k, mut c) = (M6::zeros(), M6::zeros());
-    for m in mounts {
-        m.check()?;
-        let d = Vec3::from(m.position) - engine.centre_of_mass;
-        let mut g = nalgebra::SMatrix::<f64, 3, 6>::zeros();
-        g.fixed_view_mut::<3, 3>(0, 0).copy_from(&Mat3::identity());
-        g.fixed_view_mut::<3, 3>(0, 3)
-            .copy_from(&(-d.cross_matrix()));
-        k += g.transpose() * Mat3::from_diagonal(&Vec3::from(m.stiffness)) * g;
-        c += g.transpose() * Mat3::from_diagonal(&Vec3::from(m.damping)) * g;
-    }
-    let mut mass = M6::zeros();
-    mass.fixed_view_mut::<3, 3>(0, 0)
-        .copy_from(&(Mat3::identity() * engine.mass));
-    mass.fixed_view_mut::<3, 3>(3, 3).copy_from(&engine.inertia);
+    let (mass, k, c) = rigid_engine_matrices(engine, mounts)?;
     let l = mass
         .cholesky()
         .ok_or("the rigid engine's mass matrix is not positive definite")?
@@ -178,6 +163,44 @@ pub fn rigid_engine_frequencies(
         .collect();
     out.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok(out)
+}
+
+/// A 6x6 matrix of the rigid engine's small motion.
+pub type Matrix6 = nalgebra::SMatrix<f64, 6, 6>;
+
+/// The mount deflection of a small motion `x = (δr, δθ)` of the rigid engine about its
+/// centre of mass `c`, at a mount at `P` (global axes): `G x`, `G = [1, −[P − c]ₓ]`.
+pub fn mount_deflection_map(
+    engine: &RigidEngine,
+    mount: &MountSpec,
+) -> nalgebra::SMatrix<f64, 3, 6> {
+    let d = Vec3::from(mount.position) - engine.centre_of_mass;
+    let mut g = nalgebra::SMatrix::<f64, 3, 6>::zeros();
+    g.fixed_view_mut::<3, 3>(0, 0).copy_from(&Mat3::identity());
+    g.fixed_view_mut::<3, 3>(0, 3)
+        .copy_from(&(-d.cross_matrix()));
+    g
+}
+
+/// Mass, stiffness and damping matrices `(M, K, C)` of the rigid engine's small motion
+/// `x = (δr, δθ)` about its centre of mass on unloaded `mounts` ([`rigid_engine_frequencies`]):
+/// `M = diag(m 1, J)`, `K = Σ Gᵀ diag(k) G`, `C = Σ Gᵀ diag(c) G`, global axes, SI units.
+pub fn rigid_engine_matrices(
+    engine: &RigidEngine,
+    mounts: &[MountSpec],
+) -> Result<(Matrix6, Matrix6, Matrix6), String> {
+    let (mut k, mut c) = (Matrix6::zeros(), Matrix6::zeros());
+    for m in mounts {
+        m.check()?;
+        let g = mount_deflection_map(engine, m);
+        k += g.transpose() * Mat3::from_diagonal(&Vec3::from(m.stiffness)) * g;
+        c += g.transpose() * Mat3::from_diagonal(&Vec3::from(m.damping)) * g;
+    }
+    let mut mass = Matrix6::zeros();
+    mass.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(Mat3::identity() * engine.mass));
+    mass.fixed_view_mut::<3, 3>(3, 3).copy_from(&engine.inertia);
+    Ok((mass, k, c))
 }
 
 /// The oscillating modes of `model` about its static equilibrium at t = 0, lowest first,

@@ -83,6 +83,16 @@ struct Args {
     /// settling cycles only, `engine_models::mounted::run`; 0 for none).
     #[arg(long, default_value_t = RunOptions::default().settling_damping, allow_hyphen_values = true, value_parser = examples::flags::settling_damping)]
     settling_damping: f64,
+    /// The settling dynamometer's gain, as a multiple of the dynamometer's own: a
+    /// speed-proportional torque on the crank during the damped settling only, so that the
+    /// crank speed settles in tens of milliseconds (`engine_models::mounted::run`; 0 for none).
+    #[arg(long, default_value_t = RunOptions::default().settling_speed_gain, allow_hyphen_values = true, value_parser = examples::flags::settling_speed_gain)]
+    settling_speed_gain: f64,
+    /// Of the settling cycles, the last ones run as shooting iterations: the block moved to
+    /// the periodic state's estimate at the end of each (`engine_models::mounted::shooting`;
+    /// 0 for none, fewer than `--settle-cycles` otherwise).
+    #[arg(long, default_value_t = RunOptions::default().shooting_cycles, allow_hyphen_values = true, value_parser = examples::flags::count(0..=1000))]
+    shooting_cycles: usize,
     /// IDA's relative tolerance.
     #[arg(long, default_value_t = RunOptions::default().rtol, allow_hyphen_values = true, value_parser = examples::flags::rtol)]
     rtol: f64,
@@ -224,6 +234,9 @@ struct RunStatistics {
     jacobians: u64,
     newton_iterations: u64,
     error_test_failures: u64,
+    /// The largest mount-force change of each shooting correction, N (none without
+    /// shooting): how far from periodic each cycle boundary still was.
+    shooting_corrections_n: Vec<f64>,
 }
 
 #[derive(serde::Serialize, Default, Clone, Copy)]
@@ -312,6 +325,20 @@ fn set_name(p: Params) -> &'static str {
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
+    if args.shooting_cycles > 0 && args.shooting_cycles >= args.settle_cycles {
+        use clap::CommandFactory;
+        Args::command()
+            .bin_name("engine-mounts")
+            .error(
+                clap::error::ErrorKind::ArgumentConflict,
+                format!(
+                    "--shooting-cycles ({}) must be 0 or fewer than --settle-cycles ({}): the \
+                     settling cycles before the shooting ones start the run with the settling aids",
+                    args.shooting_cycles, args.settle_cycles
+                ),
+            )
+            .exit();
+    }
     let start = std::time::Instant::now();
     let spec = MountedEngineSpec::seed();
     let (params, other) = match args.params {
@@ -362,6 +389,8 @@ fn main() -> anyhow::Result<()> {
         settle_rtol: args.settle_rtol,
         points_per_cycle: args.points_per_cycle,
         settling_damping: args.settling_damping,
+        shooting_cycles: args.shooting_cycles,
+        settling_speed_gain: args.settling_speed_gain,
     };
     let names: Vec<String> = spec
         .params(params)
@@ -637,6 +666,7 @@ fn main() -> anyhow::Result<()> {
                         jacobians: st.jacobian_evals,
                         newton_iterations: st.newton_iterations,
                         error_test_failures: st.error_test_failures,
+                        shooting_corrections_n: c.run.shooting_corrections_n.clone(),
                     },
                 )
             })
