@@ -21,22 +21,42 @@
 //!
 //! **Settling.** The mount modes are lightly damped (with the identified positions the fourth,
 //! 13.9 Hz front lateral, at 0.8 % of critical: the optimized front mount has no lateral
-//! damping), so the start-up transient rings for seconds. To reach the periodic state sooner,
-//! a *settling damper* acts on the block during the settling cycles only: a force `−α m v` at
-//! its centre of mass and a torque `−α I ω` (mass-proportional damping, global axes, `m`,
-//! `I` the whole engine's, Table 1, in the FCM as in the OWCM), at the full rate `α` ([`RunOptions::settling_damping`]) for the
-//! first quarter of the settling cycles, falling to zero as a half cosine over the next half,
-//! and zero for the last quarter and the whole analysis window, where the model is the
-//! physical one. The slow fall lets the response follow the forced response as the damping
-//! goes (it changes slowly against the beat of every mode with the orders near it). The
-//! OWCM's mounted block gets the same damper.
+//! damping), and the crank speed settles on the dynamometer with a time constant of 0.29 s,
+//! so the start-up transient lasts seconds. The settling cycles ([`RunOptions::settle_cycles`],
+//! default 7) reach the periodic state sooner in two parts; the analysis window that follows
+//! is the physical model alone.
+//! - The *damped settling* (all but the last [`RunOptions::shooting_cycles`], default 4
+//!   cycles) takes the bulk of the transient out with two aids that act during it only:
+//!   - a *settling damper* on the block: a force `−α m v` at its centre of mass and a torque
+//!     `−α I ω` (mass-proportional damping, global axes, `m`, `I` the whole engine's,
+//!     Table 1, in the FCM as in the OWCM; rate [`RunOptions::settling_damping`]);
+//!   - a *settling dynamometer* on the crank: `−g_s (ω − ω_set)` about the crank axis,
+//!     `g_s` [`RunOptions::settling_speed_gain`] times the dynamometer's gain (default
+//!     [`SETTLING_SPEED_GAIN`]: the speed's time constant 29 ms instead of 0.29 s), in the
+//!     FCM and on the OWCM's crank train;
 //!
-//! **Looser settling.** The first [`TIGHTEN_AT`] of the settling (to the middle of the
-//! damper's fall) runs at [`RunOptions::settle_rtol`] (default [`SETTLE_RTOL`]), then at
+//!   both at full rate for the first quarter of the damped settling, falling to zero as a
+//!   half cosine over the next half ([`settling_schedule`]), and zero for its last quarter.
+//! - The *shooting cycles* ([`super::shooting`]): at the start of each and at the start of
+//!   the window the block (in the FCM with the crank train it carries) is moved to the
+//!   estimate of the periodic state from the cycle before, with the rigid engine's
+//!   monodromy matrix; the size of each correction in mount force is reported
+//!   ([`MountRun::shooting_corrections_n`]). The OWCM's block is shot the same way, with the
+//!   crank angle of its crank train's run.
+//!
+//! Measured at 1200 rpm (docs/engine-mounts.md), against 40 and 60 cycles of the damper
+//! alone: the default's analysed orders are within about 0.1-0.2 % of a channel's largest
+//! order (the 20 cycles of damper alone this replaces: 0.6 %), in half the steps.
+//! With [`RunOptions::shooting_cycles`] 0 the settling is the damper's (and the
+//! dynamometer's) over all the settling cycles.
+//!
+//! **Looser settling.** The first [`TIGHTEN_AT`] of the damped settling (to the middle of the
+//! aids' fall) runs at [`RunOptions::settle_rtol`] (default [`SETTLE_RTOL`]), then at
 //! [`RunOptions::rtol`] ([`mbd_core::Simulation::set_rtol`], no restart): what the looser
 //! steps leave in the mount modes decays with the start-up transient while the damper is
-//! still strong (measured, docs/engine-mounts.md: the analysed orders move by less than the
-//! 0.6 % the settling leaves anyway, in a quarter fewer steps). Outputs nothing reads are
+//! still strong, and the shooting corrects what is left (measured, test
+//! `the_looser_settling_leaves_the_settled_orders`: the analysed orders move by 0.09 %).
+//! Outputs nothing reads are
 //! visited every [`SETTLING_OUTPUT_DEG`] only (IDA's steps depend on its output times only
 //! through its first step and the order-1 lock watch, which looks at outputs; measured, the
 //! FCM's analysis window is unchanged to the digit).
@@ -86,19 +106,20 @@ pub struct RunOptions {
     /// over the damped settling; 0 for none.
     pub settling_speed_gain: f64,
     /// The last settling cycles run as shooting iterations ([`super::shooting`]): the
-    /// settling damper and the looser tolerance act over the cycles before them, and the
-    /// block is moved to the fixed-point estimate at the end of each; 0 for none (then
-    /// fewer than `settle_cycles`).
+    /// settling aids and the looser tolerance act over the cycles before them, and the block
+    /// is moved to the fixed-point estimate at the end of each; 0 for none, otherwise fewer
+    /// than `settle_cycles`.
     pub shooting_cycles: usize,
 }
 
 impl Default for RunOptions {
-    /// 20 cycles to settle (2 s at 1200 rpm) with the settling damper at
-    /// [`SETTLING_DAMPING`], 4 analysed, 2° output, rtol 1e-8 (the FCM's energy residual is
-    /// then about 1e-5 of the gas work; 1e-4 at rtol 1e-7). Without the damper the fourth
-    /// mode's transient (time constant 1.4 s) leaves 4 % of a channel's largest order
-    /// amplitude after 20 cycles and 0.9 % after 40; with it, 0.6 % after 20
-    /// (docs/engine-mounts.md, against 40 damped cycles).
+    /// 7 cycles to settle (0.7 s at 1200 rpm): 4 with the settling damper at
+    /// [`SETTLING_DAMPING`] and the settling dynamometer at [`SETTLING_SPEED_GAIN`], then
+    /// [`SHOOTING_CYCLES`] shooting; 4 analysed, 2° output, rtol 1e-8 (the FCM's energy
+    /// residual is then about 1e-5 of the gas work; 1e-4 at rtol 1e-7). Without any aid the
+    /// fourth mode's transient (time constant 1.4 s) leaves 4 % of a channel's largest order
+    /// amplitude after 20 cycles and 0.9 % after 40; with the damper alone 0.6 % after 20;
+    /// this default about 0.1 % (docs/engine-mounts.md, against 40 and 60 damped cycles).
     fn default() -> Self {
         RunOptions {
             settle_cycles: 7,
