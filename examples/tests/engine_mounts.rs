@@ -40,6 +40,14 @@ fn engine_mounts_flags_are_checked_at_parse_time() {
             &["--rpm", "1500"],
             &["not an operating point", "give --load"],
         ),
+        (
+            &["--settling-speed-gain", "-1"],
+            &["'--settling-speed-gain <SETTLING_SPEED_GAIN>'", "[0, 1000]"],
+        ),
+        (
+            &["--settle-cycles", "3", "--shooting-cycles", "3"],
+            &["--shooting-cycles (3) must be 0 or fewer than --settle-cycles (3)"],
+        ),
     ] {
         let o = Command::new(env!("CARGO_BIN_EXE_engine-mounts"))
             .args(["--out", "never-written"])
