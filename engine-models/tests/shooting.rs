@@ -25,8 +25,9 @@ const FORCE: [f64; 6] = [150.0, 300.0, -400.0, 200.0, -120.0, 250.0];
 /// modes ring down over seconds (the slowest at 0.8 % of critical) while shooting, from the
 /// first cycle on, finds the periodic state at once. After three corrections its position
 /// and rotation agree with the closed-form steady state `x = Im Σ (K − Ω²M + iΩC)⁻¹ F e^{iΩt}`
-/// to 1 % of the motion's amplitude over the next cycle (measured 3e-5), where the run
-/// without shooting is still more than 10 % off (measured 0.5).
+/// to 0.2 % of the motion's amplitude over the next cycle (measured 2.3e-4), where the run
+/// without shooting is still more than 10 % off (measured 0.40). (The crank angle passed is
+/// the set one: the forcing is periodic in time, so there is no lead to follow.)
 #[test]
 fn shooting_finds_the_rigid_engine_s_steady_state() {
     let spec = MountedEngineSpec::seed();
@@ -122,7 +123,7 @@ fn shooting_finds_the_rigid_engine_s_steady_state() {
          {corrections:.3?} N), {without:.2e} without"
     );
     assert_eq!(corrections.len(), 3);
-    assert!(with < 1e-2, "{with}");
+    assert!(with < 2e-3, "{with}");
     assert!(without > 0.1, "{without}");
 }
 

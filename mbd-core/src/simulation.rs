@@ -436,6 +436,15 @@ pub enum SimulationError {
         /// residual's times the length scale over the largest speed, whichever grew more).
         residual: f64,
     },
+    /// [`Simulation::move_rigidly`] was given a body that is not the model's (or twice), or a
+    /// motion that is not finite (the state is left as it was).
+    #[error("at t = {t} s: move_rigidly: {message}")]
+    IllegalMove {
+        /// Time, s.
+        t: f64,
+        /// What is wrong.
+        message: String,
+    },
     /// A stop was requested through [`Simulation::set_interrupt`] during an integration: the
     /// state is that of the last completed internal step.
     #[error("stopped on request at t = {t} s")]
@@ -1035,6 +1044,34 @@ impl<'m> Simulation<'m> {
         motion: &RigidMove,
     ) -> Result<(), SimulationError> {
         let t = self.ida.t();
+        let n_bodies = self.ida.problem().layout().n_bodies;
+        let finite = [
+            motion.about,
+            motion.translation,
+            motion.velocity,
+            motion.angular_velocity,
+        ]
+        .iter()
+        .all(|v| v.iter().all(|x| x.is_finite()))
+            && motion.rotation.matrix().iter().all(|x| x.is_finite());
+        let mut seen = vec![false; n_bodies];
+        for id in bodies {
+            if id.0 >= n_bodies || std::mem::replace(&mut seen[id.0], true) {
+                return Err(SimulationError::IllegalMove {
+                    t,
+                    message: format!(
+                        "body {} is not one of the model's {n_bodies} or is listed twice",
+                        id.0
+                    ),
+                });
+            }
+        }
+        if !finite {
+            return Err(SimulationError::IllegalMove {
+                t,
+                message: format!("the motion is not finite ({motion:?})"),
+            });
+        }
         let (y, yp) = &mut self.scratch;
         y.copy_from_slice(self.ida.y());
         yp.copy_from_slice(self.ida.yp());
@@ -1044,10 +1081,13 @@ impl<'m> Simulation<'m> {
         let centre = motion.about + motion.translation;
         let references: Vec<Mat3> = (0..l.n_bodies).map(|b| *dae.reference(b)).collect();
         // Each constraint's position and velocity residuals (2-norms, the latter scaled to
-        // a length by the largest speed) before the move: IDA meets the constraints to its
-        // Newton tolerance only, and a rigid move keeps these norms.
+        // a length by the largest speed, `|v|` or `|ω| L` of any body) before the move: IDA
+        // meets the constraints to its Newton tolerance only, and a rigid move keeps these
+        // norms.
+        let length = dae.model().length_scale();
         let speed = (0..l.n_bodies).fold(1.0f64, |s, b| {
-            y[l.u(b)].iter().fold(s, |s, u| s.max(u.abs()))
+            let k = BodyKin::new(&references[b], &y[l.q(b)], &y[l.u(b)][..3], &y[l.u(b)][3..]);
+            s.max(k.v.norm()).max(k.omega_body.norm() * length)
         });
         let before = constraint_residuals(dae, t, y, speed);
         for id in bodies {
@@ -1066,8 +1106,8 @@ impl<'m> Simulation<'m> {
             .iter()
             .zip(&after)
             .enumerate()
-            .map(|(c, (b, a))| (c, (a.0 - b.0).max(a.1 - b.1)))
-            .find(|&(_, growth)| growth.is_nan() || growth > limit);
+            .find(|(_, (b, a))| !(a.0 - b.0 <= limit && a.1 - b.1 <= limit))
+            .map(|(c, (b, a))| (c, (a.0 - b.0).max(a.1 - b.1)));
         if let Some((c, residual)) = broken {
             let constraint = model.constraints()[c].name().to_owned();
             dae.set_references(&references);

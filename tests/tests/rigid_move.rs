@@ -209,3 +209,45 @@ fn a_move_that_breaks_a_joint_in_velocity_is_refused() {
     let angle = p.y.atan2(p.x);
     assert!((angle - 0.8).abs() < 1e-6, "angle {angle}");
 }
+
+/// With an added spin every body gets the rigid velocity field of the move at once:
+/// `ω' = R ω + Δω`, `v' = R v + Δv + Δω × (r' − c − δ)` (to round-off), the hinge still
+/// closed in velocity; a body listed twice or one the model does not have is refused.
+#[test]
+fn a_move_with_spin_gives_every_body_the_rigid_velocity_field() {
+    let model = tumbling_pair();
+    let mut sim = Simulation::new(&model, &options()).unwrap();
+    sim.advance_to(T0).unwrap();
+    let m = RigidMove {
+        angular_velocity: Vec3::new(0.2, -0.1, 0.3),
+        ..the_move()
+    };
+    let rot = *m.rotation.matrix();
+    let before: Vec<_> = (0..2).map(|b| sim.body(BodyId(b))).collect();
+    for bad in [&[BodyId(0), BodyId(0)][..], &[BodyId(2)][..]] {
+        let err = sim.move_rigidly(bad, &m);
+        assert!(
+            matches!(err, Err(SimulationError::IllegalMove { .. })),
+            "{err:?}"
+        );
+    }
+    sim.move_rigidly(&[BodyId(0), BodyId(1)], &m).unwrap();
+    let centre = m.about + m.translation;
+    for (b, s0) in before.iter().enumerate() {
+        let s = sim.body(BodyId(b));
+        let omega = rot * s0.angular_velocity + m.angular_velocity;
+        let v = rot * s0.velocity + m.velocity + m.angular_velocity.cross(&(s.position - centre));
+        assert!(
+            (s.angular_velocity - omega).norm() < 1e-10,
+            "body {b}: ω = {}",
+            s.angular_velocity
+        );
+        assert!(
+            (s.velocity - v).norm() < 1e-10,
+            "body {b}: v = {}",
+            s.velocity
+        );
+    }
+    sim.advance_to(T1).unwrap();
+    assert!(sim.constraint_violation() < 1e-8);
+}

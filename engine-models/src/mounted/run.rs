@@ -25,8 +25,8 @@
 //! so the start-up transient lasts seconds. The settling cycles ([`RunOptions::settle_cycles`],
 //! default 7) reach the periodic state sooner in two parts; the analysis window that follows
 //! is the physical model alone.
-//! - The *damped settling* (all but the last [`RunOptions::shooting_cycles`], default 4
-//!   cycles) takes the bulk of the transient out with two aids that act during it only:
+//! - The *damped settling* (the cycles before the last [`RunOptions::shooting_cycles`]: 4
+//!   by default) takes the bulk of the transient out with two aids that act during it only:
 //!   - a *settling damper* on the block: a force `−α m v` at its centre of mass and a torque
 //!     `−α I ω` (mass-proportional damping, global axes, `m`, `I` the whole engine's,
 //!     Table 1, in the FCM as in the OWCM; rate [`RunOptions::settling_damping`]);
@@ -37,16 +37,18 @@
 //!
 //!   both at full rate for the first quarter of the damped settling, falling to zero as a
 //!   half cosine over the next half ([`settling_schedule`]), and zero for its last quarter.
-//! - The *shooting cycles* ([`super::shooting`]): at the start of each and at the start of
-//!   the window the block (in the FCM with the crank train it carries) is moved to the
-//!   estimate of the periodic state from the cycle before, with the rigid engine's
+//! - The *shooting cycles* ([`super::shooting`]): the state at the start of the first is
+//!   recorded, and at the end of each (the last ends where the window starts) the block (in
+//!   the FCM with the crank train it carries) is moved to the estimate of the periodic state
+//!   from the cycle before, with the rigid engine's
 //!   monodromy matrix; the size of each correction in mount force is reported
 //!   ([`MountRun::shooting_corrections_n`]). The OWCM's block is shot the same way, with the
 //!   crank angle of its crank train's run.
 //!
-//! Measured at 1200 rpm (docs/engine-mounts.md), against 40 and 60 cycles of the damper
-//! alone: the default's analysed orders are within about 0.1-0.2 % of a channel's largest
-//! order (the 20 cycles of damper alone this replaces: 0.6 %), in half the steps.
+//! Measured at 1200 rpm (docs/engine-mounts.md), against 60 cycles of the damper and the
+//! settling dynamometer (and 40 of the damper alone, which agree with them to 0.06 %): the
+//! default's analysed orders are within about 0.1 % of a channel's largest order (the 20
+//! cycles of damper alone this replaces: 0.66 %), in 57 % of the steps.
 //! With [`RunOptions::shooting_cycles`] 0 the settling is the damper's (and the
 //! dynamometer's) over all the settling cycles.
 //!
@@ -97,8 +99,8 @@ pub struct RunOptions {
     pub points_per_cycle: usize,
     /// IDA's relative tolerance.
     pub rtol: f64,
-    /// IDA's relative tolerance for the first [`TIGHTEN_AT`] of the settling cycles (module
-    /// docs), then `rtol`; `rtol` (or any tighter value) for `rtol` throughout.
+    /// IDA's relative tolerance for the first [`TIGHTEN_AT`] of the damped settling cycles
+    /// (module docs), then `rtol`; `rtol` (or any tighter value) for `rtol` throughout.
     pub settle_rtol: f64,
     /// The settling damper's full rate `α`, 1/s (module docs); 0 for none.
     pub settling_damping: f64,
@@ -137,10 +139,10 @@ impl Default for RunOptions {
 /// The default relative tolerance of the first part of the settling ([`TIGHTEN_AT`]).
 pub const SETTLE_RTOL: f64 = 1e-6;
 
-/// The fraction of the settling time after which the tolerance is tightened from
-/// [`RunOptions::settle_rtol`] to [`RunOptions::rtol`]: the middle of the settling damper's
-/// fall, where it still has half its rate, so that what the looser steps left in the mount
-/// modes decays as the rest of the start-up transient does.
+/// The fraction of the damped settling after which the tolerance is tightened from
+/// [`RunOptions::settle_rtol`] to [`RunOptions::rtol`]: the middle of the settling aids'
+/// fall, where they still have half their rate, so that what the looser steps left in the
+/// mount modes decays as the rest of the start-up transient does.
 pub const TIGHTEN_AT: f64 = 0.5;
 
 /// The default settling damper's rate `α`, 1/s: `ζ = α / 2ω`, 0.2 at the fourth mount mode

@@ -22,8 +22,9 @@
 //! `Φ` is the monodromy matrix `exp(A T)` of the rigid engine on its mounts over the cycle
 //! `T` ([`crate::mounts::modal::rigid_engine_matrices`]: `A = [0 1; −M⁻¹K −M⁻¹C]`), the model
 //! the quiescent modes come from. For the one-way coupled model's block (that rigid body
-//! itself, driven by recorded forces) it is the exact map's Jacobian, up to the small
-//! rotations' geometry; for the fully coupled model it leaves out what the moving crank
+//! itself, driven by recorded forces) it is nearly the exact map's Jacobian (it leaves out
+//! the preloaded mounts' geometric stiffness and that of the recorded reactions, which turn
+//! with the block); for the fully coupled model it also leaves out what the moving crank
 //! train adds (its reciprocating masses' varying inertia, the crank's gyroscopic moment,
 //! the dynamometer's hold on the crank rather than on the block), a few per cent of the
 //! block's dynamics, so each correction leaves a fraction of the error it corrects and the
@@ -84,6 +85,9 @@ impl Shooting {
             return Err(format!(
                 "shooting: the crank speed must be positive ({omega} rad/s)"
             ));
+        }
+        if !carried.contains(&block) {
+            return Err("shooting: the bodies moved with the block must include it".into());
         }
         let period = 4.0 * std::f64::consts::PI / omega;
         let (m, k, c) = rigid_engine_matrices(engine, mounts)?;

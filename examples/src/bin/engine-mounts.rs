@@ -69,7 +69,8 @@ struct Args {
     /// Which case the single-case spectrum plot draws.
     #[arg(long, value_enum, default_value_t = PlotArg::Fcm)]
     plot: PlotArg,
-    /// Engine cycles run before the analysis window (the mount modes' start-up transient).
+    /// Engine cycles run before the analysis window (the mount modes' start-up transient):
+    /// the damped ones, then the `--shooting-cycles` (so more than those, unless they are 0).
     #[arg(long, default_value_t = RunOptions::default().settle_cycles, allow_hyphen_values = true, value_parser = examples::flags::count(0..=1000))]
     settle_cycles: usize,
     /// Engine cycles analysed.
@@ -80,7 +81,7 @@ struct Args {
     #[arg(long, default_value_t = RunOptions::default().points_per_cycle, allow_hyphen_values = true, value_parser = examples::flags::count(8..=14_400))]
     points_per_cycle: usize,
     /// The settling damper's rate, 1/s (mass-proportional damping on the block during the
-    /// settling cycles only, `engine_models::mounted::run`; 0 for none).
+    /// damped settling cycles only, `engine_models::mounted::run`; 0 for none).
     #[arg(long, default_value_t = RunOptions::default().settling_damping, allow_hyphen_values = true, value_parser = examples::flags::settling_damping)]
     settling_damping: f64,
     /// The settling dynamometer's gain, as a multiple of the dynamometer's own: a
@@ -96,8 +97,8 @@ struct Args {
     /// IDA's relative tolerance.
     #[arg(long, default_value_t = RunOptions::default().rtol, allow_hyphen_values = true, value_parser = examples::flags::rtol)]
     rtol: f64,
-    /// IDA's relative tolerance for the first half of the settling cycles, while the
-    /// settling damper is at or above half its rate (then `--rtol`; `engine_models::mounted::run`);
+    /// IDA's relative tolerance for the first half of the damped settling cycles, while the
+    /// settling aids are at or above half their rate (then `--rtol`; `engine_models::mounted::run`);
     /// the value of `--rtol` (or any tighter) for `--rtol` throughout.
     #[arg(long, default_value_t = RunOptions::default().settle_rtol, allow_hyphen_values = true, value_parser = examples::flags::rtol)]
     settle_rtol: f64,

@@ -52,6 +52,11 @@ struct Args {
     /// own test; see `mbd_core::ida::NEWTON_RATE_FLOOR`, the default).
     #[arg(long, default_value_t = mbd_core::ida::NEWTON_RATE_FLOOR, allow_hyphen_values = true, value_parser = examples::flags::newton_rate_floor)]
     newton_rate_floor: f64,
+    /// Turn the Newton watch off (`mbd_core::SimulationOptions::watch_newton`): IDA's
+    /// iteration with an old matrix runs to its last allowed iteration before it fails and a
+    /// new matrix is formed, instead of restarting as soon as it is on course to fail.
+    #[arg(long)]
+    no_newton_watch: bool,
     /// Angle and Euler-rate tolerances: the same for every body (`model`), or scaled per
     /// body by the model's size over the body's (`body-size`).
     #[arg(long, value_enum, default_value_t = RotationArg::Model)]
@@ -462,6 +467,7 @@ fn main() -> anyhow::Result<()> {
         max_order: args.max_order,
         rotation_tolerance: args.rotation_tolerance.into(),
         newton_rate_floor: args.newton_rate_floor,
+        watch_newton: !args.no_newton_watch,
         ..Default::default()
     };
     let cases = [

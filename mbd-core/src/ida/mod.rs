@@ -766,13 +766,19 @@ impl<P: DaeProblem> Ida<P> {
         let n = self.user.get().len;
         check_len(n, y0.len())?;
         check_len(n, yp0.len())?;
+        // IDAReInit reads the state from `y`, `yp`: on failure they get the old state back.
+        let (old_y, old_yp) = (self.y.as_slice().to_vec(), self.yp.as_slice().to_vec());
         self.y.as_mut_slice().copy_from_slice(y0);
         self.yp.as_mut_slice().copy_from_slice(yp0);
-        setup(
+        if let Err(e) = setup(
             &self.ctx,
             "IDAReInit",
             self.mem.reinit(t0, &self.y, &self.yp),
-        )?;
+        ) {
+            self.y.as_mut_slice().copy_from_slice(&old_y);
+            self.yp.as_mut_slice().copy_from_slice(&old_yp);
+            return Err(e);
+        }
         self.t = t0;
         self.root_info.fill(0);
         self.user.get_mut().newton.reset_counters();

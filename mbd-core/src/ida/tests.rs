@@ -1608,6 +1608,7 @@ fn a_zero_rate_floor_is_idas_own_test() {
 struct FlooredOscillator {
     floor: Vec<f64>,
     panic_on_read: bool,
+    panic_on_note: bool,
     forgotten: usize,
 }
 
@@ -1642,18 +1643,36 @@ impl DaeProblem for FlooredOscillator {
         self.floor.clear();
         self.forgotten += 1;
     }
+
+    fn note_tolerance_floor_ratio(&mut self, _ratio: f64) {
+        if self.panic_on_note {
+            panic!("floor ratio exploded");
+        }
+    }
 }
 
 fn floored_oscillator(floor: f64, panic_on_read: bool) -> Ida<FlooredOscillator> {
     from_cosine(FlooredOscillator {
         floor: vec![floor; 2],
         panic_on_read,
+        panic_on_note: false,
         forgotten: 0,
     })
 }
 
 #[test]
 fn a_panicking_tolerance_floor_becomes_an_error() {
+    let mut noting = floored_oscillator(1e-12, false);
+    noting.problem_mut().panic_on_note = true;
+    match noting.solve(1.0) {
+        Err(IdaError::CallbackPanicked { message, .. }) => {
+            assert!(
+                message.contains("floor ratio exploded"),
+                "message: {message}"
+            );
+        }
+        other => panic!("expected CallbackPanicked, got {other:?}"),
+    }
     let mut ida = floored_oscillator(1e-12, true);
     match ida.solve(1.0) {
         Err(IdaError::CallbackPanicked { message, .. }) => {
