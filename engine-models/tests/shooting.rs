@@ -27,7 +27,9 @@ const FORCE: [f64; 6] = [150.0, 300.0, -400.0, 200.0, -120.0, 250.0];
 /// and rotation agree with the closed-form steady state `x = Im Σ (K − Ω²M + iΩC)⁻¹ F e^{iΩt}`
 /// to 0.2 % of the motion's amplitude over the next cycle (measured 2.3e-4), where the run
 /// without shooting is still more than 10 % off (measured 0.40). (The crank angle passed is
-/// the set one: the forcing is periodic in time, so there is no lead to follow.)
+/// the set one: the forcing is periodic in time, so there is no lead to follow.) With `Φ`
+/// from mounts a fifth as stiff the iteration diverges, and the shooting stops at the second
+/// correction, larger than the first (measured 1283 and 3323 N), without applying it.
 #[test]
 fn shooting_finds_the_rigid_engine_s_steady_state() {
     let spec = MountedEngineSpec::seed();
@@ -88,10 +90,10 @@ fn shooting_finds_the_rigid_engine_s_steady_state() {
         ..Default::default()
     };
     // Three corrections (boundaries at 0, T, 2T, 3T), then one cycle compared.
-    let worst_after = |shoot: bool| {
+    let worst_after = |shoot: bool, model_mounts: &[engine_models::block::MountSpec]| {
         let (model, body) = build();
         let mut sim = Simulation::new(&model, &options).unwrap();
-        let mut shooting = Shooting::new(&engine, &mounts, OMEGA, body, vec![body]).unwrap();
+        let mut shooting = Shooting::new(&engine, model_mounts, OMEGA, body, vec![body]).unwrap();
         let start = sim.body(body);
         for j in 0..=3 {
             let t = j as f64 * period;
@@ -114,17 +116,36 @@ fn shooting_finds_the_rigid_engine_s_steady_state() {
             );
             worst = worst.max((x - steady(t)).norm() / amplitude);
         }
-        (worst, shooting.corrections().to_vec())
+        (worst, shooting.corrections().to_vec(), shooting.stopped())
     };
-    let (with, corrections) = worst_after(true);
-    let (without, _) = worst_after(false);
+    let (with, corrections, stopped) = worst_after(true, &mounts);
+    let (without, _, _) = worst_after(false, &mounts);
+    // With a monodromy matrix from mounts a fifth as stiff, the iteration diverges: the
+    // shooting stops at the first correction larger than the first, unapplied.
+    let soft: Vec<_> = mounts
+        .iter()
+        .map(|m| engine_models::block::MountSpec {
+            stiffness: m.stiffness.map(|k| 0.2 * k),
+            ..m.clone()
+        })
+        .collect();
+    let (wrong, wrong_corrections, wrong_stopped) = worst_after(true, &soft);
+    println!(
+        "with a wrong Φ: {wrong:.2e} off, corrections {wrong_corrections:.3?} N, stopped {wrong_stopped}"
+    );
     println!(
         "amplitude {amplitude:.3e}; off the steady state: {with:.2e} with shooting (corrections \
          {corrections:.3?} N), {without:.2e} without"
     );
     assert_eq!(corrections.len(), 3);
+    assert!(!stopped);
     assert!(with < 2e-3, "{with}");
     assert!(without > 0.1, "{without}");
+    assert!(
+        wrong_stopped && wrong_corrections.len() == 2,
+        "{wrong_corrections:?}"
+    );
+    assert!(wrong_corrections[1] > wrong_corrections[0]);
 }
 
 /// The default settling (7 cycles: 4 with the settling damper and dynamometer, 3 shooting)

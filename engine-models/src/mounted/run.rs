@@ -295,6 +295,9 @@ pub struct MountRun {
     /// The largest mount-force change of each shooting correction, N (empty without
     /// shooting; the OWCM: of its block's).
     pub shooting_corrections_n: Vec<f64>,
+    /// Whether the shooting stopped at a divergent correction, the last of
+    /// `shooting_corrections_n`, not applied ([`super::shooting::Shooting::stopped`]).
+    pub shooting_stopped: bool,
 }
 
 /// Composite Simpson over uniformly spaced samples `y` (odd count) with step `h`.
@@ -810,6 +813,7 @@ pub fn run_fcm(
         simulated_s: total as f64 * h,
         statistics: sim.statistics(),
         wall_time_s: clock.elapsed().as_secs_f64(),
+        shooting_stopped: shooting.as_ref().is_some_and(|s| s.stopped()),
         shooting_corrections_n: shooting.map_or_else(Vec::new, |s| s.corrections().to_vec()),
     })
 }
@@ -1018,6 +1022,7 @@ pub fn run_owcm(
             simulated_s: 2.0 * total as f64 * h,
             statistics,
             wall_time_s: clock.elapsed().as_secs_f64(),
+            shooting_stopped: shooting.as_ref().is_some_and(|s| s.stopped()),
             shooting_corrections_n: shooting.map_or_else(Vec::new, |s| s.corrections().to_vec()),
         },
         crank_train,

@@ -34,7 +34,13 @@
 //!
 //! Each correction is reported as the largest change of a mount force it made (N: the
 //! stiffness and damping forces of the change of deflection and its rate), so that the
-//! convergence can be judged against the mount forces themselves.
+//! convergence can be judged against the mount forces themselves. The first correction
+//! (from the damped settling's state) is the largest by far; a later one larger than it
+//! means the iteration diverges (`1 − Φ` nearly singular and `Φ` too far from the map's
+//! Jacobian): it is not applied, the shooting stops there ([`Shooting::stopped`]) and the
+//! run goes on from where the cycle took it, the corrections already made in it (so its
+//! window carries what is left of the transient: `engine-mounts` warns, and `summary.json`
+//! says `shooting_stopped`).
 
 use crate::block::MountSpec;
 use crate::mounts::modal::{RigidEngine, mount_deflection_map, rigid_engine_matrices};
@@ -66,8 +72,11 @@ pub struct Shooting {
     /// Mounts and engine, for the size of a correction in mount forces.
     engine: RigidEngine,
     mounts: Vec<MountSpec>,
-    /// The largest mount-force change of each correction, N.
+    /// The largest mount-force change of each correction, N (the last one not applied when
+    /// `stopped`).
     corrections: Vec<f64>,
+    /// Whether a correction was refused as divergent (module docs).
+    stopped: bool,
 }
 
 impl Shooting {
@@ -117,12 +126,19 @@ impl Shooting {
             engine: engine.clone(),
             mounts: mounts.to_vec(),
             corrections: Vec::new(),
+            stopped: false,
         })
     }
 
     /// The largest mount-force change of each correction so far, N.
     pub fn corrections(&self) -> &[f64] {
         &self.corrections
+    }
+
+    /// True once a correction was refused as divergent (module docs): the last of
+    /// [`Shooting::corrections`] was not applied, and no boundary moves the block any more.
+    pub fn stopped(&self) -> bool {
+        self.stopped
     }
 
     /// The rate `ẋ` of the block's state (module docs).
@@ -164,6 +180,9 @@ impl Shooting {
         if !crank_angle.is_finite() {
             return Err(format!("shooting: no crank angle at t = {:.4} s", sim.t()));
         }
+        if self.stopped {
+            return Ok(());
+        }
         let lead = (crank_angle - self.omega * sim.t()) / self.omega;
         let offset = match self.offset {
             Some(o) => o,
@@ -197,9 +216,14 @@ impl Shooting {
             velocity: v_target - rot * v_now,
             angular_velocity: w_target - rot * omega,
         };
+        let size = self.force_change(&change);
+        self.corrections.push(size);
+        if self.corrections.len() > 1 && (size.is_nan() || size > self.corrections[0]) {
+            self.stopped = true;
+            return Ok(());
+        }
         sim.move_rigidly(&self.carried, &motion)
             .map_err(|e| format!("shooting correction at t = {:.4} s: {e}", sim.t()))?;
-        self.corrections.push(self.force_change(&change));
         self.last = Some((self.state(sim, offset), lead));
         Ok(())
     }

@@ -238,6 +238,9 @@ struct RunStatistics {
     /// The largest mount-force change of each shooting correction, N (none without
     /// shooting): how far from periodic each cycle boundary still was.
     shooting_corrections_n: Vec<f64>,
+    /// Whether the shooting stopped at a divergent correction (the last above, not
+    /// applied; `engine_models::mounted::shooting`).
+    shooting_stopped: bool,
 }
 
 #[derive(serde::Serialize, Default, Clone, Copy)]
@@ -521,6 +524,15 @@ fn main() -> anyhow::Result<()> {
                             st.newton_iterations,
                             st.error_test_failures
                         );
+                        if run.shooting_stopped {
+                            eprintln!(
+                                "warning: {label}: the shooting diverged and stopped (corrections \
+                                 {:.3?} N, the last not applied): its analysis window carries what \
+                                 is left of the start-up transient; more --settle-cycles with \
+                                 --shooting-cycles 0 settle it by the damper alone",
+                                run.shooting_corrections_n
+                            );
+                        }
                         let spectra = spectra(&run.history, args.cycles)?;
                         Ok((
                             Case {
@@ -668,6 +680,7 @@ fn main() -> anyhow::Result<()> {
                         newton_iterations: st.newton_iterations,
                         error_test_failures: st.error_test_failures,
                         shooting_corrections_n: c.run.shooting_corrections_n.clone(),
+                        shooting_stopped: c.run.shooting_stopped,
                     },
                 )
             })
