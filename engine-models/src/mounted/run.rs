@@ -529,8 +529,9 @@ fn grid(options: &RunOptions, omega: f64) -> Result<(f64, usize, usize, usize), 
     let h = 4.0 * PI / omega / ppc as f64;
     let first = options.settle_cycles * ppc;
     let window = options.cycles * ppc;
-    // A margin of 1/20 cycle so the crank covers the whole cycles of the window.
-    let total = first + window + ppc / 20;
+    // A margin of 1/20 cycle (at least one output) so the crank covers the whole cycles of
+    // the window.
+    let total = first + window + (ppc / 20).max(1);
     Ok((h, total, first, window))
 }
 
