@@ -278,3 +278,55 @@ fn the_closed_form_rigid_engine_is_the_framework_s() {
         }
     }
 }
+
+/// With Table 1's moments fitted too (factors within 0.8-1.2), the optimized set meets the
+/// measured frequencies far closer than with the positions alone (measured eq 1 RMS 0.0021
+/// against 0.019), and the report is the fit: its factors within their bounds, its inertia
+/// Table 1's times them, its modes those of the rigid engine with that inertia at the
+/// identified positions (the closed form, to 1e-9). Without the inertia fit the factors are 1
+/// and the inertia the description's. (All three factors end on a bound and the damping
+/// prediction worsens, 0.38 to 0.56: docs/engine-mounts.md.)
+#[test]
+fn the_inertia_fit_is_reported_as_fitted() {
+    use engine_models::mounts::identify::InertiaBounds;
+    use engine_models::mounts::modal::{RigidEngine, rigid_engine_frequencies};
+    use engine_models::mounts::report::{modal_report, modal_report_with};
+    let spec = MountedEngineSpec::seed();
+    let set = spec.params(Params::Optimized);
+    let (plain, _) = modal_report(&spec, Params::Optimized, false).unwrap();
+    assert!(!plain.inertia_fitted);
+    assert_eq!(plain.inertia_scale, [1.0; 3]);
+    assert_eq!(plain.inertia_kg_m2, set.inertia.inertia);
+    let bounds = InertiaBounds::table_1_spread();
+    let (fit, identified) =
+        modal_report_with(&spec, Params::Optimized, false, Some(bounds)).unwrap();
+    println!(
+        "inertia factors {:?} (on bound {:?}), eq 1 {:.4} (positions alone {:.4}), damping {:.3}",
+        fit.inertia_scale,
+        fit.inertia_on_bound,
+        fit.modal_frequency_rms_error,
+        plain.modal_frequency_rms_error,
+        fit.modal_damping_rms_error
+    );
+    assert!(fit.inertia_fitted);
+    assert!(fit.modal_frequency_rms_error < 0.5 * plain.modal_frequency_rms_error);
+    for (k, s) in fit.inertia_scale.iter().enumerate() {
+        assert!((bounds.lower..=bounds.upper).contains(s), "{s}");
+        assert_eq!(fit.inertia_kg_m2[k], set.inertia.inertia[k] * s);
+    }
+    assert_eq!(fit.inertia_kg_m2[3..], set.inertia.inertia[3..]);
+    let mut inertia = set.inertia;
+    inertia.inertia = fit.inertia_kg_m2;
+    let engine = RigidEngine {
+        inertia: inertia.tensor(),
+        ..RigidEngine::of(&spec, Params::Optimized)
+    };
+    let f = rigid_engine_frequencies(&engine, &identified).unwrap();
+    for (m, (f, _)) in fit.modes.iter().zip(&f) {
+        assert!(
+            (m.frequency_hz - f).abs() < 1e-9 * f,
+            "{} vs {f}",
+            m.frequency_hz
+        );
+    }
+}

@@ -11,6 +11,12 @@
 //! frequencies, reported with the coordinates that sit on a bound; the damping it then gives is a prediction, not a fit. Several starting
 //! points are tried ([`START_OFFSETS`]) and the best fit kept, since the frequencies are
 //! paired by order and a start on the wrong side of a mode crossing converges elsewhere.
+//!
+//! **Inertia, optionally** ([`identify_mounts_and_inertia_with`]; the seed fitted Table 1 as
+//! well): three more parameters, factors on Table 1's moments `Ixx`, `Iyy`, `Izz` (the
+//! products kept), within [`InertiaBounds`]. Nine parameters for six frequencies: the fit can
+//! then meet them closely, and what it shows is how far the inertia must move for the
+//! positions to leave their bounds, not a measurement of either.
 
 use super::modal::MountedMode;
 use crate::block::MountSpec;
@@ -58,6 +64,31 @@ pub struct MountFit {
     pub parameter_names: Vec<String>,
     /// The modes at the identified positions.
     pub modes: Vec<MountedMode>,
+    /// Factors on Table 1's `Ixx`, `Iyy`, `Izz` (all 1 unless the inertia was fitted).
+    pub inertia_scale: [f64; 3],
+    /// Whether each factor sits on its bound (all false unless the inertia was fitted).
+    pub inertia_on_bound: [bool; 3],
+}
+
+/// The range of the factors on Table 1's moments `Ixx`, `Iyy`, `Izz` an inertia fit may use.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InertiaBounds {
+    /// Least factor.
+    pub lower: f64,
+    /// Largest factor.
+    pub upper: f64,
+}
+
+impl InertiaBounds {
+    /// 0.8 to 1.2: within the spread of Table 1's own two sets (the optimized set's moments
+    /// are 20 %, 39 % and 58 % above the original's), so that the fit can move the inertia as
+    /// far as the seed's own optimization did for the smallest of them, but not further.
+    pub fn table_1_spread() -> Self {
+        InertiaBounds {
+            lower: 0.8,
+            upper: 1.2,
+        }
+    }
 }
 
 /// Starting points tried, as fractions of each coordinate's range added to the given start
@@ -116,6 +147,48 @@ where
     G: Fn(&[MountSpec]) -> Result<Vec<f64>, String>,
     F: Fn(&[MountSpec]) -> Result<Vec<MountedMode>, String>,
 {
+    identify_mounts_and_inertia_with(
+        |m, _| frequencies_of(m),
+        |m, _| modes_of(m),
+        mounts,
+        bounds,
+        mirrored,
+        None,
+        measured_hz,
+        weights,
+    )
+}
+
+/// [`identify_mount_positions_with`], and with `inertia` the factors on Table 1's moments
+/// too (module docs): `frequencies_of` and `modes_of` then take the mounts and the three
+/// factors.
+#[allow(clippy::too_many_arguments)]
+pub fn identify_mounts_and_inertia_with<G, F>(
+    frequencies_of: G,
+    modes_of: F,
+    mounts: &[MountSpec],
+    bounds: &PositionBounds,
+    mirrored: bool,
+    inertia: Option<InertiaBounds>,
+    measured_hz: &[f64],
+    weights: &[f64],
+) -> Result<MountFit, FitError>
+where
+    G: Fn(&[MountSpec], [f64; 3]) -> Result<Vec<f64>, String>,
+    F: Fn(&[MountSpec], [f64; 3]) -> Result<Vec<MountedMode>, String>,
+{
+    if let Some(b) = inertia
+        && !(b.lower.is_finite()
+            && b.upper.is_finite()
+            && 0.0 < b.lower
+            && b.lower < 1.0
+            && 1.0 < b.upper)
+    {
+        return Err(FitError::Input(format!(
+            "inertia factor bounds must bracket 1 and be positive ({} to {})",
+            b.lower, b.upper
+        )));
+    }
     if bounds.boxes.len() != mounts.len() || (mirrored && mounts.len() < 2) {
         return Err(FitError::Input(format!(
             "{} position boxes for {} mounts{}",
@@ -128,10 +201,10 @@ where
             }
         )));
     }
-    let layout = Layout::new(mounts, bounds, mirrored);
+    let layout = Layout::new(mounts, bounds, mirrored, inertia);
     let place = |p: &[f64]| layout.mounts(mounts, p);
     let evaluate = |p: &[f64]| {
-        let f = frequencies_of(&place(p))?;
+        let f = frequencies_of(&place(p), layout.scales(p))?;
         Ok(f.into_iter().take(measured_hz.len()).collect())
     };
     let mut best: Option<FrequencyFit> = None;
@@ -151,7 +224,8 @@ where
     }
     let fit = best.ok_or_else(|| FitError::Start("no starting point could be analysed".into()))?;
     let placed = place(&fit.values);
-    let modes = modes_of(&placed).map_err(FitError::Start)?;
+    let inertia_scale = layout.scales(&fit.values);
+    let modes = modes_of(&placed, inertia_scale).map_err(FitError::Start)?;
     let mut on_bound = vec![[false; 3]; mounts.len()];
     for (k, &(m, a)) in layout.coords.iter().enumerate() {
         on_bound[m][a] |= fit.on_bound[k];
@@ -159,32 +233,47 @@ where
             on_bound[0][a] |= fit.on_bound[k];
         }
     }
+    let mut inertia_on_bound = [false; 3];
+    if layout.inertia {
+        let n = layout.coords.len();
+        inertia_on_bound.copy_from_slice(&fit.on_bound[n..n + 3]);
+    }
     Ok(MountFit {
         positions: placed.iter().map(|m| m.position).collect(),
         on_bound,
         parameter_names: layout.names.clone(),
         fit,
         modes,
+        inertia_scale,
+        inertia_on_bound,
     })
 }
 
-/// Which coordinates are free: `(mount, axis)`, with mount 0 following mount 1 when mirrored.
+/// Which coordinates are free: `(mount, axis)`, with mount 0 following mount 1 when mirrored,
+/// then (with `inertia`) the three factors on Table 1's moments.
 struct Layout {
     coords: Vec<(usize, usize)>,
     names: Vec<String>,
     start: Vec<f64>,
     bounds: Vec<(f64, f64)>,
     mirrored: bool,
+    inertia: bool,
 }
 
 impl Layout {
-    fn new(mounts: &[MountSpec], b: &PositionBounds, mirrored: bool) -> Self {
+    fn new(
+        mounts: &[MountSpec],
+        b: &PositionBounds,
+        mirrored: bool,
+        inertia: Option<InertiaBounds>,
+    ) -> Self {
         let mut l = Layout {
             coords: vec![],
             names: vec![],
             start: vec![],
             bounds: vec![],
             mirrored,
+            inertia: inertia.is_some(),
         };
         for (m, mount) in mounts.iter().enumerate() {
             if mirrored && m == 0 {
@@ -198,21 +287,36 @@ impl Layout {
                 l.bounds.push((b.boxes[m].0[a], b.boxes[m].1[a]));
             }
         }
+        if let Some(ib) = inertia {
+            for axis in ["xx", "yy", "zz"] {
+                l.names.push(format!("inertia.{axis}"));
+                l.start.push(1.0);
+                l.bounds.push((ib.lower, ib.upper));
+            }
+        }
         l
+    }
+
+    /// The factors on Table 1's moments of the parameters `p` (all 1 without the inertia).
+    fn scales(&self, p: &[f64]) -> [f64; 3] {
+        if self.inertia {
+            let n = self.coords.len();
+            [p[n], p[n + 1], p[n + 2]]
+        } else {
+            [1.0; 3]
+        }
     }
 
     /// The fit's parameters, the heights of the rear mounts (all but the last) moved by
     /// `dz_rear` and the last mount's by `dz_front` of their ranges.
     fn parameters(&self, dz_rear: f64, dz_front: f64) -> Vec<FitParameter> {
         let last = self.coords.last().map_or(0, |c| c.0);
-        self.coords
-            .iter()
-            .enumerate()
-            .map(|(k, &(m, a))| {
+        (0..self.start.len())
+            .map(|k| {
                 let (lo, hi) = self.bounds[k];
-                let shift = match (a, m == last) {
-                    (2, false) => dz_rear,
-                    (2, true) => dz_front,
+                let shift = match self.coords.get(k) {
+                    Some(&(m, 2)) if m == last => dz_front,
+                    Some(&(_, 2)) => dz_rear,
                     _ => 0.0,
                 };
                 // 1 % inside the bounds: on a bound the sine transformation has no slope.

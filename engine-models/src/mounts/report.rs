@@ -2,7 +2,7 @@
 //! chosen mount positions, the mount positions identified from the measured frequencies
 //! (Table 3), and the modes there against Tables 3 and 4 (eq 1), for `summary.json`.
 
-use super::identify::{MountFit, PositionBounds, identify_mount_positions_with};
+use super::identify::{InertiaBounds, MountFit, PositionBounds, identify_mounts_and_inertia_with};
 use super::modal::{
     MEASURED_DAMPING_HZ, MEASURED_FREQUENCIES_HZ, MountedMode, RigidEngine, SEED_MODEL_DAMPING_HZ,
     SEED_MODEL_FREQUENCIES_HZ, quiescent_modes, rigid_engine_frequencies, rigid_engine_model,
@@ -58,6 +58,25 @@ pub struct ModalReport {
     pub bounds_m: BTreeMap<String, ([f64; 3], [f64; 3])>,
     /// Model evaluations of the fit.
     pub fit_evaluations: usize,
+    /// Whether Table 1's moments were fitted too ([`modal_report_with`]).
+    pub inertia_fitted: bool,
+    /// The factors on Table 1's `Ixx`, `Iyy`, `Izz` (all 1 unless fitted).
+    pub inertia_scale: [f64; 3],
+    /// Whether each factor sits on its bound.
+    pub inertia_on_bound: [bool; 3],
+    /// Table 1's inertia the modes are computed with, `(Ixx, Iyy, Izz, Ixy, Ixz, Iyz)`,
+    /// kg m² (the description's unless fitted).
+    pub inertia_kg_m2: [f64; 6],
+}
+
+/// Table 1's inertia entries `(Ixx, Iyy, Izz, Ixy, Ixz, Iyz)` with the moments multiplied by
+/// `scale`, kg m².
+pub fn scaled_inertia(inertia: [f64; 6], scale: [f64; 3]) -> [f64; 6] {
+    let mut out = inertia;
+    for (v, s) in out.iter_mut().zip(scale) {
+        *v *= s;
+    }
+    out
 }
 
 /// The seed's optimized model's modal figures (Tables 3-4), for comparison.
@@ -96,6 +115,18 @@ pub fn modal_report(
     params: Params,
     gravity: bool,
 ) -> Result<(ModalReport, Vec<MountSpec>), String> {
+    modal_report_with(spec, params, gravity, None)
+}
+
+/// [`modal_report`], with `inertia` Table 1's moments fitted too, within those bounds
+/// ([`identify_mounts_and_inertia_with`]); the report then gives the factors and the
+/// inertia the modes are computed with.
+pub fn modal_report_with(
+    spec: &MountedEngineSpec,
+    params: Params,
+    gravity: bool,
+    inertia: Option<InertiaBounds>,
+) -> Result<(ModalReport, Vec<MountSpec>), String> {
     let set = spec.params(params);
     let names: Vec<&str> = set.mounts.iter().map(|m| m.name.as_str()).collect();
     if names != ["mount_rl", "mount_rr", "mount_front"] {
@@ -104,38 +135,50 @@ pub fn modal_report(
              mount_front in that order; the description has {names:?}"
         ));
     }
-    let engine = RigidEngine::of(spec, params);
-    let modes_of = |m: &[MountSpec]| {
-        let (model, body) = rigid_engine_model(&engine, m, gravity)?;
+    let base = RigidEngine::of(spec, params);
+    let engine_at = |scale: [f64; 3]| {
+        if scale == [1.0; 3] {
+            return base.clone();
+        }
+        let mut i = set.inertia;
+        i.inertia = scaled_inertia(i.inertia, scale);
+        RigidEngine {
+            inertia: i.tensor(),
+            ..base.clone()
+        }
+    };
+    let modes_of = |m: &[MountSpec], scale: [f64; 3]| {
+        let (model, body) = rigid_engine_model(&engine_at(scale), m, gravity)?;
         quiescent_modes(&model, body, m).map_err(|e| e.to_string())
     };
-    let chosen = modes_of(&set.mounts)?;
+    let chosen = modes_of(&set.mounts, [1.0; 3])?;
     let bounds = PositionBounds::heavy_duty_inline_six();
     // Without gravity the fit evaluates the closed form of the same rigid engine (thousands
     // of evaluations; equal to the framework's modes to 1e-9); the modes reported are the
     // framework's.
-    let closed_form = |m: &[MountSpec]| -> Result<Vec<f64>, String> {
-        Ok(rigid_engine_frequencies(&engine, m)?
+    let closed_form = |m: &[MountSpec], scale: [f64; 3]| -> Result<Vec<f64>, String> {
+        Ok(rigid_engine_frequencies(&engine_at(scale), m)?
             .into_iter()
             .map(|(f, _)| f)
             .collect())
     };
-    let framework = |m: &[MountSpec]| -> Result<Vec<f64>, String> {
-        Ok(modes_of(m)?.iter().map(|m| m.frequency_hz).collect())
+    let framework = |m: &[MountSpec], scale: [f64; 3]| -> Result<Vec<f64>, String> {
+        Ok(modes_of(m, scale)?.iter().map(|m| m.frequency_hz).collect())
     };
-    let frequencies_of = |m: &[MountSpec]| {
+    let frequencies_of = |m: &[MountSpec], scale: [f64; 3]| {
         if gravity {
-            framework(m)
+            framework(m, scale)
         } else {
-            closed_form(m)
+            closed_form(m, scale)
         }
     };
-    let fit: MountFit = identify_mount_positions_with(
+    let fit: MountFit = identify_mounts_and_inertia_with(
         frequencies_of,
         modes_of,
         &set.mounts,
         &bounds,
         true,
+        inertia,
         &MEASURED_FREQUENCIES_HZ,
         &[1.0; 6],
     )
@@ -183,6 +226,10 @@ pub fn modal_report(
             )
             .collect(),
         fit_evaluations: fit.fit.evaluations,
+        inertia_fitted: inertia.is_some(),
+        inertia_scale: fit.inertia_scale,
+        inertia_on_bound: fit.inertia_on_bound,
+        inertia_kg_m2: scaled_inertia(set.inertia.inertia, fit.inertia_scale),
     };
     Ok((report, identified))
 }

@@ -13,7 +13,8 @@ use clap::{Parser, ValueEnum};
 use engine_models::block::MountSpec;
 use engine_models::mounted::run::{MountRun, RunOptions, run_fcm, run_owcm};
 use engine_models::mounted::{Calibration, MountedEngineSpec, OperatingPoint, Params, Variant};
-use engine_models::mounts::report::{ModalReport, ModeReport, modal_report};
+use engine_models::mounts::identify::InertiaBounds;
+use engine_models::mounts::report::{ModalReport, ModeReport, modal_report_with};
 use engine_models::orders::{OrderComponent, OrderSpectrum};
 use engine_models::runs::mounts::{AXES, max_relative_difference, spectra};
 use mbd_model::cli::flags::Allowed;
@@ -102,6 +103,11 @@ struct Args {
     /// the value of `--rtol` (or any tighter) for `--rtol` throughout.
     #[arg(long, default_value_t = RunOptions::default().settle_rtol, allow_hyphen_values = true, value_parser = examples::flags::rtol)]
     settle_rtol: f64,
+    /// Fit Table 1's moments Ixx, Iyy, Izz too (factors within 0.8-1.2, the spread of
+    /// Table 1's own two sets), along with the mount positions; the runs then use the fitted
+    /// inertia with the identified positions (`engine_models::mounts::identify`).
+    #[arg(long)]
+    fit_inertia: bool,
     /// Threads the five runs share (0: one per run, all at once: on two cores, two threads
     /// run the five equal runs in three rounds, the last with a core idle; five share the
     /// cores throughout).
@@ -466,7 +472,8 @@ fn main() -> anyhow::Result<()> {
         for (i, set) in sets.into_iter().enumerate() {
             let (spec, modal_done, mark) = (&spec, &modal_done, &mark);
             scope.spawn(move || {
-                let r = guarded(|| modal_report(spec, set, false));
+                let inertia = args.fit_inertia.then(InertiaBounds::table_1_spread);
+                let r = guarded(|| modal_report_with(spec, set, false, inertia));
                 mark(|m| &mut m.modal_done);
                 let _ = modal_done[i].set(r);
             });
@@ -491,7 +498,7 @@ fn main() -> anyhow::Result<()> {
                         break;
                     };
                     let r = (|| -> anyhow::Result<(Case, Option<f64>)> {
-                        let (_, identified) = modal_done[set_index(*set)]
+                        let (report, identified) = modal_done[set_index(*set)]
                             .wait()
                             .as_ref()
                             .map_err(|e| anyhow::anyhow!("{e}"))
@@ -504,6 +511,8 @@ fn main() -> anyhow::Result<()> {
                         let mut spec = spec.clone();
                         if let MountsArg::Identified = args.mounts {
                             spec.params_mut(*set).mounts = identified.clone();
+                            // Fitted with the positions (`--fit-inertia`): Table 1 as fitted.
+                            spec.params_mut(*set).inertia.inertia = report.inertia_kg_m2;
                         }
                         eprintln!("{label} ...");
                         let (run, work) = if *fcm {
