@@ -3,9 +3,9 @@
 //! the running engine against a long settling without it.
 
 use engine_models::block::add_mounts;
-use engine_models::mounted::run::{RunOptions, run_fcm};
+use engine_models::mounted::run::RunOptions;
 use engine_models::mounted::shooting::Shooting;
-use engine_models::mounted::{MountedEngineSpec, Params, Variant};
+use engine_models::mounted::{MountedEngineSpec, Params};
 use engine_models::mounts::modal::{RigidEngine, rigid_engine_matrices};
 use mbd_core::force::{Applied, Direction};
 use mbd_core::math::{Frame, Vec3};
@@ -13,12 +13,22 @@ use mbd_core::{Body, BodyRef, ModelBuilder, Simulation, SimulationOptions};
 use nalgebra::{Complex, SMatrix, SVector};
 use std::f64::consts::PI;
 
+mod support;
+use support::{fcm_imperfect, largest_order_difference};
+
 /// The set crank speed, rad/s (1200 rpm): an engine cycle of 0.1 s.
 const OMEGA: f64 = 1200.0 * PI / 30.0;
 
 /// Force (N) and moment (N m) amplitudes at the centre of mass, global axes, of a forcing
 /// `F sin(ω t) + F' cos(ω/2 t)` at orders 1 and 0.5 (the second a tenth of the first).
 const FORCE: [f64; 6] = [150.0, 300.0, -400.0, 200.0, -120.0, 250.0];
+
+/// The force (`k` 0, N) or moment (`k` 3, N m) of [`FORCE`] at `t`.
+fn shaker(t: f64, k: usize) -> Vec3 {
+    let f = &FORCE[k..k + 3];
+    let (s, c) = ((OMEGA * t).sin(), 0.1 * (0.5 * OMEGA * t).cos());
+    Vec3::new(f[0], f[1], f[2]) * s + Vec3::new(f[2], f[0], f[1]) * c
+}
 
 /// The rigid engine (optimized set) on its unloaded mounts as chosen, driven by the
 /// forcing of [`FORCE`] at its centre of mass, from rest at the static position: its mount
@@ -41,24 +51,17 @@ fn shooting_finds_the_rigid_engine_s_steady_state() {
             mb.add_body(Body::new("block", engine.mass, engine.inertia).at(engine.centre_of_mass));
         add_mounts(&mut mb, body, &mounts).unwrap();
         let at = mb.add_marker("block.centre", BodyRef::Body(body), Frame::identity());
-        let f = FORCE;
         mb.add_force(Applied::force(
             "shaker_force",
             at,
             Direction::Global,
-            move |t, _| {
-                let (s, c) = ((OMEGA * t).sin(), 0.1 * (0.5 * OMEGA * t).cos());
-                Vec3::new(f[0], f[1], f[2]) * s + Vec3::new(f[2], f[0], f[1]) * c
-            },
+            |t, _| shaker(t, 0),
         ));
         mb.add_force(Applied::torque(
             "shaker_moment",
             at,
             Direction::Global,
-            move |t, _| {
-                let (s, c) = ((OMEGA * t).sin(), 0.1 * (0.5 * OMEGA * t).cos());
-                Vec3::new(f[3], f[4], f[5]) * s + Vec3::new(f[5], f[3], f[4]) * c
-            },
+            |t, _| shaker(t, 3),
         ));
         (mb.build().unwrap(), body)
     };
@@ -157,20 +160,7 @@ fn shooting_finds_the_rigid_engine_s_steady_state() {
 /// 0.075 N.
 #[test]
 fn the_default_settling_reaches_the_long_settled_state() {
-    let spec = MountedEngineSpec::seed();
-    let point = spec.operating_points[0];
-    let cal = spec.calibrate(&point, Variant::Imperfect).unwrap();
-    let run = |opts: &RunOptions| {
-        run_fcm(
-            &spec,
-            Params::Optimized,
-            Variant::Imperfect,
-            &point,
-            &cal,
-            opts,
-        )
-        .unwrap()
-    };
+    let run = fcm_imperfect();
     let short = run(&RunOptions {
         cycles: 2,
         ..Default::default()
@@ -181,30 +171,7 @@ fn the_default_settling_reaches_the_long_settled_state() {
         shooting_cycles: 0,
         ..Default::default()
     });
-    let orders = |r: &engine_models::mounted::run::MountRun, o: f64| -> Vec<Complex<f64>> {
-        let h = &r.history;
-        (0..9)
-            .map(|ch| {
-                let v: Vec<f64> = h.forces.iter().map(|f| f[ch / 3][ch % 3]).collect();
-                let s = engine_models::orders::order_spectrum(&h.crank_angle, &v, 4.0 * PI, 2, 3.0)
-                    .unwrap();
-                let p = s.phasor_at(o).unwrap();
-                Complex::new(p.re, p.im)
-            })
-            .collect()
-    };
-    let o = [0.5, 1.0, 2.0, 3.0];
-    let (a, b): (Vec<_>, Vec<_>) = o
-        .iter()
-        .map(|&o| (orders(&short, o), orders(&long, o)))
-        .unzip();
-    let mut worst = 0.0f64;
-    for ch in 0..9 {
-        let scale = b.iter().map(|b| b[ch].norm()).fold(0.0f64, f64::max);
-        for (a, b) in a.iter().zip(&b) {
-            worst = worst.max((a[ch] - b[ch]).norm() / scale);
-        }
-    }
+    let worst = largest_order_difference(&short, &long, 2, &[0.5, 1.0, 2.0, 3.0]);
     let c = &short.shooting_corrections_n;
     let (s_short, s_long) = (short.statistics.steps, long.statistics.steps);
     println!(

@@ -6,6 +6,9 @@ use engine_models::mounted::{MountedEngineSpec, Params, Variant};
 use mbd_core::linear::modes;
 use mbd_core::{Simulation, SimulationOptions};
 
+mod support;
+use support::{fcm_imperfect, largest_order_difference, orders};
+
 /// The quiescent engine (crank locked to the block) has six rigid-body modes on its mounts,
 /// all in the seed's band of a few Hz to a few tens of Hz (Table 3: 5.68-26.25 Hz measured;
 /// the mount positions here are chosen, not yet identified, so only the band is checked:
@@ -87,23 +90,6 @@ fn fcm_energy_balance_closes() {
         );
         assert!(owcm.crank_train.residual_relative.abs() < 2e-4);
     }
-}
-
-/// The order-`o` complex amplitudes of the nine mount channels of a run.
-fn orders(run: &engine_models::mounted::run::MountRun, cycles: usize, o: f64) -> Vec<(f64, f64)> {
-    use engine_models::orders::order_spectrum;
-    let h = &run.history;
-    let mut out = Vec::new();
-    for m in 0..3 {
-        for a in 0..3 {
-            let v: Vec<f64> = h.forces.iter().map(|f| f[m][a]).collect();
-            let s = order_spectrum(&h.crank_angle, &v, 4.0 * std::f64::consts::PI, cycles, 3.0)
-                .unwrap();
-            let p = s.phasor_at(o).unwrap();
-            out.push((p.re, p.im));
-        }
-    }
-    out
 }
 
 /// The seed's Part I finds the OWCM within ±5 % of the FCM for the well-balanced six, and the
@@ -205,45 +191,19 @@ fn owcm_is_within_five_per_cent_of_fcm_and_the_perfect_engine_far_below() {
 /// takes at least 10 % fewer steps (measured 4 282 against 5 161).
 #[test]
 fn the_looser_settling_leaves_the_settled_orders() {
-    let spec = MountedEngineSpec::seed();
-    let point = spec.operating_points[0];
-    let cal = spec.calibrate(&point, Variant::Imperfect).unwrap();
+    let run = fcm_imperfect();
     let base = RunOptions {
         settle_cycles: 10,
         cycles: 2,
         ..Default::default()
     };
     assert!(base.settle_rtol > base.rtol);
-    let run = |opts: &RunOptions| {
-        run_fcm(
-            &spec,
-            Params::Optimized,
-            Variant::Imperfect,
-            &point,
-            &cal,
-            opts,
-        )
-        .unwrap()
-    };
     let loose = run(&base);
     let tight = run(&RunOptions {
         settle_rtol: base.rtol,
         ..base
     });
-    let o = [0.5, 1.0, 2.0, 3.0];
-    let (a, b): (Vec<_>, Vec<_>) = o
-        .iter()
-        .map(|&o| (orders(&loose, 2, o), orders(&tight, 2, o)))
-        .unzip();
-    let mut worst = 0.0f64;
-    for ch in 0..9 {
-        let norm = |p: (f64, f64)| p.0.hypot(p.1);
-        let scale = b.iter().map(|b| norm(b[ch])).fold(0.0f64, f64::max);
-        for (a, b) in a.iter().zip(&b) {
-            let d = norm((a[ch].0 - b[ch].0, a[ch].1 - b[ch].1)) / scale;
-            worst = worst.max(d);
-        }
-    }
+    let worst = largest_order_difference(&loose, &tight, 2, &[0.5, 1.0, 2.0, 3.0]);
     let (s_loose, s_tight) = (loose.statistics.steps, tight.statistics.steps);
     println!(
         "largest order difference {:.3} %, steps {s_loose} against {s_tight}",
