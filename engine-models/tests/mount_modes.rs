@@ -3,14 +3,47 @@
 
 use engine_models::block::MountSpec;
 use engine_models::mounted::{MountedEngineSpec, Params};
-use engine_models::mounts::identify::{PositionBounds, identify_mount_positions};
-use engine_models::mounts::modal::{
-    MEASURED_DAMPING_HZ, MEASURED_FREQUENCIES_HZ, MountedMode, RigidEngine, SEED_MODEL_DAMPING_HZ,
-    SEED_MODEL_FREQUENCIES_HZ, quiescent_modes, rigid_engine_model,
-};
+use engine_models::mounts::identify::identify_mount_positions;
+use engine_models::mounts::modal::{MountedMode, RigidEngine, quiescent_modes, rigid_engine_model};
 use mbd_core::linear::rms_fractional_error;
 use mbd_core::math::{Mat3, Vec3};
 use std::f64::consts::PI;
+
+/// Seed 000, Table 3, "experimental", Hz (the bundled description's modal test must hold
+/// exactly these: `the_bundled_modal_test_is_tables_3_and_4`).
+const MEASURED_FREQUENCIES_HZ: [f64; 6] = [5.68, 9.76, 12.84, 13.53, 20.98, 26.25];
+/// Table 3, the seed's own optimized model, Hz.
+const SEED_MODEL_FREQUENCIES_HZ: [f64; 6] = [5.85, 9.48, 12.47, 13.38, 21.59, 26.01];
+/// Table 4, "experimental" damping, Hz (read as `ζ f`).
+const MEASURED_DAMPING_HZ: [f64; 6] = [0.37644, 0.53009, 0.67417, 0.59505, 0.72919, 0.91734];
+/// Table 4, the seed's model, Hz.
+const SEED_MODEL_DAMPING_HZ: [f64; 6] = [0.3106, 0.4729, 0.7921, 0.4910, 0.6258, 0.7569];
+
+/// The bundled description's modal test is the seed's Tables 3 and 4, with the bounds of
+/// a real installation (rear mounts x 0.9-1.3 m, |y| 0.2-0.6 m, mirrored; the front one x
+/// −0.5 to −0.05 m within 0.1 m of the centreline; z −0.35 to 0.45 m).
+#[test]
+fn the_bundled_modal_test_is_tables_3_and_4() {
+    let spec = MountedEngineSpec::seed();
+    let t = spec
+        .modal_test
+        .as_ref()
+        .expect("the seed has its modal test");
+    assert_eq!(t.frequencies_hz, MEASURED_FREQUENCIES_HZ);
+    assert_eq!(t.damping_hz, MEASURED_DAMPING_HZ);
+    let model = t.model.as_ref().expect("the seed's model columns");
+    assert_eq!(model.frequencies_hz, SEED_MODEL_FREQUENCIES_HZ);
+    assert_eq!(model.damping_hz, SEED_MODEL_DAMPING_HZ);
+    assert!(t.mirrored);
+    let b = t.bounds_for(spec.params(Params::Optimized)).unwrap();
+    let z = (-0.35, 0.45);
+    let expected = [
+        (Vec3::new(0.9, -0.6, z.0), Vec3::new(1.3, -0.2, z.1)),
+        (Vec3::new(0.9, 0.2, z.0), Vec3::new(1.3, 0.6, z.1)),
+        (Vec3::new(-0.5, -0.1, z.0), Vec3::new(-0.05, 0.1, z.1)),
+    ];
+    assert_eq!(b.boxes, expected);
+}
 
 /// A body at its centre of mass on four identical isotropic mounts at (±a, ±b, 0), no
 /// gravity, principal axes along x, y, z: six uncoupled modes in closed form,
@@ -107,7 +140,13 @@ fn the_identified_mount_positions_reproduce_table_3() {
         start[0].frequency_hz > 4.0 && start[5].frequency_hz < 30.0,
         "{start:?}"
     );
-    let bounds = PositionBounds::heavy_duty_inline_six();
+    let spec = MountedEngineSpec::seed();
+    let bounds = spec
+        .modal_test
+        .as_ref()
+        .unwrap()
+        .bounds_for(spec.params(Params::Optimized))
+        .unwrap();
     let fit = identify_mount_positions(
         modes_of(&engine),
         &mounts,
@@ -211,18 +250,20 @@ fn the_modal_report_states_the_fit() {
         assert_eq!(m.force_signature.len(), 3);
     }
     let f: Vec<f64> = report.modes.iter().map(|m| m.frequency_hz).collect();
+    let fit_error = report.modal_frequency_rms_error.unwrap();
     assert_eq!(
-        report.modal_frequency_rms_error,
+        fit_error,
         rms_fractional_error(&MEASURED_FREQUENCIES_HZ, &f)
     );
-    assert!(report.modal_frequency_rms_error < 0.021, "{report:?}");
-    assert!(report.chosen_positions_frequency_rms_error > report.modal_frequency_rms_error);
+    assert!(fit_error < 0.021, "{report:?}");
+    assert!(report.chosen_positions_frequency_rms_error.unwrap() > fit_error);
+    let positions = report.identified_mount_positions_m.as_ref().unwrap();
     for m in &identified {
-        assert_eq!(report.identified_mount_positions_m[&m.name], m.position);
+        assert_eq!(positions[&m.name], m.position);
     }
     let d: Vec<f64> = report.modes.iter().map(|m| m.damping_hz).collect();
     assert_eq!(
-        report.modal_damping_rms_error,
+        report.modal_damping_rms_error.unwrap(),
         rms_fractional_error(&MEASURED_DAMPING_HZ, &d)
     );
     // The seed's own model against its measurements: eq 1 gives the 0.021 and 0.16 it
@@ -231,7 +272,10 @@ fn the_modal_report_states_the_fit() {
     let seed_d = rms_fractional_error(&MEASURED_DAMPING_HZ, &SEED_MODEL_DAMPING_HZ);
     assert!((seed_f - 0.021).abs() < 5e-4, "{seed_f}");
     assert!((seed_d - 0.16).abs() < 5e-3, "{seed_d}");
-    assert_eq!(report.seed_model_hz.frequencies, SEED_MODEL_FREQUENCIES_HZ);
+    assert_eq!(
+        report.published_model_hz.as_ref().unwrap().frequencies_hz,
+        SEED_MODEL_FREQUENCIES_HZ
+    );
 }
 
 /// The closed form the identification evaluates gives the framework's quiescent modes
@@ -304,12 +348,14 @@ fn the_inertia_fit_is_reported_as_fitted() {
         "inertia factors {:?} (on bound {:?}), eq 1 {:.4} (positions alone {:.4}), damping {:.3}",
         fit.inertia_scale,
         fit.inertia_on_bound,
-        fit.modal_frequency_rms_error,
-        plain.modal_frequency_rms_error,
-        fit.modal_damping_rms_error
+        fit.modal_frequency_rms_error.unwrap(),
+        plain.modal_frequency_rms_error.unwrap(),
+        fit.modal_damping_rms_error.unwrap()
     );
     assert!(fit.inertia_fitted);
-    assert!(fit.modal_frequency_rms_error < 0.5 * plain.modal_frequency_rms_error);
+    assert!(
+        fit.modal_frequency_rms_error.unwrap() < 0.5 * plain.modal_frequency_rms_error.unwrap()
+    );
     for (k, s) in fit.inertia_scale.iter().enumerate() {
         assert!((bounds.lower..=bounds.upper).contains(s), "{s}");
         assert_eq!(fit.inertia_kg_m2[k], set.inertia.inertia[k] * s);

@@ -186,3 +186,47 @@ fn a_bad_mount_is_located_in_the_file() {
         "{err:?} vs line {line}"
     );
 }
+
+/// A modal test that does not fit the description is refused where it is wrong (within three
+/// lines: a missing box is reported at the list of boxes): a mount without a box, a box
+/// upside down, damping values missing; without a modal test the description still reads
+/// (the runs then use the chosen positions).
+#[test]
+fn a_bad_modal_test_is_located_in_the_file() {
+    let src = engine_models::mounted::SIX_CYLINDER_RON;
+    let line_of =
+        |text: &str, needle: &str| text.lines().position(|l| l.contains(needle)).unwrap() + 1;
+    for (good, bad, message) in [
+        (
+            "(mount: \"mount_front\", lower:",
+            "(mount: \"mount_frnt\", lower:",
+            "no box for mount mount_front",
+        ),
+        (
+            "lower: (0.9, 0.2, -0.35), upper: (1.3, 0.6, 0.45)",
+            "lower: (1.3, 0.2, -0.35), upper: (0.9, 0.6, 0.45)",
+            "mount mount_rr: every lower bound must be below its upper bound",
+        ),
+        (
+            "damping_hz: [0.37644, 0.53009, 0.67417, 0.59505, 0.72919, 0.91734]",
+            "damping_hz: [0.37644, 0.53009]",
+            "6 positive damping values",
+        ),
+    ] {
+        assert!(src.contains(good), "{good}");
+        let text = src.replace(good, bad);
+        let err = MountedEngineSpec::from_ron(&text, "six.ron").unwrap_err();
+        println!("{err}");
+        assert!(err.message().contains(message), "{}", err.message());
+        let near = line_of(&text, bad.split(',').next().unwrap());
+        assert!(
+            err.line().is_some_and(|l| l.abs_diff(near) <= 3),
+            "{err:?} vs line {near}"
+        );
+    }
+    let start = src.find("    modal_test: (").unwrap();
+    let end = start + src[start..].find("\n    ),\n").unwrap() + "\n    ),\n".len();
+    let without = format!("{}{}", &src[..start], &src[end..]);
+    let spec = MountedEngineSpec::from_ron(&without, "six.ron").unwrap();
+    assert!(spec.modal_test.is_none());
+}

@@ -3,17 +3,48 @@
 
 use std::process::Command;
 
+/// The user example engine: a 2.0 L inline four on four mounts, without a modal test.
+const FOUR: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/user-models/inline_four_on_mounts.ron"
+);
+
 #[test]
 fn engine_mounts_flags_are_checked_at_parse_time() {
     let dir = std::env::temp_dir().join(format!("engine-mounts-flags-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for (args, want) in [
         (
-            &["--rpm", "100"][..],
-            &["'--rpm <RPM>'", "[600, 2300] rpm"][..],
+            &["--rpm", "50"][..],
+            &["'--rpm <RPM>'", "[100, 10000] rpm"][..],
+        ),
+        // Inside any engine's range, outside this one's (half its lowest operating point's
+        // speed to 1.1 times its highest).
+        (
+            &["--rpm", "500"],
+            &["--rpm 500 is outside the bundled description's range [600, 2310"],
         ),
         (&["--rpm", "NaN"], &["'--rpm <RPM>'", "not a finite number"]),
-        (&["--load", "-5"], &["'--load <LOAD>'", "[100, 3000] N m"]),
+        (&["--load", "-5"], &["'--load <LOAD>'", "[1, 20000] N m"]),
+        (
+            &["--load", "5000"],
+            &["--load 5000 is outside the bundled description's range [103.05, 3091.5] N m"],
+        ),
+        (
+            &["--engine", FOUR, "--mounts", "identified"],
+            &[
+                "--mounts identified needs measured modes",
+                "has no modal_test",
+            ],
+        ),
+        (
+            &["--engine", FOUR, "--fit-inertia"],
+            &["--fit-inertia needs measured modes"],
+        ),
+        (
+            &["--engine", FOUR, "--rpm", "5000"],
+            &["inline_four_on_mounts.ron's range [875, 4400"],
+        ),
         (
             &["--params", "best"],
             &["'--params <PARAMS>'", "optimized, original"],
@@ -62,4 +93,61 @@ fn engine_mounts_flags_are_checked_at_parse_time() {
         }
     }
     assert!(!dir.join("never-written").exists());
+}
+
+/// A user's own description runs through the whole command (`--engine`, `--set`): the four
+/// on its four mounts at the chosen positions (it has no modal test: no eq 1 figures), a
+/// grid row per mount, and the physics of a flat-crank four: on every mount the vertical
+/// force's largest order is the second (its free force, `engine-models/tests/free_forces.rs`).
+/// Short run (2 settling cycles, 1 analysed, 72 points a cycle): the ranking of the orders,
+/// not their settled values, is checked.
+#[test]
+fn engine_mounts_runs_a_user_engine() {
+    let out = std::env::temp_dir().join(format!("engine-mounts-four-{}", std::process::id()));
+    let o = Command::new(env!("CARGO_BIN_EXE_engine-mounts"))
+        .args(["--engine", FOUR, "--rpm", "1750", "--settle-cycles", "2"])
+        .args([
+            "--shooting-cycles",
+            "1",
+            "--cycles",
+            "1",
+            "--points-per-cycle",
+            "72",
+        ])
+        .args(["--set", "dynamometer.speed_gain=0.6", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["mount_positions_run"], "chosen");
+    assert!(summary["modal_frequency_rms_error"].is_null());
+    assert!(summary["identified_mount_positions_m"].is_null());
+    assert_eq!(summary["modes"].as_array().unwrap().len(), 6);
+    let orders = summary["mount_force_orders"].as_object().unwrap();
+    assert_eq!(orders.len(), 4, "{orders:?}");
+    for (mount, axes) in orders {
+        let z = axes["z"].as_array().unwrap();
+        let largest = z
+            .iter()
+            .max_by(|a, b| {
+                a["amplitude"]
+                    .as_f64()
+                    .unwrap()
+                    .total_cmp(&b["amplitude"].as_f64().unwrap())
+            })
+            .unwrap();
+        assert_eq!(largest["order"].as_f64(), Some(2.0), "{mount}: {z:?}");
+    }
+    for png in [
+        "mount_orders.png",
+        "mount_orders_fcm_vs_owcm.png",
+        "mount_orders_perfect_vs_imperfect.png",
+        "mount_forces_time.png",
+    ] {
+        assert!(out.join(png).is_file(), "{png}");
+    }
+    std::fs::remove_dir_all(&out).ok();
 }

@@ -1,7 +1,8 @@
-//! The engine-mounts example's plots (seed 000, Figs 1-4): the nine mount forces' order
-//! spectra and their time histories low-passed at the third order
-//! (`engine_models::runs::mounts`), FCM against OWCM, perfect against imperfect, optimized
-//! against original parameters, drawn as 3×3 grids (rows: mounts; columns: x, y, z).
+//! The engine-mounts example's plots (seed 000, Figs 1-4): the mount forces' order spectra
+//! and their time histories low-passed at the third order (`engine_models::runs::mounts`),
+//! FCM against OWCM, perfect against imperfect, optimized against original parameters, drawn
+//! as grids of a row per mount and a column per direction x, y, z (3×3 for the seed's three
+//! mounts).
 
 use anyhow::{Context, bail};
 use engine_models::orders::OrderSpectrum;
@@ -33,9 +34,10 @@ pub enum GridKind {
     Lines,
 }
 
-/// A 3×3 grid (rows: `rows`, columns: x, y, z) of `cells` (row-major, nine), every cell with
-/// the same axes (as the seed's figures: the mounts and directions compare at a glance), a
-/// legend above; PNG. Errors on a cell count other than nine or no finite point.
+/// A grid of a row per mount (`rows`) and a column per direction x, y, z of `cells`
+/// (row-major, three per row), every cell with the same axes (as the seed's figures: the
+/// mounts and directions compare at a glance), a legend above; PNG, 350 px high per row.
+/// Errors on no rows, a cell count other than three per row, or no finite point.
 pub fn grid_plot(
     path: &Path,
     title: &str,
@@ -45,9 +47,9 @@ pub fn grid_plot(
     cells: &[Vec<GridSeries>],
     kind: GridKind,
 ) -> anyhow::Result<()> {
-    if cells.len() != 9 || rows.len() != 3 {
+    if rows.is_empty() || cells.len() != 3 * rows.len() {
         bail!(
-            "grid plot {title:?}: need 3 rows and 9 cells, got {} and {}",
+            "grid plot {title:?}: need three cells per row, got {} rows and {} cells",
             rows.len(),
             cells.len()
         );
@@ -71,7 +73,8 @@ pub fn grid_plot(
         GridKind::Lines if x1 > x0 => x0..x1,
         GridKind::Lines => x0 - 1.0..x0 + 1.0,
     };
-    let root = BitMapBackend::new(path, (1500, 1050)).into_drawing_area();
+    let height = 350 * u32::try_from(rows.len()).context("rows")?;
+    let root = BitMapBackend::new(path, (1500, height)).into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(title, (FONT_FAMILY, 24))?;
     let (legend, body) = root.split_vertically(34);
@@ -85,7 +88,7 @@ pub fn grid_plot(
         ))?;
         legend.draw(&Text::new(l.to_string(), (x + 38, 8), (FONT_FAMILY, 16)))?;
     }
-    let areas = body.split_evenly((3, 3));
+    let areas = body.split_evenly((rows.len(), 3));
     for (i, area) in areas.iter().enumerate() {
         let caption = format!("{}, {}", rows[i / 3], AXES[i % 3]);
         let mut b = ChartBuilder::on(area);
@@ -142,11 +145,16 @@ pub fn grid_plot(
     Ok(())
 }
 
+/// The mounts of the cases (the fewest any case has).
+fn mounts(cases: &[(&str, &[[OrderSpectrum; 3]])]) -> usize {
+    cases.iter().map(|(_, s)| s.len()).min().unwrap_or(0)
+}
+
 /// The cells of an order grid: per channel, one series per `(label, spectra)` of `cases`
 /// (the amplitude at every half order, N).
 pub fn order_cells(cases: &[(&str, &[[OrderSpectrum; 3]])]) -> Vec<Vec<GridSeries>> {
     let mut cells = Vec::new();
-    for m in 0..3 {
+    for m in 0..mounts(cases) {
         for a in 0..3 {
             cells.push(
                 cases
@@ -173,7 +181,7 @@ pub fn order_cells(cases: &[(&str, &[[OrderSpectrum; 3]])]) -> Vec<Vec<GridSerie
 pub fn time_cells(cases: &[(&str, &[[OrderSpectrum; 3]])]) -> Vec<Vec<GridSeries>> {
     let angles: Vec<f64> = (0..=720).map(|d| (d as f64).to_radians()).collect();
     let mut cells = Vec::new();
-    for m in 0..3 {
+    for m in 0..mounts(cases) {
         for a in 0..3 {
             cells.push(
                 cases

@@ -45,8 +45,11 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::sync::Arc;
 
+mod modal_test;
 pub mod run;
 pub mod shooting;
+
+pub use modal_test::{ModalFigures, ModalTest, MountBox};
 
 /// The seed-000 engine's description, bundled: `engine-models/models/six_cylinder_12_7l.ron`.
 pub const SIX_CYLINDER_RON: &str = include_str!("../../models/six_cylinder_12_7l.ron");
@@ -236,6 +239,10 @@ pub struct MountedEngineSpec {
     pub operating_points: Vec<OperatingPoint>,
     /// The load.
     pub dynamometer: Dynamometer,
+    /// The measured modes the mount positions are identified from (Tables 3-4 for the
+    /// bundled engine); none: the runs use the chosen positions.
+    #[serde(default)]
+    pub modal_test: Option<ModalTest>,
 }
 
 /// Which of the seed's parameter sets (Tables 1-2).
@@ -460,6 +467,12 @@ impl MountedEngineSpec {
                 "pressure scales must be positive".into(),
             ));
         }
+        if self.operating_points.is_empty() {
+            return Err((
+                root.field("operating_points"),
+                "at least one operating point is needed (its charge and torque)".into(),
+            ));
+        }
         for (k, op) in self.operating_points.iter().enumerate() {
             let p = root.field("operating_points").index(k);
             for v in [
@@ -479,6 +492,12 @@ impl MountedEngineSpec {
                 root.field("dynamometer").field("speed_gain"),
                 "speed_gain must not be negative".into(),
             ));
+        }
+        if let Some(test) = &self.modal_test {
+            test.check(
+                &root.field("modal_test"),
+                &[("original", &self.original), ("optimized", &self.optimized)],
+            )?;
         }
         Ok(())
     }

@@ -4,7 +4,7 @@
 //!
 //! The fit is [`mbd_core::linear::fit_frequencies`] (bounded Levenberg-Marquardt) over the
 //! mount coordinates, each within the bounds a real installation allows
-//! ([`PositionBounds::heavy_duty_inline_six`]), optionally with the rear pair mirrored
+//! ([`PositionBounds`], from the description's modal test), optionally with the rear pair mirrored
 //! about the engine's vertical mid-plane (`y_rl = −y_rr`, same x and z). Nine coordinates
 //! against six frequencies are underdetermined, six (mirrored) just determined with no
 //! redundancy to check them, so the result is *a* set of positions that reproduces the
@@ -23,32 +23,13 @@ use crate::block::MountSpec;
 use mbd_core::linear::{FitError, FitParameter, FrequencyFit, fit_frequencies};
 use mbd_core::math::Vec3;
 
-/// The box each mount's elastic centre may lie in, reference frame, m.
+/// The box each mount's elastic centre may lie in, reference frame, m: a description's
+/// modal test gives them ([`crate::mounted::ModalTest::bounds_for`]; the bundled engine's,
+/// with their reasons, are in `models/six_cylinder_12_7l.ron`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PositionBounds {
     /// Per mount: (lower corner, upper corner).
     pub boxes: Vec<(Vec3, Vec3)>,
-}
-
-impl PositionBounds {
-    /// Bounds for the seed's three mounts, in this order: rear left (−y), rear right, front
-    /// ([`crate::mounts::report::modal_report`] checks the names), on a 12.7 L
-    /// heavy-duty inline six: rear mounts on the flywheel housing, x 0.9-1.3 m, |y| 0.2-0.6 m;
-    /// the single front mount under the front cover, x −0.5 to −0.05 m, within 0.1 m of the
-    /// centreline (it carries the crank nose: a real one sits on it); every z from
-    /// 0.35 m below the crank axis (the bottom of an SAE 1 flywheel housing, 0.26 m flywheel
-    /// radius plus its wall and feet) to 0.45 m above it (the block's deck; the head is not a
-    /// mount face).
-    pub fn heavy_duty_inline_six() -> Self {
-        let z = (-0.35, 0.45);
-        PositionBounds {
-            boxes: vec![
-                (Vec3::new(0.9, -0.6, z.0), Vec3::new(1.3, -0.2, z.1)),
-                (Vec3::new(0.9, 0.2, z.0), Vec3::new(1.3, 0.6, z.1)),
-                (Vec3::new(-0.5, -0.1, z.0), Vec3::new(-0.05, 0.1, z.1)),
-            ],
-        }
-    }
 }
 
 /// The identified positions.

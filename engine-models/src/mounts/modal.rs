@@ -26,15 +26,6 @@ use mbd_core::linear::{LinearError, Mode, modes, static_equilibrium};
 use mbd_core::math::{Mat3, Vec3};
 use mbd_core::{Body, BodyId, Model, ModelBuilder};
 
-/// Measured quiescent-engine modal frequencies, Hz (seed 000, Table 3, "experimental").
-pub const MEASURED_FREQUENCIES_HZ: [f64; 6] = [5.68, 9.76, 12.84, 13.53, 20.98, 26.25];
-/// The seed's own optimized model's frequencies, Hz (Table 3; RMS fractional error 0.021).
-pub const SEED_MODEL_FREQUENCIES_HZ: [f64; 6] = [5.85, 9.48, 12.47, 13.38, 21.59, 26.01];
-/// Measured modal damping, Hz, read as `ζ f` (Table 4, "experimental"; module docs).
-pub const MEASURED_DAMPING_HZ: [f64; 6] = [0.37644, 0.53009, 0.67417, 0.59505, 0.72919, 0.91734];
-/// The seed's optimized model's damping, Hz (`ζ f`, Table 4; RMS fractional error 0.16).
-pub const SEED_MODEL_DAMPING_HZ: [f64; 6] = [0.3106, 0.4729, 0.7921, 0.4910, 0.6258, 0.7569];
-
 /// The assembled engine as one rigid body: mass, centre of mass and inertia.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RigidEngine {

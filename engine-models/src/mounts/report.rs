@@ -1,16 +1,21 @@
-//! The seed-000 modal comparison of a mounted-engine description: its quiescent modes at the
-//! chosen mount positions, the mount positions identified from the measured frequencies
-//! (Table 3), and the modes there against Tables 3 and 4 (eq 1), for `summary.json`.
+//! The modal comparison of a mounted-engine description (seed 000's, for the bundled engine):
+//! its quiescent modes at the chosen mount positions, the mount positions identified from
+//! the description's measured frequencies (its modal test: Table 3 for the bundled engine),
+//! and the modes there against the measured frequencies and damping (Tables 3 and 4, eq 1),
+//! for `summary.json`. A description without a modal test gets its modes at the chosen
+//! positions and no eq 1 figures.
 
-use super::identify::{InertiaBounds, MountFit, PositionBounds, identify_mounts_and_inertia_with};
+use super::identify::{InertiaBounds, MountFit, identify_mounts_and_inertia_with};
 use super::modal::{
-    MEASURED_DAMPING_HZ, MEASURED_FREQUENCIES_HZ, MountedMode, RigidEngine, SEED_MODEL_DAMPING_HZ,
-    SEED_MODEL_FREQUENCIES_HZ, quiescent_modes, rigid_engine_frequencies, rigid_engine_model,
+    MountedMode, RigidEngine, quiescent_modes, rigid_engine_frequencies, rigid_engine_model,
 };
 use crate::block::MountSpec;
-use crate::mounted::{MountedEngineSpec, Params};
+use crate::mounted::{ModalFigures, MountedEngineSpec, Params};
 use mbd_core::linear::rms_fractional_error;
 use std::collections::BTreeMap;
+
+/// A box of mount positions: (lower corner, upper corner), m.
+pub type PositionBox = ([f64; 3], [f64; 3]);
 
 /// One quiescent mode for the summary.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -33,30 +38,34 @@ pub struct ModalReport {
     pub params: Params,
     /// Whether the modes are about the static equilibrium under gravity.
     pub gravity: bool,
-    /// The six modes at the identified positions.
+    /// The six modes at the identified positions (at the chosen ones without a modal test).
     pub modes: Vec<ModeReport>,
     /// The six modes at the description's chosen positions.
     pub modes_at_chosen_positions: Vec<ModeReport>,
-    /// Table 3's measured frequencies, Hz.
-    pub measured_frequencies_hz: Vec<f64>,
-    /// Table 4's measured damping, Hz (`ζ f`).
-    pub measured_damping_hz: Vec<f64>,
-    /// The seed's own optimized model, Tables 3 and 4: frequencies and damping (`ζ f`), Hz.
-    pub seed_model_hz: SeedModel,
+    /// Where the measured figures come from (none: the description has no modal test, and
+    /// every figure below that needs one is none too).
+    pub modal_test_source: Option<String>,
+    /// The measured frequencies (Table 3), Hz.
+    pub measured_frequencies_hz: Option<Vec<f64>>,
+    /// The measured damping (Table 4), Hz (`ζ f`).
+    pub measured_damping_hz: Option<Vec<f64>>,
+    /// A published model's frequencies and damping (`ζ f`), Hz: the seed's own optimized
+    /// model of Tables 3 and 4 for the bundled engine.
+    pub published_model_hz: Option<ModalFigures>,
     /// Eq 1 on the frequencies at the identified positions (a fit; the seed's 0.021).
-    pub modal_frequency_rms_error: f64,
+    pub modal_frequency_rms_error: Option<f64>,
     /// Eq 1 on the frequencies at the chosen positions (before the fit).
-    pub chosen_positions_frequency_rms_error: f64,
+    pub chosen_positions_frequency_rms_error: Option<f64>,
     /// Eq 1 on the damping (`ζ f`) at the identified positions: a prediction (the seed's
     /// 0.16 was fitted).
-    pub modal_damping_rms_error: f64,
+    pub modal_damping_rms_error: Option<f64>,
     /// Identified position per mount, m.
-    pub identified_mount_positions_m: BTreeMap<String, [f64; 3]>,
+    pub identified_mount_positions_m: Option<BTreeMap<String, [f64; 3]>>,
     /// Per mount and axis, whether the identified coordinate sits on its bound.
-    pub on_bound: BTreeMap<String, [bool; 3]>,
+    pub on_bound: Option<BTreeMap<String, [bool; 3]>>,
     /// The bounds, per mount: (lower corner, upper corner), m.
-    pub bounds_m: BTreeMap<String, ([f64; 3], [f64; 3])>,
-    /// Model evaluations of the fit.
+    pub bounds_m: Option<BTreeMap<String, PositionBox>>,
+    /// Model evaluations of the fit (0 without a modal test).
     pub fit_evaluations: usize,
     /// Whether Table 1's moments were fitted too ([`modal_report_with`]).
     pub inertia_fitted: bool,
@@ -79,15 +88,6 @@ pub fn scaled_inertia(inertia: [f64; 6], scale: [f64; 3]) -> [f64; 6] {
     out
 }
 
-/// The seed's optimized model's modal figures (Tables 3-4), for comparison.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct SeedModel {
-    /// Frequencies, Hz (eq 1 against the measured: 0.021).
-    pub frequencies: Vec<f64>,
-    /// Damping `ζ f`, Hz (eq 1: 0.16).
-    pub damping: Vec<f64>,
-}
-
 fn reports(modes: &[MountedMode], mounts: &[MountSpec]) -> Vec<ModeReport> {
     modes
         .iter()
@@ -107,9 +107,10 @@ fn reports(modes: &[MountedMode], mounts: &[MountSpec]) -> Vec<ModeReport> {
 
 /// The modal comparison of `spec` with the parameter set `params` (module docs): the
 /// assembled engine as one rigid body on the mounts (the same modes as the locked crank
-/// train, a test of `engine-models/tests/mount_modes.rs`), the rear pair mirrored, within
-/// [`PositionBounds::heavy_duty_inline_six`], every frequency weighted alike. Returns the
-/// report and the mounts at the identified positions.
+/// train, a test of `engine-models/tests/mount_modes.rs`), the positions fitted within the
+/// boxes of the description's modal test (its first two mounts mirrored if it says so),
+/// every frequency weighted alike. Returns the report and the mounts at the identified
+/// positions (the chosen ones when the description has no modal test).
 pub fn modal_report(
     spec: &MountedEngineSpec,
     params: Params,
@@ -128,13 +129,6 @@ pub fn modal_report_with(
     inertia: Option<InertiaBounds>,
 ) -> Result<(ModalReport, Vec<MountSpec>), String> {
     let set = spec.params(params);
-    let names: Vec<&str> = set.mounts.iter().map(|m| m.name.as_str()).collect();
-    if names != ["mount_rl", "mount_rr", "mount_front"] {
-        return Err(format!(
-            "the modal identification's bounds are for the mounts mount_rl, mount_rr, \
-             mount_front in that order; the description has {names:?}"
-        ));
-    }
     let base = RigidEngine::of(spec, params);
     let engine_at = |scale: [f64; 3]| {
         if scale == [1.0; 3] {
@@ -152,7 +146,40 @@ pub fn modal_report_with(
         quiescent_modes(&model, body, m).map_err(|e| e.to_string())
     };
     let chosen = modes_of(&set.mounts, [1.0; 3])?;
-    let bounds = PositionBounds::heavy_duty_inline_six();
+    let names = || set.mounts.iter().map(|m| m.name.clone());
+    let Some(test) = &spec.modal_test else {
+        if inertia.is_some() {
+            return Err(
+                "fitting the inertia needs measured modes: the description has no modal_test"
+                    .into(),
+            );
+        }
+        let report = ModalReport {
+            params,
+            gravity,
+            modes: reports(&chosen, &set.mounts),
+            modes_at_chosen_positions: reports(&chosen, &set.mounts),
+            modal_test_source: None,
+            measured_frequencies_hz: None,
+            measured_damping_hz: None,
+            published_model_hz: None,
+            modal_frequency_rms_error: None,
+            chosen_positions_frequency_rms_error: None,
+            modal_damping_rms_error: None,
+            identified_mount_positions_m: None,
+            on_bound: None,
+            bounds_m: None,
+            fit_evaluations: 0,
+            inertia_fitted: false,
+            inertia_scale: [1.0; 3],
+            inertia_on_bound: [false; 3],
+            inertia_kg_m2: set.inertia.inertia,
+        };
+        return Ok((report, set.mounts.clone()));
+    };
+    let bounds = test.bounds_for(set)?;
+    let measured = &test.frequencies_hz;
+    let n = measured.len();
     // Without gravity the fit evaluates the closed form of the same rigid engine (thousands
     // of evaluations; equal to the framework's modes to 1e-9); the modes reported are the
     // framework's.
@@ -177,10 +204,10 @@ pub fn modal_report_with(
         modes_of,
         &set.mounts,
         &bounds,
-        true,
+        test.mirrored,
         inertia,
-        &MEASURED_FREQUENCIES_HZ,
-        &[1.0; 6],
+        measured,
+        &vec![1.0; n],
     )
     .map_err(|e| e.to_string())?;
     let identified: Vec<MountSpec> = set
@@ -192,39 +219,32 @@ pub fn modal_report_with(
             ..m.clone()
         })
         .collect();
-    let freq = |m: &[MountedMode]| m.iter().take(6).map(|m| m.frequency_hz).collect::<Vec<_>>();
-    let damping: Vec<f64> = fit.modes.iter().take(6).map(|m| m.damping_hz).collect();
-    let names = || set.mounts.iter().map(|m| m.name.clone());
+    let freq = |m: &[MountedMode]| m.iter().take(n).map(|m| m.frequency_hz).collect::<Vec<_>>();
+    let damping: Vec<f64> = fit.modes.iter().take(n).map(|m| m.damping_hz).collect();
     let report = ModalReport {
         params,
         gravity,
         modes: reports(&fit.modes, &identified),
         modes_at_chosen_positions: reports(&chosen, &set.mounts),
-        measured_frequencies_hz: MEASURED_FREQUENCIES_HZ.to_vec(),
-        measured_damping_hz: MEASURED_DAMPING_HZ.to_vec(),
-        seed_model_hz: SeedModel {
-            frequencies: SEED_MODEL_FREQUENCIES_HZ.to_vec(),
-            damping: SEED_MODEL_DAMPING_HZ.to_vec(),
-        },
-        modal_frequency_rms_error: rms_fractional_error(
-            &MEASURED_FREQUENCIES_HZ,
-            &freq(&fit.modes),
+        modal_test_source: Some(test.source.clone()),
+        measured_frequencies_hz: Some(measured.clone()),
+        measured_damping_hz: Some(test.damping_hz.clone()),
+        published_model_hz: test.model.clone(),
+        modal_frequency_rms_error: Some(rms_fractional_error(measured, &freq(&fit.modes))),
+        chosen_positions_frequency_rms_error: Some(rms_fractional_error(measured, &freq(&chosen))),
+        modal_damping_rms_error: Some(rms_fractional_error(&test.damping_hz, &damping)),
+        identified_mount_positions_m: Some(names().zip(fit.positions.iter().copied()).collect()),
+        on_bound: Some(names().zip(fit.on_bound.iter().copied()).collect()),
+        bounds_m: Some(
+            names()
+                .zip(
+                    bounds
+                        .boxes
+                        .iter()
+                        .map(|(lo, hi)| ((*lo).into(), (*hi).into())),
+                )
+                .collect(),
         ),
-        chosen_positions_frequency_rms_error: rms_fractional_error(
-            &MEASURED_FREQUENCIES_HZ,
-            &freq(&chosen),
-        ),
-        modal_damping_rms_error: rms_fractional_error(&MEASURED_DAMPING_HZ, &damping),
-        identified_mount_positions_m: names().zip(fit.positions.iter().copied()).collect(),
-        on_bound: names().zip(fit.on_bound.iter().copied()).collect(),
-        bounds_m: names()
-            .zip(
-                bounds
-                    .boxes
-                    .iter()
-                    .map(|(lo, hi)| ((*lo).into(), (*hi).into())),
-            )
-            .collect(),
         fit_evaluations: fit.fit.evaluations,
         inertia_fitted: inertia.is_some(),
         inertia_scale: fit.inertia_scale,

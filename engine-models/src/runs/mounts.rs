@@ -1,12 +1,35 @@
-//! The engine-mounts run's analysis (seed 000, Figs 1-4): order spectra of the nine mount
-//! forces at half and whole orders, the channels rebuilt low-passed at an order, the
-//! correlation of two runs (eq 2) and their largest relative difference at an order. The
-//! 3×3 grid plots of these are `mbd_plot::mounts`.
+//! The engine-mounts run's analysis (seed 000, Figs 1-4): order spectra of the mount forces
+//! (three channels per mount, nine for the seed's three mounts) at half and whole orders, the
+//! channels rebuilt low-passed at an order, the correlation of two runs (eq 2) and their
+//! largest relative difference at an order. The grid plots of these (a row per mount) are
+//! `mbd_plot::mounts`.
 
+use crate::mounted::MountedEngineSpec;
 use crate::mounted::run::MountHistory;
 use crate::orders::{OrderSpectrum, order_spectrum};
 use anyhow::Context;
+use mbd_model::Override;
 use std::f64::consts::PI;
+use std::path::Path;
+
+/// The mounted-engine description `path` (the bundled seed-000 six,
+/// `models/six_cylinder_12_7l.ron`, by default) with parameter overrides
+/// ([`mbd_model::overrides`]: `dynamometer.speed_gain`,
+/// `optimized.mounts[mount_front].stiffness[2]`); errors give the file, line and column.
+pub fn mounted_spec_with(
+    path: Option<&Path>,
+    overrides: &[Override],
+) -> anyhow::Result<MountedEngineSpec> {
+    use super::whirl::{description, located};
+    let (src, file) = description(
+        path,
+        crate::mounted::SIX_CYLINDER_RON,
+        "six_cylinder_12_7l.ron",
+    )?;
+    let src = mbd_model::apply_overrides_as::<MountedEngineSpec>(&src, &file, overrides)
+        .map_err(located)?;
+    MountedEngineSpec::from_ron(&src, &file).map_err(located)
+}
 
 /// Highest order analysed (the seed's model predicts orders up to 6).
 pub const MAX_ORDER: f64 = 6.0;
@@ -47,7 +70,8 @@ pub fn low_passed(s: &OrderSpectrum, max_order: f64, angles: &[f64]) -> Vec<f64>
         .collect()
 }
 
-/// The correlation coefficient of eq 2 of seed 000 between two runs' nine channels, each
+/// The correlation coefficient of eq 2 of seed 000 between two runs' channels (nine for three
+/// mounts), each
 /// rebuilt from its spectrum with the mean removed and low-passed at `max_order` (the
 /// seed's Table 6 compares at "≤ 3rd order" and "≤ 200 Hz"), over one whole 720° cycle
 /// sampled at 1440 points (the rebuilt channels repeat every cycle, so this is the

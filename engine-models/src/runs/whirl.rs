@@ -162,7 +162,11 @@ pub fn engine_spec(path: Option<&Path>) -> anyhow::Result<EngineSpec> {
 }
 
 /// The text of a description file, or the bundled one (with its name for errors).
-fn description(path: Option<&Path>, bundled: &str, name: &str) -> anyhow::Result<(String, String)> {
+pub(crate) fn description(
+    path: Option<&Path>,
+    bundled: &str,
+    name: &str,
+) -> anyhow::Result<(String, String)> {
     match path {
         Some(p) => Ok((
             mbd_model::read_model(p).map_err(located)?,
@@ -173,7 +177,7 @@ fn description(path: Option<&Path>, bundled: &str, name: &str) -> anyhow::Result
 }
 
 /// A located description error: file:line:column, the message and its help.
-fn located(e: mbd_model::LoadError) -> anyhow::Error {
+pub(crate) fn located(e: mbd_model::LoadError) -> anyhow::Error {
     match e.help_text() {
         Some(h) => anyhow::anyhow!("{e} ({h})"),
         None => anyhow::anyhow!("{e}"),

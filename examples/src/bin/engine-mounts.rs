@@ -1,12 +1,13 @@
-//! The seed-000 inline six on its three mounts (Hoffman & Dowling 2001, Figs 1-4): the fully
-//! coupled model (FCM) and the one-way coupled model (OWCM), the perfect and the imperfect
-//! engine (Table 5), at one operating point; the nine mount forces' order spectra and their
-//! third-order low-passed time histories (also with the other parameter set), the FCM/OWCM
-//! difference per order, the perfect/imperfect ratio and both energy balances. Writes
-//! `summary.json`, `mount_forces.csv` and PNG plots.
+//! An inline engine on its mounts, by default the seed-000 inline six on its three mounts
+//! (Hoffman & Dowling 2001, Figs 1-4): the fully coupled model (FCM) and the one-way coupled
+//! model (OWCM), the perfect and the imperfect engine (Table 5), at one operating point; the
+//! mount forces' order spectra and their third-order low-passed time histories (also with the
+//! other parameter set), the FCM/OWCM difference per order, the perfect/imperfect ratio and
+//! both energy balances. Writes `summary.json`, `mount_forces.csv` and PNG plots.
 //!
 //! `cargo run --release --bin engine-mounts -- --out DIR [--rpm 1200 --load 2061]
-//! [--params optimized|original] [--plot fcm|owcm|perfect|imperfect]`
+//! [--params optimized|original] [--plot fcm|owcm|perfect|imperfect] [--engine FILE.ron]
+//! [--set PATH=VALUE]`
 
 use anyhow::Context;
 use clap::{Parser, ValueEnum};
@@ -24,13 +25,32 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
-/// Load torques, N m: 100 (a light part load) to 3000 (above the engine's 2100 N m peak
-/// torque, which the single-zone model reaches at a charge of 2.3 bar).
-const LOAD: Allowed = Allowed::closed(100.0, 3000.0, "N m");
+/// Load torques any engine description may be run at, N m (a small engine's part load to a
+/// large diesel's peak torque); a description's own range is narrower ([`engine_range`]).
+const LOAD: Allowed = Allowed::closed(1.0, 20000.0, "N m");
 
-/// Engine speeds of this engine, rpm: 600 (a heavy-duty diesel's idle) to 2300 (above its
-/// 2100 rpm rated speed).
-const RPM: Allowed = Allowed::closed(600.0, 2300.0, "rpm");
+/// Crank speeds any engine description may be run at, rpm (a large diesel's idle to a car
+/// engine's limit); a description's own range is narrower ([`engine_range`]).
+const RPM: Allowed = Allowed::closed(100.0, 10000.0, "rpm");
+
+/// The speeds and loads `spec` may be run at, rpm and N m: from half its lowest operating
+/// point's speed (a heavy-duty diesel's idle is about half its peak-torque speed) to 1.1
+/// times its highest (above rated speed), and from 5 % to 150 % of its largest
+/// operating-point torque. The bundled six: 600-2310 rpm, 103-3092 N m.
+fn engine_range(spec: &MountedEngineSpec) -> ((f64, f64), (f64, f64)) {
+    let rpm = |f: fn(f64, f64) -> f64, start: f64| {
+        spec.operating_points.iter().map(|p| p.rpm).fold(start, f)
+    };
+    let torque = spec
+        .operating_points
+        .iter()
+        .map(|p| p.torque)
+        .fold(0.0, f64::max);
+    (
+        (0.5 * rpm(f64::min, f64::INFINITY), 1.1 * rpm(f64::max, 0.0)),
+        (0.05 * torque, 1.5 * torque),
+    )
+}
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum ParamsArg {
@@ -52,16 +72,30 @@ enum PlotArg {
 
 #[derive(Parser)]
 #[command(
-    about = "The seed 000 inline six on its mounts: FCM and OWCM mount forces, summary.json, CSV, PNG plots"
+    about = "An inline engine on its mounts (the seed 000 six by default): FCM and OWCM mount forces, summary.json, CSV, PNG plots"
 )]
 struct Args {
     /// Output directory.
     #[arg(long, default_value = "out/engine-mounts")]
     out: PathBuf,
-    /// Crank speed, rpm (the charge of the nearest operating point of the description).
+    /// Engine description (RON, `engine_models::mounted::MountedEngineSpec`, any cylinder
+    /// count and mounts; docs/engine-mounts.md); the bundled seed-000 six,
+    /// `engine-models/models/six_cylinder_12_7l.ron`, by default.
+    #[arg(long)]
+    engine: Option<PathBuf>,
+    /// Set a number of the engine description, `PATH=VALUE` (repeatable):
+    /// `dynamometer.speed_gain=20`, `optimized.mounts[mount_front].stiffness[2]=1.0e7`
+    /// (docs/model-format.md, "Overrides").
+    #[arg(long = "set", value_name = "PATH=VALUE", value_parser = mbd_model::cli::flags::set)]
+    set: Vec<mbd_model::Override>,
+    /// Crank speed, rpm (the charge of the nearest operating point of the description; the
+    /// description's range: half its lowest operating point's speed to 1.1 times its highest,
+    /// 600-2310 rpm for the bundled six).
     #[arg(long, default_value_t = 1200.0, allow_hyphen_values = true, value_parser = |s: &str| RPM.parse(s))]
     rpm: f64,
-    /// Load torque, N m (default: the operating point's, 2061 at 1200 rpm, 1640 at 2100).
+    /// Load torque, N m (default: the operating point's, 2061 at 1200 rpm, 1640 at 2100 for
+    /// the bundled six; the description's range: 5-150 % of its largest operating-point
+    /// torque).
     #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| LOAD.parse(s))]
     load: Option<f64>,
     /// Table 1-2 parameter set.
@@ -113,11 +147,12 @@ struct Args {
     /// cores throughout).
     #[arg(long, default_value_t = 0, value_parser = examples::flags::count(0..=64))]
     threads: usize,
-    /// Mount positions of the running engine: identified from the measured modal
-    /// frequencies (Table 3; `engine_models::mounts::report`), or as chosen in the
-    /// description.
-    #[arg(long, value_enum, default_value_t = MountsArg::Identified)]
-    mounts: MountsArg,
+    /// Mount positions of the running engine: identified from the description's measured
+    /// modal frequencies (its `modal_test`: Table 3 for the bundled six;
+    /// `engine_models::mounts::report`), or as chosen in the description. Default:
+    /// identified when the description has a modal test, else chosen.
+    #[arg(long, value_enum)]
+    mounts: Option<MountsArg>,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -193,13 +228,15 @@ struct Summary {
     /// The quiescent modes at the mount positions run (six: frequency, damping ratio,
     /// force signature per mount).
     modes: Vec<ModeReport>,
-    /// Eq 1 against Table 3's measured frequencies at the identified positions (a fit).
-    modal_frequency_rms_error: f64,
+    /// Eq 1 against Table 3's measured frequencies at the identified positions (a fit; none
+    /// without a modal test).
+    modal_frequency_rms_error: Option<f64>,
     /// Eq 1 against Table 4's measured damping (`ζ f`) at the identified positions (a
-    /// prediction).
-    modal_damping_rms_error: f64,
-    /// Mount positions identified from Table 3 (the parameter set run), m.
-    identified_mount_positions_m: BTreeMap<String, [f64; 3]>,
+    /// prediction; none without a modal test).
+    modal_damping_rms_error: Option<f64>,
+    /// Mount positions identified from Table 3 (the parameter set run), m (none without a
+    /// modal test).
+    identified_mount_positions_m: Option<BTreeMap<String, [f64; 3]>>,
     /// Which positions the running engine used: "identified" or "chosen".
     mount_positions_run: &'static str,
     /// The modal comparison in full, for both parameter sets (chosen and identified
@@ -333,24 +370,81 @@ fn set_name(p: Params) -> &'static str {
     }
 }
 
+/// Refuse the arguments as clap refuses a bad value: the message, exit 2, before any work.
+fn refuse(kind: clap::error::ErrorKind, message: String) -> ! {
+    use clap::CommandFactory;
+    Args::command()
+        .bin_name("engine-mounts")
+        .error(kind, message)
+        .exit()
+}
+
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     if args.shooting_cycles > 0 && args.shooting_cycles >= args.settle_cycles {
-        use clap::CommandFactory;
-        Args::command()
-            .bin_name("engine-mounts")
-            .error(
-                clap::error::ErrorKind::ArgumentConflict,
-                format!(
-                    "--shooting-cycles ({}) must be 0 or fewer than --settle-cycles ({}): the \
-                     settling cycles before the shooting ones start the run with the settling aids",
-                    args.shooting_cycles, args.settle_cycles
-                ),
-            )
-            .exit();
+        refuse(
+            clap::error::ErrorKind::ArgumentConflict,
+            format!(
+                "--shooting-cycles ({}) must be 0 or fewer than --settle-cycles ({}): the \
+                 settling cycles before the shooting ones start the run with the settling aids",
+                args.shooting_cycles, args.settle_cycles
+            ),
+        );
     }
     let start = std::time::Instant::now();
-    let spec = MountedEngineSpec::seed();
+    let spec = engine_models::runs::mounts::mounted_spec_with(args.engine.as_deref(), &args.set)?;
+    let described = args
+        .engine
+        .as_ref()
+        .map_or("the bundled description".to_string(), |p| {
+            p.display().to_string()
+        });
+    let mounts = match (args.mounts, spec.modal_test.is_some()) {
+        (Some(MountsArg::Identified), false) => refuse(
+            clap::error::ErrorKind::ArgumentConflict,
+            format!(
+                "--mounts identified needs measured modes, and {described} has no modal_test: \
+                 run at the chosen positions (--mounts chosen)"
+            ),
+        ),
+        (Some(m), _) => m,
+        (None, true) => MountsArg::Identified,
+        (None, false) => MountsArg::Chosen,
+    };
+    if args.fit_inertia && spec.modal_test.is_none() {
+        refuse(
+            clap::error::ErrorKind::ArgumentConflict,
+            format!("--fit-inertia needs measured modes, and {described} has no modal_test"),
+        );
+    }
+    let ((rpm_lo, rpm_hi), (load_lo, load_hi)) = engine_range(&spec);
+    // The bounds as a reader wants them (to 0.01; the check uses them exactly).
+    let shown = |v: f64| (v * 100.0).round() / 100.0;
+    if !(rpm_lo..=rpm_hi).contains(&args.rpm) {
+        refuse(
+            clap::error::ErrorKind::ValueValidation,
+            format!(
+                "--rpm {} is outside {described}'s range [{}, {}] rpm (half its lowest \
+                 operating point's speed to 1.1 times its highest)",
+                args.rpm,
+                shown(rpm_lo),
+                shown(rpm_hi)
+            ),
+        );
+    }
+    if let Some(t) = args.load
+        && !(load_lo..=load_hi).contains(&t)
+    {
+        refuse(
+            clap::error::ErrorKind::ValueValidation,
+            format!(
+                "--load {t} is outside {described}'s range [{}, {}] N m (5 % to 150 % of its \
+                 largest operating-point torque)",
+                shown(load_lo),
+                shown(load_hi)
+            ),
+        );
+    }
     let (params, other) = match args.params {
         ParamsArg::Optimized => (Params::Optimized, Params::Original),
         ParamsArg::Original => (Params::Original, Params::Optimized),
@@ -370,20 +464,18 @@ fn main() -> anyhow::Result<()> {
         None if nearest.rpm == args.rpm => nearest.torque,
         // Refused like a bad value (exit 2, before any work): only the description knows its
         // operating points.
-        None => <Args as clap::CommandFactory>::command()
-            .error(
-                clap::error::ErrorKind::MissingRequiredArgument,
-                format!(
-                    "--rpm {} is not an operating point of the description ({}): give --load",
-                    args.rpm,
-                    spec.operating_points
-                        .iter()
-                        .map(|p| format!("{} rpm", p.rpm))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            )
-            .exit(),
+        None => refuse(
+            clap::error::ErrorKind::MissingRequiredArgument,
+            format!(
+                "--rpm {} is not an operating point of the description ({}): give --load",
+                args.rpm,
+                spec.operating_points
+                    .iter()
+                    .map(|p| format!("{} rpm", p.rpm))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ),
     };
     let point = OperatingPoint {
         rpm: args.rpm,
@@ -509,7 +601,7 @@ fn main() -> anyhow::Result<()> {
                             .map_err(|e| anyhow::anyhow!("{e}"))
                             .context("calibrating the cylinders")?;
                         let mut spec = spec.clone();
-                        if let MountsArg::Identified = args.mounts {
+                        if let MountsArg::Identified = mounts {
                             spec.params_mut(*set).mounts = identified.clone();
                             // Fitted with the positions (`--fit-inertia`): Table 1 as fitted.
                             spec.params_mut(*set).inertia.inertia = report.inertia_kg_m2;
@@ -569,7 +661,7 @@ fn main() -> anyhow::Result<()> {
         modal.insert(set_name(set).to_string(), report);
     }
     let this_modal = &modal[set_name(params)];
-    let modes_run = match args.mounts {
+    let modes_run = match mounts {
         MountsArg::Identified => this_modal.modes.clone(),
         MountsArg::Chosen => this_modal.modes_at_chosen_positions.clone(),
     };
@@ -643,7 +735,7 @@ fn main() -> anyhow::Result<()> {
         modal_frequency_rms_error: this_modal.modal_frequency_rms_error,
         modal_damping_rms_error: this_modal.modal_damping_rms_error,
         identified_mount_positions_m: this_modal.identified_mount_positions_m.clone(),
-        mount_positions_run: match args.mounts {
+        mount_positions_run: match mounts {
             MountsArg::Identified => "identified",
             MountsArg::Chosen => "chosen",
         },

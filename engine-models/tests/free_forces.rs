@@ -1,0 +1,267 @@
+//! The crank train's loads on a fixed block (the one-way coupled model's first step) against
+//! the classical free forces and moments of inline engines, for two cylinder counts of the
+//! mounted-engine builder: the seed-000 six and the user example four
+//! (`examples/user-models/inline_four_on_mounts.ron`).
+//!
+//! The crank is driven at exactly constant speed ω (a prescribed angle), with no gas. Each
+//! slider-crank is then a closed-form mechanism: at `a = θ + throw` the pin (the piston's
+//! centre of mass) is at height `h = r cos a + √(l² − r² sin² a)` with
+//! `ḧ = ω² h''(a)`, `h'' = −r cos a − r² cos 2a / D − r⁴ sin² a cos² a / D³`,
+//! `D = √(l² − r² sin² a)`; the crank pin at `(x, −r sin a, r cos a)`, and the conrod's centre
+//! midway (the builder's convention). By Newton's laws the load the moving parts put on the
+//! block is `F = −Σ m_i a_i`, and its moment about the reference point, about the y and z
+//! axes, `M = −Σ r_i × m_i a_i` (the conrods turn about x only, the crank spins steadily about
+//! its principal axis, so the parts' own angular momenta change about x alone). The block's
+//! load is what the framework reads from the main bearing's and the cylinders' reactions, as
+//! the OWCM does (`engine_models::mounted::run`).
+//!
+//! Classically (Heywood §2.2; Taylor, The Internal-Combustion Engine in Theory and Practice,
+//! vol. 2, ch. 8): the piston acceleration is `r ω² (cos a + A₂ cos 2a + A₄ cos 4a + …)`,
+//! `A₂ = λ + λ³/4 + 15λ⁵/128`, `λ = r/l`; the flat-crank four's first-order forces cancel
+//! and its second-order vertical force is `4 m_osc r ω² A₂` (`m_osc` the piston and half the
+//! conrod), acting at the engine's middle; the six's first- and second-order forces and
+//! moments all cancel.
+
+use engine_models::block::Block;
+use engine_models::gas::{GaussianPressure, PressureTrace};
+use engine_models::mounted::MountedEngineSpec;
+use mbd_core::body::BodyRef;
+use mbd_core::math::Vec3;
+use mbd_core::{ModelBuilder, Simulation, SimulationOptions};
+use mbd_joints::AngleMotion;
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+const FOUR_RON: &str = include_str!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../examples/user-models/inline_four_on_mounts.ron"
+));
+
+/// Samples per revolution (the orders up to 6 are resolved many times over).
+const PER_REV: usize = 180;
+
+/// The block load `[F, M]` (global axes, moment about the reference point) at crank angles
+/// `2π k / PER_REV` over the second of two revolutions at `omega`: from the framework's
+/// reactions, and in closed form.
+fn block_loads(spec: &MountedEngineSpec, omega: f64) -> (Vec<[Vec3; 2]>, Vec<[Vec3; 2]>) {
+    let ct = spec.crank_train(Block::Ground, omega);
+    let n = ct.n_cylinders();
+    let mut mb = ModelBuilder::new();
+    // The crankcase pressure on both sides of every piston: no gas force.
+    let no_gas: Arc<dyn PressureTrace> = Arc::new(GaussianPressure {
+        base: ct.crankcase_pressure,
+        peak: 0.0,
+        peak_angle: 0.0,
+        width: 1.0,
+    });
+    let parts = ct.add_rigid_traces(&mut mb, &vec![no_gas; n]).unwrap();
+    mb.add_constraint(AngleMotion::constant_speed(
+        "drive",
+        parts.crank_axis_block,
+        parts.crank_axis,
+        0.0,
+        omega,
+    ));
+    let model = mb.build().unwrap();
+    let index = |name: &str| {
+        model
+            .constraints()
+            .iter()
+            .position(|c| c.name() == name)
+            .unwrap_or_else(|| panic!("no constraint {name}"))
+    };
+    // The constraints that load the block, each with its marker I's origin (on ground).
+    let loading: Vec<(usize, Vec3)> = std::iter::once("main_bearing".to_string())
+        .chain((1..=n).map(|c| format!("cylinder{c}")))
+        .map(|name| {
+            let c = index(&name);
+            let i = model.constraints()[c].markers()[0];
+            let m = &model.markers()[i.0];
+            assert!(matches!(m.body, BodyRef::Ground), "{name}: I on the block");
+            (c, m.frame.origin)
+        })
+        .collect();
+    let mut sim = Simulation::new(
+        &model,
+        &SimulationOptions {
+            rtol: 1e-10,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let (r, l) = (ct.crank_radius, ct.conrod_length);
+    let (mp, mc) = (ct.piston_mass, ct.conrod_mass);
+    let period = 2.0 * PI / omega;
+    let (mut framework, mut exact) = (Vec::new(), Vec::new());
+    for k in 1..=2 * PER_REV {
+        let t = period * k as f64 / PER_REV as f64;
+        sim.advance_to(t).unwrap();
+        if k <= PER_REV {
+            continue;
+        }
+        let ids: Vec<usize> = loading.iter().map(|l| l.0).collect();
+        let (mut f, mut m) = (Vec3::zeros(), Vec3::zeros());
+        for (w, (_, at)) in sim.reactions(&ids).iter().zip(&loading) {
+            f += w.force;
+            m += w.torque + at.cross(&w.force);
+        }
+        framework.push([f, m]);
+        let theta = omega * t;
+        let (mut fe, mut me) = (Vec3::zeros(), Vec3::zeros());
+        for c in 0..n {
+            let a = theta + ct.throw[c];
+            let (s, co) = a.sin_cos();
+            let d = (l * l - r * r * s * s).sqrt();
+            let h = r * co + d;
+            let h2 =
+                -r * co - r * r * (co * co - s * s) / d - r.powi(4) * s * s * co * co / d.powi(3);
+            let x = ct.pin_x[c];
+            let pin = Vec3::new(x, 0.0, h);
+            let pin_acc = Vec3::new(0.0, 0.0, omega * omega * h2);
+            let crank_pin = Vec3::new(x, -r * s, r * co);
+            let crank_pin_acc = -omega * omega * Vec3::new(0.0, -r * s, r * co);
+            let rod = 0.5 * (pin + crank_pin);
+            let rod_acc = 0.5 * (pin_acc + crank_pin_acc);
+            for (p, acc, mass) in [(pin, pin_acc, mp), (rod, rod_acc, mc)] {
+                fe -= mass * acc;
+                me -= p.cross(&(mass * acc));
+            }
+        }
+        exact.push([fe, me]);
+    }
+    (framework, exact)
+}
+
+/// The complex amplitude of `order` (per revolution) of the samples `v` over one revolution.
+fn harmonic(v: &[f64], order: usize) -> f64 {
+    let (mut re, mut im) = (0.0, 0.0);
+    for (k, x) in v.iter().enumerate() {
+        let a = 2.0 * PI * (order * (k + 1)) as f64 / v.len() as f64;
+        re += x * a.cos();
+        im += x * a.sin();
+    }
+    2.0 * (re * re + im * im).sqrt() / v.len() as f64
+}
+
+/// Largest difference between the framework's and the closed-form loads: forces (N) and the
+/// moments M_y, M_z (N m).
+fn worst(framework: &[[Vec3; 2]], exact: &[[Vec3; 2]]) -> (f64, f64) {
+    let diff = |i: usize, axes: &[usize]| {
+        framework
+            .iter()
+            .zip(exact)
+            .flat_map(|(f, e)| axes.iter().map(move |&a| (f[i][a] - e[i][a]).abs()))
+            .fold(0.0f64, f64::max)
+    };
+    (diff(0, &[0, 1, 2]), diff(1, &[1, 2]))
+}
+
+/// `A_k`, the k-th harmonic of the piston acceleration over `r ω²` (the exact Fourier
+/// coefficient of `h''(a) / r`, trapezoid rule over 20 000 points: a periodic analytic
+/// integrand, so converged to round-off).
+fn piston_harmonic(r: f64, l: f64, k: usize) -> f64 {
+    let n = 20_000;
+    let (mut re, mut im) = (0.0, 0.0);
+    for j in 0..n {
+        let a = 2.0 * PI * j as f64 / n as f64;
+        let (s, c) = a.sin_cos();
+        let d = (l * l - r * r * s * s).sqrt();
+        let h2 = -r * c - r * r * (c * c - s * s) / d - r.powi(4) * s * s * c * c / d.powi(3);
+        re += h2 * (k as f64 * a).cos();
+        im += h2 * (k as f64 * a).sin();
+    }
+    2.0 * (re * re + im * im).sqrt() / (n as f64 * r)
+}
+
+/// The four: the reactions give the closed-form load at every sample to 1e-6 of the
+/// second-order force (IDA at rtol 1e-10; measured 1.2e-10); the second-order vertical force
+/// is the classical `4 m_osc r ω² A₂` to 5e-4 (the series truncated after λ⁵ leaves terms of
+/// order λ⁷, 4e-4 of A₂ at λ = 0.33; measured 1e-4) and to 1e-6 with the exact `A₂`, and it
+/// acts at the engine's middle (`M_y = −x_mid F_z`, to 1e-6); the first and third orders
+/// vanish (below 1e-6 of it).
+#[test]
+fn the_flat_four_has_its_second_order_free_force() {
+    let spec = MountedEngineSpec::from_ron(FOUR_RON, "inline_four_on_mounts.ron").unwrap();
+    let omega = 1750.0 * PI / 30.0;
+    let (framework, exact) = block_loads(&spec, omega);
+    let (ef, em) = worst(&framework, &exact);
+    let ct = spec.crank_train(Block::Ground, omega);
+    let (r, l) = (ct.crank_radius, ct.conrod_length);
+    let lambda = r / l;
+    let a2 = lambda + lambda.powi(3) / 4.0 + 15.0 * lambda.powi(5) / 128.0;
+    let m_osc = ct.piston_mass + 0.5 * ct.conrod_mass;
+    let classical = 4.0 * m_osc * r * omega * omega * a2;
+    let fz: Vec<f64> = framework.iter().map(|s| s[0].z).collect();
+    let my: Vec<f64> = framework.iter().map(|s| s[1].y).collect();
+    let f2 = harmonic(&fz, 2);
+    let exact_a2 = 4.0 * m_osc * r * omega * omega * piston_harmonic(r, l, 2);
+    let x_mid = ct.pin_x.iter().sum::<f64>() / ct.pin_x.len() as f64;
+    println!(
+        "four: F_z order 2 {f2:.3} N (classical {classical:.3} N), orders 1 and 3 {:.2e} {:.2e} \
+         N, M_y order 2 {:.4} N m (−x_mid F_z: {:.4}); largest differences from the closed \
+         form {ef:.1e} (forces), {em:.1e} (M_y, M_z)",
+        harmonic(&fz, 1),
+        harmonic(&fz, 3),
+        harmonic(&my, 2),
+        x_mid * f2
+    );
+    assert!(ef < 1e-6 * f2 && em < 1e-6 * x_mid * f2, "{ef} N, {em} N m");
+    assert!((f2 / classical - 1.0).abs() < 5e-4, "{f2} vs {classical}");
+    assert!((f2 / exact_a2 - 1.0).abs() < 1e-6, "{f2} vs {exact_a2}");
+    assert!(harmonic(&fz, 1) < 1e-6 * f2 && harmonic(&fz, 3) < 1e-6 * f2);
+    let fy: Vec<f64> = framework.iter().map(|s| s[0].y).collect();
+    assert!(harmonic(&fy, 1) < 1e-6 * f2 && harmonic(&fy, 2) < 1e-6 * f2);
+    // The resultant at the middle: the moment about y is the force's at x_mid, sign included.
+    let residual: Vec<f64> = framework.iter().map(|s| s[1].y + x_mid * s[0].z).collect();
+    assert!(
+        harmonic(&residual, 2) < 1e-6 * x_mid * f2,
+        "{}",
+        harmonic(&residual, 2)
+    );
+}
+
+/// The six: the reactions give the closed-form load to 1e-8 of a single cylinder's
+/// first-order force `m_rec r ω²` (`m_rec` the piston and the conrod: the scale of the terms
+/// that cancel; measured 3e-10), the moments M_y, M_z to 1e-8 of it times the engine's
+/// length; every force and moment of the first and second order cancels (below 1e-8 of it:
+/// the crank's symmetry, not the integration), and the sixth-order vertical force is
+/// `6 m_osc r ω² A₆` with the exact `A₆` (1e-6; the λ⁵ term alone, `9λ⁵/128`, is 11 % short
+/// at λ = 0.30).
+#[test]
+fn the_inline_six_has_no_first_or_second_order_free_forces() {
+    let spec = MountedEngineSpec::seed();
+    let omega = 1200.0 * PI / 30.0;
+    let (framework, exact) = block_loads(&spec, omega);
+    let (ef, em) = worst(&framework, &exact);
+    let ct = spec.crank_train(Block::Ground, omega);
+    let (r, l) = (ct.crank_radius, ct.conrod_length);
+    let single = (ct.piston_mass + ct.conrod_mass) * r * omega * omega;
+    let length = ct.pin_x.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let m_osc = ct.piston_mass + 0.5 * ct.conrod_mass;
+    let a6 = 6.0 * m_osc * r * omega * omega * piston_harmonic(r, l, 6);
+    // The largest first- or second-order force (N) and moment M_y, M_z (N m).
+    let mut largest = [0.0f64; 2];
+    for (i, a) in [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2)] {
+        let v: Vec<f64> = framework.iter().map(|s| s[i][a]).collect();
+        for order in [1, 2] {
+            largest[i] = largest[i].max(harmonic(&v, order));
+        }
+    }
+    let fz: Vec<f64> = framework.iter().map(|s| s[0].z).collect();
+    let f6 = harmonic(&fz, 6);
+    println!(
+        "six: largest order 1-2 force and moment {:.2e} N, {:.2e} N m against a cylinder's \
+         {single:.0} N; F_z order 6 {f6:.4} N (exact A6: {a6:.4}); largest differences from \
+         the closed form {ef:.1e} N, {em:.1e} N m (M_y, M_z)",
+        largest[0], largest[1]
+    );
+    assert!(
+        ef < 1e-8 * single && em < 1e-8 * single * length,
+        "{ef} N, {em} N m"
+    );
+    assert!(
+        largest[0] < 1e-8 * single && largest[1] < 1e-8 * single * length,
+        "{largest:?}"
+    );
+    assert!((f6 / a6 - 1.0).abs() < 1e-6, "{f6} vs {a6}");
+}
