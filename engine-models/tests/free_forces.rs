@@ -1,7 +1,7 @@
 //! The crank train's loads on a fixed block (the one-way coupled model's first step) against
-//! the classical free forces and moments of inline engines, for two cylinder counts of the
-//! mounted-engine builder: the seed-000 six and the user example four
-//! (`examples/user-models/inline_four_on_mounts.ron`).
+//! the classical free forces and moments of inline engines, for three cylinder counts of the
+//! mounted-engine builder: the seed-000 six, the user example four
+//! (`examples/user-models/inline_four_on_mounts.ron`) and a three made from it.
 //!
 //! The crank is driven at exactly constant speed ω (a prescribed angle), with no gas. Each
 //! slider-crank is then a closed-form mechanism: at `a = θ + throw` the pin (the piston's
@@ -12,15 +12,17 @@
 //! block is `F = −Σ m_i a_i`, and its moment about the reference point, about the y and z
 //! axes, `M = −Σ r_i × m_i a_i` (the conrods turn about x only, the crank spins steadily about
 //! its principal axis, so the parts' own angular momenta change about x alone). The block's
-//! load is what the framework reads from the main bearing's and the cylinders' reactions, as
-//! the OWCM does (`engine_models::mounted::run`).
+//! load is read here from the same constraints' reactions the OWCM sums
+//! (`engine_models::mounted::run`: the main bearing and the cylinders; with no gas, the
+//! heads' reactions it adds are zero), their moments taken about the reference point from
+//! each marker I's origin.
 //!
 //! Classically (Heywood §2.2; Taylor, The Internal-Combustion Engine in Theory and Practice,
 //! vol. 2, ch. 8): the piston acceleration is `r ω² (cos a + A₂ cos 2a + A₄ cos 4a + …)`,
 //! `A₂ = λ + λ³/4 + 15λ⁵/128`, `λ = r/l`; the flat-crank four's first-order forces cancel
 //! and its second-order vertical force is `4 m_osc r ω² A₂` (`m_osc` the piston and half the
 //! conrod), acting at the engine's middle; the six's first- and second-order forces and
-//! moments all cancel.
+//! moments all cancel; the three's forces cancel, its first-order couple does not.
 
 use engine_models::block::Block;
 use engine_models::gas::{GaussianPressure, PressureTrace};
@@ -46,6 +48,18 @@ const PER_REV: usize = 180;
 fn block_loads(spec: &MountedEngineSpec, omega: f64) -> (Vec<[Vec3; 2]>, Vec<[Vec3; 2]>) {
     let ct = spec.crank_train(Block::Ground, omega);
     let n = ct.n_cylinders();
+    // The closed form below reads the crank train; it is the description's.
+    assert_eq!(ct.crank_radius, 0.5 * spec.stroke);
+    assert_eq!(ct.conrod_length, spec.conrod_length);
+    assert_eq!(
+        (ct.piston_mass, ct.conrod_mass),
+        (spec.piston.mass, spec.conrod.mass)
+    );
+    assert_eq!(n, spec.throws_deg.len());
+    for k in 0..n {
+        assert_eq!(ct.throw[k], spec.throws_deg[k].to_radians());
+        assert!((ct.pin_x[k] - k as f64 * spec.cylinder_pitch).abs() < 1e-15);
+    }
     let mut mb = ModelBuilder::new();
     // The crankcase pressure on both sides of every piston: no gas force.
     let no_gas: Arc<dyn PressureTrace> = Arc::new(GaussianPressure {
@@ -264,4 +278,79 @@ fn the_inline_six_has_no_first_or_second_order_free_forces() {
         "{largest:?}"
     );
     assert!((f6 / a6 - 1.0).abs() < 1e-6, "{f6} vs {a6}");
+}
+
+/// The four's description made a three (throws 0°, 240°, 120°, firing 1-3-2).
+fn three() -> MountedEngineSpec {
+    let mut src = FOUR_RON.to_string();
+    for (old, new) in [
+        (
+            "throws_deg: [0.0, 180.0, 180.0, 0.0]",
+            "throws_deg: [0.0, 240.0, 120.0]",
+        ),
+        ("firing_order: [1, 3, 4, 2]", "firing_order: [1, 3, 2]"),
+        (
+            "piston_mass_percent: [1.0, -1.0, 0.5, -0.5]",
+            "piston_mass_percent: [1.0, -1.0, 0.0]",
+        ),
+        (
+            "pressure_scale: [1.010, 0.990, 1.005, 0.995]",
+            "pressure_scale: [1.01, 0.99, 1.0]",
+        ),
+    ] {
+        assert!(src.contains(old), "{old}");
+        src = src.replace(old, new);
+    }
+    MountedEngineSpec::from_ron(&src, "three.ron").unwrap()
+}
+
+/// The three: the reactions give the closed-form load (forces to 1e-8 of a cylinder's
+/// first-order force, moments M_y, M_z to 1e-8 of it times the engine's length); its forces of
+/// the first and second order cancel (below 1e-8 of it), its first-order couple does not:
+/// classically `√3 p r ω² (m_p + m_c)` about y (the z forces of the piston and the whole
+/// conrod: its reciprocating and rotating halves) and `√3 p r ω² m_c / 2` about z (the y
+/// forces of the conrod's rotating half; the crank is balanced on its axis), p the cylinder
+/// pitch, to 1e-6. The closed form places the pins in the sense the crank turns (+x): a
+/// framework turning the other way, or placing a pin on the wrong side in y, fails the M_z
+/// waveform check.
+#[test]
+fn the_inline_three_has_its_first_order_couple() {
+    let spec = three();
+    let omega = 1750.0 * PI / 30.0;
+    let (framework, exact) = block_loads(&spec, omega);
+    let (ef, em) = worst(&framework, &exact);
+    let ct = spec.crank_train(Block::Ground, omega);
+    let r = ct.crank_radius;
+    let single = (ct.piston_mass + ct.conrod_mass) * r * omega * omega;
+    let length = ct.pin_x.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let series = |i: usize, a: usize| framework.iter().map(|s| s[i][a]).collect::<Vec<f64>>();
+    let forces = [0, 1, 2]
+        .iter()
+        .flat_map(|&a| [1, 2].map(|o| harmonic(&series(0, a), o)))
+        .fold(0.0f64, f64::max);
+    let (my1, mz1) = (harmonic(&series(1, 1), 1), harmonic(&series(1, 2), 1));
+    // The first-order couple, classically: the reciprocating part (piston and half the
+    // conrod) acts along z only, the rotating half of the conrod along y and z: about y,
+    // √3 p (m_osc + m_c/2) r ω²; about z, √3 p (m_c/2) r ω².
+    let root3p = 3f64.sqrt() * spec.cylinder_pitch * r * omega * omega;
+    let classical_y = root3p * (ct.piston_mass + ct.conrod_mass);
+    let classical_z = root3p * 0.5 * ct.conrod_mass;
+    println!(
+        "three: order 1-2 forces {forces:.2e} N against a cylinder's {single:.0} N; first-order \
+         couple M_y {my1:.3} N m (classical {classical_y:.3}), M_z {mz1:.3} N m (classical \
+         {classical_z:.3}); largest differences from the closed form {ef:.1e} N, {em:.1e} N m"
+    );
+    assert!(
+        ef < 1e-8 * single && em < 1e-8 * single * length,
+        "{ef} N, {em} N m"
+    );
+    assert!(forces < 1e-8 * single, "{forces}");
+    assert!(
+        (my1 / classical_y - 1.0).abs() < 1e-6,
+        "{my1} vs {classical_y}"
+    );
+    assert!(
+        (mz1 / classical_z - 1.0).abs() < 1e-6,
+        "{mz1} vs {classical_z}"
+    );
 }

@@ -376,3 +376,90 @@ fn the_inertia_fit_is_reported_as_fitted() {
         );
     }
 }
+
+/// A user's description with its own modal test (`MountedEngineSpec::modal_test`): the
+/// example four on four mounts, its front pair mirrored, four measured frequencies only.
+/// The "measurement" is the four's own four lowest frequencies with the mounts moved to
+/// known positions inside the boxes (the rear pair 6 cm lower, the front pair 4 cm higher
+/// and 3 cm further out), so a fit exists: the identification from the chosen positions meets
+/// them to 1e-4 (eq 1; measured below 1e-6), keeps the front pair mirrored and every mount in
+/// its box, and reports four measured figures and six modes.
+#[test]
+fn a_user_modal_test_with_four_frequencies_on_four_mounts_is_fitted() {
+    use engine_models::mounts::modal::rigid_engine_frequencies;
+    use engine_models::mounts::report::modal_report;
+    let src = include_str!(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/user-models/inline_four_on_mounts.ron"
+    ));
+    let four = MountedEngineSpec::from_ron(src, "four.ron").unwrap();
+    let engine = RigidEngine::of(&four, Params::Optimized);
+    let mut moved = four.params(Params::Optimized).mounts.clone();
+    for m in &mut moved {
+        if m.position[0] > 0.2 {
+            m.position[2] -= 0.06;
+        } else {
+            m.position[2] += 0.04;
+            m.position[1] += 0.03 * m.position[1].signum();
+        }
+    }
+    let target: Vec<f64> = rigid_engine_frequencies(&engine, &moved)
+        .unwrap()
+        .iter()
+        .take(4)
+        .map(|f| f.0)
+        .collect();
+    let f = |v: &[f64]| format!("{v:?}");
+    let test = format!(
+        r#"    modal_test: (
+        source: "the four's own modes with the mounts moved (a test)",
+        frequencies_hz: {},
+        damping_hz: [0.3, 0.3, 0.3, 0.3],
+        mirrored: true,
+        bounds: [
+            (name: "mount_fl", lower: (-0.1, -0.35, -0.15), upper: (0.05, -0.15, 0.15)),
+            (name: "mount_fr", lower: (-0.1, 0.15, -0.15), upper: (0.05, 0.35, 0.15)),
+            (name: "mount_rl", lower: (0.35, -0.3, -0.2), upper: (0.55, -0.1, 0.1)),
+            (name: "mount_rr", lower: (0.35, 0.1, -0.2), upper: (0.55, 0.3, 0.1)),
+        ],
+    ),
+)
+"#,
+        f(&target)
+    );
+    let end = src.trim_end().strip_suffix(')').unwrap();
+    let with_test = format!("{end}{test}");
+    let spec = MountedEngineSpec::from_ron(&with_test, "four.ron").unwrap();
+    let (report, identified) = modal_report(&spec, Params::Optimized, false).unwrap();
+    let error = report.modal_frequency_rms_error.unwrap();
+    println!(
+        "four, 4 frequencies {target:?}: eq 1 {error:.2e} after {} evaluations (chosen \
+         positions {:.3}); identified {:?}",
+        report.fit_evaluations,
+        report.chosen_positions_frequency_rms_error.unwrap(),
+        identified.iter().map(|m| m.position).collect::<Vec<_>>()
+    );
+    assert!(error < 1e-4, "{error}");
+    assert!(report.chosen_positions_frequency_rms_error.unwrap() > 10.0 * error);
+    assert_eq!(report.measured_frequencies_hz.as_ref().unwrap().len(), 4);
+    assert_eq!(report.modes.len(), 6);
+    let (a, b) = (identified[0].position, identified[1].position);
+    assert_eq!(
+        (a[0], -a[1], a[2]),
+        (b[0], b[1], b[2]),
+        "the front pair mirrored"
+    );
+    let boxes = spec
+        .modal_test
+        .as_ref()
+        .unwrap()
+        .bounds_for(spec.params(Params::Optimized));
+    for (m, (lo, hi)) in identified.iter().zip(&boxes.unwrap().boxes) {
+        for k in 0..3 {
+            assert!(
+                lo[k] - 1e-12 <= m.position[k] && m.position[k] <= hi[k] + 1e-12,
+                "{m:?}"
+            );
+        }
+    }
+}

@@ -187,8 +187,9 @@ fn a_bad_mount_is_located_in_the_file() {
     );
 }
 
-/// A modal test that does not fit the description is refused where it is wrong (within three
-/// lines: a missing box is reported at the list of boxes): a mount without a box, a box
+/// A modal test that does not fit the description is refused where it is wrong, at the
+/// line of the element at fault: a box for a mount the sets do not have, two boxes for one
+/// mount, a mirrored pair whose boxes are not mirror images (reported at `mirrored`), a box
 /// upside down, damping values missing; without a modal test the description still reads
 /// (the runs then use the chosen positions).
 #[test]
@@ -196,21 +197,37 @@ fn a_bad_modal_test_is_located_in_the_file() {
     let src = engine_models::mounted::SIX_CYLINDER_RON;
     let line_of =
         |text: &str, needle: &str| text.lines().position(|l| l.contains(needle)).unwrap() + 1;
-    for (good, bad, message) in [
+    // (good text, bad text, message, the text on the line the error must point at)
+    for (good, bad, message, at) in [
         (
-            "(mount: \"mount_front\", lower:",
-            "(mount: \"mount_frnt\", lower:",
-            "no box for mount mount_front",
+            "(name: \"mount_front\", lower:",
+            "(name: \"mount_frnt\", lower:",
+            "a box for mount mount_frnt, which parameter set original does not have",
+            "(name: \"mount_frnt\", lower:",
+        ),
+        (
+            "(name: \"mount_rr\", lower: (0.9, 0.2",
+            "(name: \"mount_rl\", lower: (0.9, 0.2",
+            "a second box for mount mount_rl",
+            "(name: \"mount_rl\", lower: (0.9, 0.2",
+        ),
+        (
+            "lower: (0.9, -0.6, -0.35), upper: (1.3, -0.2, 0.45)",
+            "lower: (0.9, -0.6, -0.35), upper: (1.2, -0.2, 0.45)",
+            "their boxes must be mirror images in y, the first at −y",
+            "mirrored: true",
         ),
         (
             "lower: (0.9, 0.2, -0.35), upper: (1.3, 0.6, 0.45)",
             "lower: (1.3, 0.2, -0.35), upper: (0.9, 0.6, 0.45)",
             "mount mount_rr: every lower bound must be below its upper bound",
+            "lower: (1.3, 0.2, -0.35)",
         ),
         (
             "damping_hz: [0.37644, 0.53009, 0.67417, 0.59505, 0.72919, 0.91734]",
             "damping_hz: [0.37644, 0.53009]",
             "6 positive damping values",
+            "damping_hz: [0.37644, 0.53009]",
         ),
     ] {
         assert!(src.contains(good), "{good}");
@@ -218,15 +235,42 @@ fn a_bad_modal_test_is_located_in_the_file() {
         let err = MountedEngineSpec::from_ron(&text, "six.ron").unwrap_err();
         println!("{err}");
         assert!(err.message().contains(message), "{}", err.message());
-        let near = line_of(&text, bad.split(',').next().unwrap());
-        assert!(
-            err.line().is_some_and(|l| l.abs_diff(near) <= 3),
-            "{err:?} vs line {near}"
-        );
+        let line = line_of(&text, at);
+        assert_eq!(err.line(), Some(line), "{err:?}");
     }
     let start = src.find("    modal_test: (").unwrap();
     let end = start + src[start..].find("\n    ),\n").unwrap() + "\n    ),\n".len();
     let without = format!("{}{}", &src[..start], &src[end..]);
     let spec = MountedEngineSpec::from_ron(&without, "six.ron").unwrap();
     assert!(spec.modal_test.is_none());
+}
+
+/// The two parameter sets must describe the same mounts in the same order (their runs are
+/// compared channel by channel): a renamed mount in one of them is refused, at that set.
+#[test]
+fn the_parameter_sets_have_the_same_mounts() {
+    let src = engine_models::mounted::SIX_CYLINDER_RON;
+    let mount = "(name: \"mount_front\", position:";
+    let second = src.rfind(mount).unwrap();
+    assert!(
+        src.find(mount).unwrap() < second,
+        "a front mount in each set"
+    );
+    let text = format!(
+        "{}(name: \"front\", position:{}",
+        &src[..second],
+        &src[second + mount.len()..]
+    );
+    let err = MountedEngineSpec::from_ron(&text, "six.ron").unwrap_err();
+    println!("{err}");
+    assert!(
+        err.message()
+            .contains("the two parameter sets must have the same mounts in the same order"),
+        "{}",
+        err.message()
+    );
+    // Located at the optimized set's list of mounts.
+    let set = text.find("    optimized: (").unwrap();
+    let list = set + text[set..].find("mounts: [").unwrap();
+    assert_eq!(err.line(), Some(text[..list].lines().count()), "{err:?}");
 }

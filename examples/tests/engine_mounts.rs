@@ -97,10 +97,13 @@ fn engine_mounts_flags_are_checked_at_parse_time() {
 
 /// A user's own description runs through the whole command (`--engine`, `--set`): the four
 /// on its four mounts at the chosen positions (it has no modal test: no eq 1 figures), a
-/// grid row per mount, and the physics of a flat-crank four: on every mount the vertical
-/// force's largest order is the second (its free force, `engine-models/tests/free_forces.rs`).
-/// Short run (2 settling cycles, 1 analysed, 72 points a cycle): the ranking of the orders,
-/// not their settled values, is checked.
+/// grid row per mount, and the physics of a flat-crank four, whose excitations are of the
+/// second order: the sum of the four vertical mount forces (what the block's vertical free
+/// force passes on, `engine-models/tests/free_forces.rs`) and their left-minus-right part
+/// (the reaction of its second-order torque about the crank axis, the firing and the
+/// pistons' inertia) both have the second order as their largest. Short run (2 settling
+/// cycles, 1 analysed, 72 points a cycle): the ranking of the orders, not their settled
+/// values, is checked.
 #[test]
 fn engine_mounts_runs_a_user_engine() {
     let out = std::env::temp_dir().join(format!("engine-mounts-four-{}", std::process::id()));
@@ -128,18 +131,38 @@ fn engine_mounts_runs_a_user_engine() {
     assert_eq!(summary["modes"].as_array().unwrap().len(), 6);
     let orders = summary["mount_force_orders"].as_object().unwrap();
     assert_eq!(orders.len(), 4, "{orders:?}");
-    for (mount, axes) in orders {
-        let z = axes["z"].as_array().unwrap();
-        let largest = z
+    // The vertical force's complex amplitude of every order, per mount.
+    let phasors = |mount: &str| -> Vec<(f64, f64, f64)> {
+        orders[mount]["z"]
+            .as_array()
+            .unwrap()
             .iter()
-            .max_by(|a, b| {
-                a["amplitude"]
-                    .as_f64()
-                    .unwrap()
-                    .total_cmp(&b["amplitude"].as_f64().unwrap())
+            .map(|o| {
+                let (a, p) = (
+                    o["amplitude"].as_f64().unwrap(),
+                    o["phase"].as_f64().unwrap(),
+                );
+                (o["order"].as_f64().unwrap(), a * p.cos(), a * p.sin())
             })
+            .collect()
+    };
+    let (fl, fr, rl, rr) = (
+        phasors("mount_fl"),
+        phasors("mount_fr"),
+        phasors("mount_rl"),
+        phasors("mount_rr"),
+    );
+    // (sign of the left mounts, sign of the right ones): the sum, then left minus right.
+    for (left, right) in [(1.0, 1.0), (1.0, -1.0)] {
+        let largest = (0..fl.len())
+            .map(|k| {
+                let re = left * (fl[k].1 + rl[k].1) + right * (fr[k].1 + rr[k].1);
+                let im = left * (fl[k].2 + rl[k].2) + right * (fr[k].2 + rr[k].2);
+                (fl[k].0, re.hypot(im))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1))
             .unwrap();
-        assert_eq!(largest["order"].as_f64(), Some(2.0), "{mount}: {z:?}");
+        assert_eq!(largest.0, 2.0, "signs {left} {right}: {largest:?}");
     }
     for png in [
         "mount_orders.png",

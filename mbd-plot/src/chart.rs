@@ -1353,7 +1353,7 @@ mod tests {
 }
 
 /// Register the bundled font (for plots drawn with plotters outside this module, e.g. the
-/// engine-mounts 3×3 grids); they ask for it by [`FONT_FAMILY`].
+/// engine-mounts grids); they ask for it by [`FONT_FAMILY`].
 pub fn register_font() -> anyhow::Result<()> {
     ensure_font()
 }

@@ -440,6 +440,25 @@ impl MountedEngineSpec {
                 ));
             }
         }
+        // The two sets describe the same mounts (the runs of both are compared channel by
+        // channel, and their channels named after the set run).
+        let names = |set: &ParameterSet| {
+            set.mounts
+                .iter()
+                .map(|m| m.name.clone())
+                .collect::<Vec<_>>()
+        };
+        if names(&self.original) != names(&self.optimized) {
+            return Err((
+                root.field("optimized").field("mounts"),
+                format!(
+                    "the two parameter sets must have the same mounts in the same order: \
+                     original {:?}, optimized {:?}",
+                    names(&self.original),
+                    names(&self.optimized)
+                ),
+            ));
+        }
         let im = &self.imperfections;
         if im.piston_mass_percent.len() != n || im.pressure_scale.len() != n {
             return Err((

@@ -26,10 +26,12 @@ pub struct ModalTest {
     /// comparison only.
     #[serde(default)]
     pub model: Option<ModalFigures>,
-    /// Whether the first two mounts are a left/right pair (the first at −y), identified as
-    /// one position mirrored in y.
+    /// Whether the first two mounts of the parameter sets are a left/right pair, identified
+    /// as one position mirrored in y (the second's; the first at its mirror image): their
+    /// boxes must then be mirror images, the first at −y.
     pub mirrored: bool,
-    /// The box each mount's elastic centre may be identified in, one per mount by name.
+    /// The box each mount's elastic centre may be identified in, one per mount of the
+    /// parameter sets, by name.
     pub bounds: Vec<MountBox>,
 }
 
@@ -47,8 +49,9 @@ pub struct ModalFigures {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct MountBox {
-    /// The mount's name (as in the parameter sets).
-    pub mount: String,
+    /// The mount's name, as in the parameter sets (`--set
+    /// 'modal_test.bounds[NAME].lower[2]=-0.3'` selects the box by it).
+    pub name: String,
     /// Lower corner, m.
     pub lower: [f64; 3],
     /// Upper corner, m.
@@ -64,7 +67,7 @@ impl ModalTest {
             .map(|m| {
                 self.bounds
                     .iter()
-                    .find(|b| b.mount == m.name)
+                    .find(|b| b.name == m.name)
                     .map(|b| (Vec3::from(b.lower), Vec3::from(b.upper)))
                     .ok_or_else(|| format!("modal_test.bounds has no box for mount {}", m.name))
             })
@@ -72,7 +75,9 @@ impl ModalTest {
         Ok(PositionBounds { boxes })
     }
 
-    /// Checks against the parameter sets (`(name, set)`), located at `at`.
+    /// Checks against the parameter sets (`(name, set)`), located at `at`: the figures one
+    /// per mode, positive, the frequencies lowest first; one box per mount of every set, none
+    /// for a mount no set has, each the right way up; a mirrored pair's boxes mirror images.
     pub(super) fn check(
         &self,
         at: &SpecPath,
@@ -110,28 +115,53 @@ impl ModalTest {
             ));
         }
         for (k, b) in self.bounds.iter().enumerate() {
-            let ok = (0..3).all(|a| {
+            let here = at.field("bounds").index(k);
+            let upright = (0..3).all(|a| {
                 b.lower[a].is_finite() && b.upper[a].is_finite() && b.lower[a] < b.upper[a]
             });
-            if !ok {
-                return Err((
-                    at.field("bounds").index(k),
-                    format!(
-                        "mount {}: every lower bound must be below its upper bound",
-                        b.mount
-                    ),
-                ));
+            if !upright {
+                let message = format!(
+                    "mount {}: every lower bound must be below its upper bound",
+                    b.name
+                );
+                return Err((here, message));
+            }
+            if self.bounds[..k].iter().any(|o| o.name == b.name) {
+                return Err((here, format!("a second box for mount {}", b.name)));
+            }
+            if let Some((set_name, _)) = sets
+                .iter()
+                .find(|(_, set)| !set.mounts.iter().any(|m| m.name == b.name))
+            {
+                let message = format!(
+                    "a box for mount {}, which parameter set {set_name} does not have",
+                    b.name
+                );
+                return Err((here, message));
             }
         }
         for (name, set) in sets {
-            if let Err(e) = self.bounds_for(set) {
-                return Err((at.field("bounds"), format!("{e} (parameter set {name})")));
-            }
-            if self.mirrored && set.mounts.len() < 2 {
-                return Err((
-                    at.field("mirrored"),
-                    "a mirrored pair needs two mounts".into(),
-                ));
+            let bounds = self
+                .bounds_for(set)
+                .map_err(|e| (at.field("bounds"), format!("{e} (parameter set {name})")))?;
+            if self.mirrored {
+                let [(lo0, hi0), (lo1, hi1), ..] = bounds.boxes[..] else {
+                    return Err((
+                        at.field("mirrored"),
+                        "a mirrored pair needs two mounts".into(),
+                    ));
+                };
+                // The first box the second's mirror image (lower and upper swap in y), at −y.
+                let images = lo0 == Vec3::new(lo1.x, -hi1.y, lo1.z)
+                    && hi0 == Vec3::new(hi1.x, -lo1.y, hi1.z);
+                if !images || hi0.y > 0.0 {
+                    let message = format!(
+                        "a mirrored pair is the first two mounts of parameter set {name}, {} and \
+                         {}: their boxes must be mirror images in y, the first at −y",
+                        set.mounts[0].name, set.mounts[1].name
+                    );
+                    return Err((at.field("mirrored"), message));
+                }
             }
         }
         Ok(())

@@ -1,6 +1,6 @@
 //! Running the mounted engine: the fully coupled model (FCM, one multibody model) and the
 //! one-way coupled model (OWCM: the crank train on a fixed block, its block reactions
-//! recorded, then the mounted block alone driven by them), the nine mount forces, and the
+//! recorded, then the mounted block alone driven by them), the mount forces, and the
 //! energy balance of each.
 //!
 //! **Mount forces** are the forces the mounts transmit to the supporting structure (what the
@@ -237,7 +237,7 @@ fn add_settling_dynamometer(
     ));
 }
 
-/// The nine mount force channels and the crank's motion over the analysis window.
+/// The mount force channels (three per mount) and the crank's motion over the analysis window.
 #[derive(Debug, Clone, Default)]
 pub struct MountHistory {
     /// Time, s.
@@ -744,7 +744,7 @@ fn running_model(
     Ok((model, parts))
 }
 
-/// The fully coupled model at `point` ([`MountedEngineSpec::build`], mounted): the nine mount
+/// The fully coupled model at `point` ([`MountedEngineSpec::build`], mounted): the mount
 /// forces over the analysis window and the energy balance (module docs).
 pub fn run_fcm(
     spec: &MountedEngineSpec,

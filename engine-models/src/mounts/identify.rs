@@ -74,7 +74,9 @@ impl InertiaBounds {
 
 /// Starting points tried, as fractions of each coordinate's range added to the given start
 /// (clamped into the box): the start itself, then the four corners of a ±25 % square in
-/// the two coordinates the frequencies move most (the rear and front mounts' heights).
+/// the heights of the last mount and of all the others together (for the seed's three, the
+/// two coordinates the frequencies move most: the front mount's height and the rear
+/// pair's).
 pub const START_OFFSETS: [(f64, f64); 5] = [
     (0.0, 0.0),
     (0.25, 0.25),
@@ -288,8 +290,9 @@ impl Layout {
         }
     }
 
-    /// The fit's parameters, the heights of the rear mounts (all but the last) moved by
-    /// `dz_rear` and the last mount's by `dz_front` of their ranges.
+    /// The fit's parameters, the heights of all mounts but the last (the seed's rear pair)
+    /// moved by `dz_rear` and the last mount's (the seed's front mount) by `dz_front` of
+    /// their ranges.
     fn parameters(&self, dz_rear: f64, dz_front: f64) -> Vec<FitParameter> {
         let last = self.coords.last().map_or(0, |c| c.0);
         (0..self.start.len())

@@ -17,7 +17,7 @@
 //! **Force signature.** The force each mount passes to the supporting structure in the
 //! mode, `K_j (δr_c + δθ × (P_j − c))` per axis (the stiffness part, from the real mode
 //! shape: the seed projected its measured signatures on the real axis too, "the relative
-//! phase … accounted for by positive or negative signs alone"), nine components normalized
+//! phase … accounted for by positive or negative signs alone"), three components per mount (nine for three) normalized
 //! so that the largest is +1.
 
 use crate::block::{MountSpec, add_mounts};

@@ -37,9 +37,19 @@ pub const MAX_ORDER: f64 = 6.0;
 /// Direction labels of the columns.
 pub const AXES: [&str; 3] = ["x", "y", "z"];
 
-/// The order spectra of a run's nine channels, `[mount][axis]`, over its whole cycles
+/// The order spectra of a run's mount channels, `[mount][axis]`, over its whole cycles
 /// (`cycles` of 720° at the end of the record).
 pub fn spectra(h: &MountHistory, cycles: usize) -> anyhow::Result<Vec<[OrderSpectrum; 3]>> {
+    // A crank that stalled or turned back has no orders: say so, where it happened.
+    if let Some(k) = h.speed_rpm.iter().position(|w| w.is_nan() || *w <= 0.0) {
+        anyhow::bail!(
+            "the crank speed fell to {:.1} rpm at t = {:.4} s: the engine stalled or turned \
+             back (a load it cannot carry, or too little flywheel for its cylinders' pulses), \
+             so the mount forces have no engine orders",
+            h.speed_rpm[k],
+            h.time.get(k).copied().unwrap_or(f64::NAN)
+        );
+    }
     let n_mounts = h.forces.first().map_or(0, |f| f.len());
     (0..n_mounts)
         .map(|m| {
@@ -118,4 +128,41 @@ pub fn max_relative_difference(
         }
     }
     if scale > 0.0 { diff / scale } else { 0.0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A record whose crank turned back is refused with when and why, not with the order
+    /// analysis's "the crank angle must increase strictly".
+    #[test]
+    fn a_stalled_crank_is_refused_with_its_time() {
+        let n = 200;
+        let time: Vec<f64> = (0..n).map(|k| k as f64 * 1e-3).collect();
+        // 1200 rpm falling through zero at sample 150.
+        let speed_rpm: Vec<f64> = (0..n)
+            .map(|k| 1200.0 * (150.0 - k as f64) / 150.0)
+            .collect();
+        let mut angle = 0.0;
+        let crank_angle: Vec<f64> = speed_rpm
+            .iter()
+            .map(|w| {
+                angle += w * PI / 30.0 * 1e-3;
+                angle
+            })
+            .collect();
+        let h = MountHistory {
+            time,
+            crank_angle,
+            speed_rpm,
+            forces: vec![vec![[0.0; 3]]; n],
+        };
+        let e = spectra(&h, 1).unwrap_err().to_string();
+        assert!(
+            e.contains("the crank speed fell to 0.0 rpm at t = 0.1500 s")
+                && e.contains("stalled or turned back"),
+            "{e}"
+        );
+    }
 }

@@ -88,11 +88,12 @@ struct Args {
     /// (docs/model-format.md, "Overrides").
     #[arg(long = "set", value_name = "PATH=VALUE", value_parser = mbd_model::cli::flags::set)]
     set: Vec<mbd_model::Override>,
-    /// Crank speed, rpm (the charge of the nearest operating point of the description; the
-    /// description's range: half its lowest operating point's speed to 1.1 times its highest,
-    /// 600-2310 rpm for the bundled six).
-    #[arg(long, default_value_t = 1200.0, allow_hyphen_values = true, value_parser = |s: &str| RPM.parse(s))]
-    rpm: f64,
+    /// Crank speed, rpm (default: the description's first operating point, 1200 for the
+    /// bundled six; the charge is that of the nearest operating point; the description's
+    /// range: half its lowest operating point's speed to 1.1 times its highest, 600-2310 rpm
+    /// for the bundled six).
+    #[arg(long, allow_hyphen_values = true, value_parser = |s: &str| RPM.parse(s))]
+    rpm: Option<f64>,
     /// Load torque, N m (default: the operating point's, 2061 at 1200 rpm, 1640 at 2100 for
     /// the bundled six; the description's range: 5-150 % of its largest operating-point
     /// torque).
@@ -251,13 +252,13 @@ struct Summary {
     /// Every case: `fcm_imperfect`, `fcm_perfect`, `owcm_imperfect`, `owcm_perfect`, and
     /// `fcm_imperfect_<other set>`.
     mount_force_orders_by_case: BTreeMap<String, OrderTable>,
-    /// Per order: `max |c_fcm − c_owcm| / max |c_fcm|` over the nine channels, imperfect
+    /// Per order: `max |c_fcm − c_owcm| / max |c_fcm|` over the mount channels (nine for three mounts), imperfect
     /// engine.
     fcm_owcm_max_difference: BTreeMap<String, f64>,
     /// The same for the perfect engine.
     fcm_owcm_max_difference_perfect: BTreeMap<String, f64>,
     /// FCM order 1: the perfect engine's amplitude over the imperfect's, per channel, and
-    /// the ratio of the RMS over the nine channels.
+    /// the ratio of the RMS over the mount channels.
     perfect_over_imperfect_order1: PerfectRatio,
     energy_balance: EnergySummary,
     /// Per case: the run's wall time and IDA's counters (the OWCM: of its crank train on
@@ -417,16 +418,18 @@ fn main() -> anyhow::Result<()> {
             format!("--fit-inertia needs measured modes, and {described} has no modal_test"),
         );
     }
+    // Validated: a description has at least one operating point.
+    let rpm = args.rpm.unwrap_or(spec.operating_points[0].rpm);
     let ((rpm_lo, rpm_hi), (load_lo, load_hi)) = engine_range(&spec);
     // The bounds as a reader wants them (to 0.01; the check uses them exactly).
     let shown = |v: f64| (v * 100.0).round() / 100.0;
-    if !(rpm_lo..=rpm_hi).contains(&args.rpm) {
+    if !(rpm_lo..=rpm_hi).contains(&rpm) {
         refuse(
             clap::error::ErrorKind::ValueValidation,
             format!(
                 "--rpm {} is outside {described}'s range [{}, {}] rpm (half its lowest \
                  operating point's speed to 1.1 times its highest)",
-                args.rpm,
+                rpm,
                 shown(rpm_lo),
                 shown(rpm_hi)
             ),
@@ -453,22 +456,18 @@ fn main() -> anyhow::Result<()> {
     let nearest = spec
         .operating_points
         .iter()
-        .min_by(|a, b| {
-            (a.rpm - args.rpm)
-                .abs()
-                .total_cmp(&(b.rpm - args.rpm).abs())
-        })
+        .min_by(|a, b| (a.rpm - rpm).abs().total_cmp(&(b.rpm - rpm).abs()))
         .context("the description has no operating point")?;
     let torque = match args.load {
         Some(t) => t,
-        None if nearest.rpm == args.rpm => nearest.torque,
+        None if nearest.rpm == rpm => nearest.torque,
         // Refused like a bad value (exit 2, before any work): only the description knows its
         // operating points.
         None => refuse(
             clap::error::ErrorKind::MissingRequiredArgument,
             format!(
                 "--rpm {} is not an operating point of the description ({}): give --load",
-                args.rpm,
+                rpm,
                 spec.operating_points
                     .iter()
                     .map(|p| format!("{} rpm", p.rpm))
@@ -478,7 +477,7 @@ fn main() -> anyhow::Result<()> {
         ),
     };
     let point = OperatingPoint {
-        rpm: args.rpm,
+        rpm,
         torque,
         ..*nearest
     };
@@ -634,7 +633,7 @@ fn main() -> anyhow::Result<()> {
                                 run.shooting_corrections_n
                             );
                         }
-                        let spectra = spectra(&run.history, args.cycles)?;
+                        let spectra = spectra(&run.history, args.cycles).with_context(|| format!("{label}: the mount-force orders"))?;
                         Ok((
                             Case {
                                 key: key.clone(),
@@ -809,9 +808,18 @@ fn main() -> anyhow::Result<()> {
         set_name(params)
     );
     let orders_kind = GridKind::Orders { decades: 4.0 };
+    // The seed's figure a plot is, for the bundled engine only.
+    let seed_figure = |f: &str| match args.engine {
+        None => format!(" (seed Fig. {f})"),
+        Some(_) => String::new(),
+    };
     grid_plot(
         &args.out.join("mount_orders.png"),
-        &format!("Mount force orders, {}: {at} (seed Fig. 1/2)", shown.label),
+        &format!(
+            "Mount force orders, {}: {at}{}",
+            shown.label,
+            seed_figure("1/2")
+        ),
         &rows,
         "engine order",
         "amplitude (N)",
@@ -846,8 +854,10 @@ fn main() -> anyhow::Result<()> {
     grid_plot(
         &args.out.join("mount_forces_time.png"),
         &format!(
-            "Dynamic mount forces (mean removed), two revolutions, low-passed at order 3: {} rpm, {} N m (seed Fig. 3/4)",
-            point.rpm, point.torque
+            "Dynamic mount forces (mean removed), two revolutions, low-passed at order 3: {} rpm, {} N m{}",
+            point.rpm,
+            point.torque,
+            seed_figure("3/4")
         ),
         &rows,
         "crank angle after piston 1's TDC (deg)",
