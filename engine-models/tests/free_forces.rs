@@ -3,19 +3,20 @@
 //! mounted-engine builder: the seed-000 six, the user example four
 //! (`examples/user-models/inline_four_on_mounts.ron`) and a three made from it.
 //!
-//! The crank is driven at exactly constant speed ω (a prescribed angle), with no gas. Each
-//! slider-crank is then a closed-form mechanism: at `a = θ + throw` the pin (the piston's
+//! The crank is driven at exactly constant speed ω (a prescribed angle), each cylinder firing
+//! with the benchmark pressure trace (0.1 MPa + a 3.35 MPa bump; the gas forces are internal
+//! to the engine, so they change no load on the block, and the head reactions the OWCM adds
+//! are checked with them). Each slider-crank is then a closed-form mechanism: at `a = θ + throw` the pin (the piston's
 //! centre of mass) is at height `h = r cos a + √(l² − r² sin² a)` with
 //! `ḧ = ω² h''(a)`, `h'' = −r cos a − r² cos 2a / D − r⁴ sin² a cos² a / D³`,
 //! `D = √(l² − r² sin² a)`; the crank pin at `(x, −r sin a, r cos a)`, and the conrod's centre
 //! midway (the builder's convention). By Newton's laws the load the moving parts put on the
 //! block is `F = −Σ m_i a_i`, and its moment about the reference point, about the y and z
 //! axes, `M = −Σ r_i × m_i a_i` (the conrods turn about x only, the crank spins steadily about
-//! its principal axis, so the parts' own angular momenta change about x alone). The block's
-//! load is read here from the same constraints' reactions the OWCM sums
-//! (`engine_models::mounted::run`: the main bearing and the cylinders; with no gas, the
-//! heads' reactions it adds are zero), their moments taken about the reference point from
-//! each marker I's origin.
+//! its principal axis, so the parts' own angular momenta change about x alone; the drive's
+//! reaction, a torque about x, is the ground's, as the dynamometer's is). The block's load is
+//! the OWCM's own record of it, `engine_models::mounted::block_loads::FixedBlockLoads`: the
+//! main bearing's and the cylinders' reactions and the gas forces on the heads.
 //!
 //! Classically (Heywood §2.2; Taylor, The Internal-Combustion Engine in Theory and Practice,
 //! vol. 2, ch. 8): the piston acceleration is `r ω² (cos a + A₂ cos 2a + A₄ cos 4a + …)`,
@@ -27,7 +28,7 @@
 use engine_models::block::Block;
 use engine_models::gas::{GaussianPressure, PressureTrace};
 use engine_models::mounted::MountedEngineSpec;
-use mbd_core::body::BodyRef;
+use engine_models::mounted::block_loads::FixedBlockLoads;
 use mbd_core::math::Vec3;
 use mbd_core::{ModelBuilder, Simulation, SimulationOptions};
 use mbd_joints::AngleMotion;
@@ -43,9 +44,9 @@ const FOUR_RON: &str = include_str!(concat!(
 const PER_REV: usize = 180;
 
 /// The block load `[F, M]` (global axes, moment about the reference point) at crank angles
-/// `2π k / PER_REV` over the second of two revolutions at `omega`: from the framework's
-/// reactions, and in closed form.
-fn block_loads(spec: &MountedEngineSpec, omega: f64) -> (Vec<[Vec3; 2]>, Vec<[Vec3; 2]>) {
+/// `2π k / PER_REV` over the second of two revolutions at `omega`: as the OWCM records it,
+/// and in closed form; and the largest gas force, N.
+fn block_loads(spec: &MountedEngineSpec, omega: f64) -> (Vec<[Vec3; 2]>, Vec<[Vec3; 2]>, f64) {
     let ct = spec.crank_train(Block::Ground, omega);
     let n = ct.n_cylinders();
     // The closed form below reads the crank train; it is the description's.
@@ -61,14 +62,8 @@ fn block_loads(spec: &MountedEngineSpec, omega: f64) -> (Vec<[Vec3; 2]>, Vec<[Ve
         assert!((ct.pin_x[k] - k as f64 * spec.cylinder_pitch).abs() < 1e-15);
     }
     let mut mb = ModelBuilder::new();
-    // The crankcase pressure on both sides of every piston: no gas force.
-    let no_gas: Arc<dyn PressureTrace> = Arc::new(GaussianPressure {
-        base: ct.crankcase_pressure,
-        peak: 0.0,
-        peak_angle: 0.0,
-        width: 1.0,
-    });
-    let parts = ct.add_rigid_traces(&mut mb, &vec![no_gas; n]).unwrap();
+    let gas: Arc<dyn PressureTrace> = Arc::new(GaussianPressure::benchmark());
+    let parts = ct.add_rigid_traces(&mut mb, &vec![gas; n]).unwrap();
     mb.add_constraint(AngleMotion::constant_speed(
         "drive",
         parts.crank_axis_block,
@@ -77,24 +72,19 @@ fn block_loads(spec: &MountedEngineSpec, omega: f64) -> (Vec<[Vec3; 2]>, Vec<[Ve
         omega,
     ));
     let model = mb.build().unwrap();
-    let index = |name: &str| {
-        model
-            .constraints()
-            .iter()
-            .position(|c| c.name() == name)
-            .unwrap_or_else(|| panic!("no constraint {name}"))
-    };
-    // The constraints that load the block, each with its marker I's origin (on ground).
-    let loading: Vec<(usize, Vec3)> = std::iter::once("main_bearing".to_string())
-        .chain((1..=n).map(|c| format!("cylinder{c}")))
-        .map(|name| {
-            let c = index(&name);
-            let i = model.constraints()[c].markers()[0];
-            let m = &model.markers()[i.0];
-            assert!(matches!(m.body, BodyRef::Ground), "{name}: I on the block");
-            (c, m.frame.origin)
+    let loads = FixedBlockLoads::new(&model, &parts.pistons).unwrap();
+    let gas_channels: Vec<usize> = (1..=n)
+        .map(|c| {
+            let name = format!("gas{c}.force");
+            model
+                .force_channel_names()
+                .iter()
+                .position(|n| *n == name)
+                .unwrap()
         })
         .collect();
+    let mut row = Vec::new();
+    let mut largest_gas = 0.0f64;
     let mut sim = Simulation::new(
         &model,
         &SimulationOptions {
@@ -113,13 +103,12 @@ fn block_loads(spec: &MountedEngineSpec, omega: f64) -> (Vec<[Vec3; 2]>, Vec<[Ve
         if k <= PER_REV {
             continue;
         }
-        let ids: Vec<usize> = loading.iter().map(|l| l.0).collect();
-        let (mut f, mut m) = (Vec3::zeros(), Vec3::zeros());
-        for (w, (_, at)) in sim.reactions(&ids).iter().zip(&loading) {
-            f += w.force;
-            m += w.torque + at.cross(&w.force);
+        sim.force_channel_values(&mut row);
+        for &g in &gas_channels {
+            largest_gas = largest_gas.max(row[g].abs());
         }
-        framework.push([f, m]);
+        let w = loads.wrench(&mut sim, &row);
+        framework.push([Vec3::new(w[0], w[1], w[2]), Vec3::new(w[3], w[4], w[5])]);
         let theta = omega * t;
         let (mut fe, mut me) = (Vec3::zeros(), Vec3::zeros());
         for c in 0..n {
@@ -143,7 +132,7 @@ fn block_loads(spec: &MountedEngineSpec, omega: f64) -> (Vec<[Vec3; 2]>, Vec<[Ve
         }
         exact.push([fe, me]);
     }
-    (framework, exact)
+    (framework, exact, largest_gas)
 }
 
 /// The complex amplitude of `order` (per revolution) of the samples `v` over one revolution.
@@ -197,7 +186,10 @@ fn piston_harmonic(r: f64, l: f64, k: usize) -> f64 {
 fn the_flat_four_has_its_second_order_free_force() {
     let spec = MountedEngineSpec::from_ron(FOUR_RON, "inline_four_on_mounts.ron").unwrap();
     let omega = 1750.0 * PI / 30.0;
-    let (framework, exact) = block_loads(&spec, omega);
+    let (framework, exact, gas) = block_loads(&spec, omega);
+    // The gas forces are there, and far larger than the loads compared.
+    println!("largest gas force {gas:.0} N");
+    assert!(gas > 1.0e4, "{gas}");
     let (ef, em) = worst(&framework, &exact);
     let ct = spec.crank_train(Block::Ground, omega);
     let (r, l) = (ct.crank_radius, ct.conrod_length);
@@ -236,8 +228,8 @@ fn the_flat_four_has_its_second_order_free_force() {
 
 /// The six: the reactions give the closed-form load to 1e-8 of a single cylinder's
 /// first-order force `m_rec r ω²` (`m_rec` the piston and the conrod: the scale of the terms
-/// that cancel; measured 3e-10), the moments M_y, M_z to 1e-8 of it times the engine's
-/// length; every force and moment of the first and second order cancels (below 1e-8 of it:
+/// that cancel; measured 2e-9 with the gas forces of 44 kN), the moments M_y, M_z to 1e-8 of
+/// it times the engine's length; every force and moment of the first and second order cancels (below 1e-8 of it:
 /// the crank's symmetry, not the integration), and the sixth-order vertical force is
 /// `6 m_osc r ω² A₆` with the exact `A₆` (1e-6; the λ⁵ term alone, `9λ⁵/128`, is 11 % short
 /// at λ = 0.30).
@@ -245,7 +237,10 @@ fn the_flat_four_has_its_second_order_free_force() {
 fn the_inline_six_has_no_first_or_second_order_free_forces() {
     let spec = MountedEngineSpec::seed();
     let omega = 1200.0 * PI / 30.0;
-    let (framework, exact) = block_loads(&spec, omega);
+    let (framework, exact, gas) = block_loads(&spec, omega);
+    // The gas forces are there, and far larger than the loads compared.
+    println!("largest gas force {gas:.0} N");
+    assert!(gas > 1.0e4, "{gas}");
     let (ef, em) = worst(&framework, &exact);
     let ct = spec.crank_train(Block::Ground, omega);
     let (r, l) = (ct.crank_radius, ct.conrod_length);
@@ -317,7 +312,10 @@ fn three() -> MountedEngineSpec {
 fn the_inline_three_has_its_first_order_couple() {
     let spec = three();
     let omega = 1750.0 * PI / 30.0;
-    let (framework, exact) = block_loads(&spec, omega);
+    let (framework, exact, gas) = block_loads(&spec, omega);
+    // The gas forces are there, and far larger than the loads compared.
+    println!("largest gas force {gas:.0} N");
+    assert!(gas > 1.0e4, "{gas}");
     let (ef, em) = worst(&framework, &exact);
     let ct = spec.crank_train(Block::Ground, omega);
     let r = ct.crank_radius;

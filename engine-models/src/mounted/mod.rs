@@ -45,6 +45,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::sync::Arc;
 
+pub mod block_loads;
 mod modal_test;
 pub mod run;
 pub mod shooting;

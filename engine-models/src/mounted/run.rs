@@ -75,6 +75,7 @@
 //! the moving block has no source in the crank train, so it is the residual
 //! (`owcm_residual_relative`).
 
+use super::block_loads::FixedBlockLoads;
 use super::shooting::Shooting;
 use super::{Calibration, Drive, MountedEngineSpec, MountedParts, OperatingPoint, Params, Variant};
 use crate::block::{MountSpec, add_mounts};
@@ -341,13 +342,11 @@ struct Probe {
     block_initial: Vec3,
     crank: Option<BodyId>,
     pistons: Vec<BodyId>,
-    cylinder_x: Vec<f64>,
     point: Option<(f64, f64, f64)>,
     row: Vec<f64>,
     index: std::collections::HashMap<String, usize>,
-    /// On a fixed block and with pistons: the constraints whose reactions load the block
-    /// (the main bearing, then the cylinders in order).
-    reactions: Vec<usize>,
+    /// On a fixed block and with pistons: the crank train's loads on it.
+    block_loads: Option<FixedBlockLoads>,
 }
 
 impl Probe {
@@ -358,10 +357,9 @@ impl Probe {
         crank: Option<BodyId>,
         pistons: Vec<BodyId>,
         mounts: &[MountSpec],
-        cylinder_x: Vec<f64>,
         point: Option<&OperatingPoint>,
         dyno_gain: f64,
-    ) -> Self {
+    ) -> Result<Self, String> {
         // The force elements' channels only (gas, mounts): no reactions or accelerations to
         // solve for at every output; the block reactions are read from their constraints.
         let names = sim.model().force_channel_names();
@@ -370,15 +368,11 @@ impl Probe {
             .enumerate()
             .map(|(i, n)| (n.clone(), i))
             .collect();
-        let constraint = |n: &str| sim.model().constraints().iter().position(|c| c.name() == n);
-        let reactions = match block {
-            Some(_) => vec![],
-            None => std::iter::once("main_bearing".to_string())
-                .chain((1..=pistons.len()).map(|c| format!("cylinder{c}")))
-                .filter_map(|n| constraint(&n))
-                .collect(),
+        let block_loads = match block {
+            None if !pistons.is_empty() => Some(FixedBlockLoads::new(sim.model(), &pistons)?),
+            _ => None,
         };
-        Probe {
+        Ok(Probe {
             names,
             mounts: mounts.to_vec(),
             block,
@@ -387,12 +381,11 @@ impl Probe {
                 .unwrap_or_default(),
             crank,
             pistons,
-            cylinder_x,
             point: point.map(|p| (p.torque, p.omega(), dyno_gain)),
             row: Vec::new(),
             index,
-            reactions,
-        }
+            block_loads,
+        })
     }
 
     fn ch(&self, name: &str) -> f64 {
@@ -412,42 +405,17 @@ impl Probe {
             None => Vec3::z(),
         };
         let mut power_gas = 0.0;
-        let mut wrench = [0.0; 6];
-        // On a fixed block: the main bearing's and every cylinder's reaction, at once.
-        let reactions = if block.is_none() {
-            sim.reactions(&self.reactions)
-        } else {
-            Vec::new()
-        };
         for (k, &pid) in self.pistons.iter().enumerate() {
             let c = k + 1;
             let piston = sim.body(pid);
             let f_mag = self.ch(&format!("gas{c}.force"));
             let f = -z_block * f_mag;
             power_gas += f.dot(&(piston.velocity - block_point_velocity(&piston.position)));
-            if block.is_none() {
-                // The head's reaction +F z at the piston, and the cylinder joint's reaction.
-                let mut add = |force: Vec3, moment: Vec3| {
-                    for i in 0..3 {
-                        wrench[i] += force[i];
-                        wrench[3 + i] += moment[i];
-                    }
-                };
-                let head = -f;
-                add(head, piston.position.cross(&head));
-                let w = &reactions[1 + k];
-                let at = Vec3::new(self.cylinder_x[k], 0.0, 0.0);
-                add(w.force, w.torque + at.cross(&w.force));
-            }
         }
-        if block.is_none() {
-            // The main bearing's marker I is on the block at the origin.
-            let w = &reactions[0];
-            for i in 0..3 {
-                wrench[i] += w.force[i];
-                wrench[3 + i] += w.torque[i];
-            }
-        }
+        let wrench = match &self.block_loads {
+            Some(loads) => loads.wrench(sim, &self.row),
+            None => [0.0; 6],
+        };
         let omega = self
             .crank
             .map(|c| sim.body(c).angular_velocity.x)
@@ -779,10 +747,9 @@ pub fn run_fcm(
         Some(parts.crank),
         parts.crank_train.pistons.clone(),
         &parts.mount_specs,
-        spec.cylinder_x(),
         Some(point),
         spec.dynamometer.speed_gain,
-    );
+    )?;
     let boundaries = shooting_boundaries(options, first);
     let mut shooting = match (boundaries.is_empty(), parts.block) {
         (false, Some(block)) => Some(Shooting::new(
@@ -872,10 +839,9 @@ pub fn run_owcm(
         Some(parts.crank),
         parts.crank_train.pistons.clone(),
         &[],
-        spec.cylinder_x(),
         Some(point),
         spec.dynamometer.speed_gain,
-    );
+    )?;
     let clock = std::time::Instant::now();
     // Every output: the reactions drive the block from t = 0.
     let (s1, e1, angle, speed) = sweep(
@@ -958,7 +924,7 @@ pub fn run_owcm(
     ));
     let model = mb.build().map_err(|e| e.to_string())?;
     let mut sim = Simulation::new(&model, &options_of(start_rtol)).map_err(|e| e.to_string())?;
-    let mut probe = Probe::new(&sim, Some(block), None, vec![], &mounts, vec![], None, 0.0);
+    let mut probe = Probe::new(&sim, Some(block), None, vec![], &mounts, None, 0.0)?;
     let boundaries = shooting_boundaries(options, first);
     let mut shooting = if boundaries.is_empty() {
         None
