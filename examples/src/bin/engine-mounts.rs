@@ -252,8 +252,8 @@ struct Summary {
     /// Every case: `fcm_imperfect`, `fcm_perfect`, `owcm_imperfect`, `owcm_perfect`, and
     /// `fcm_imperfect_<other set>`.
     mount_force_orders_by_case: BTreeMap<String, OrderTable>,
-    /// Per order: `max |c_fcm − c_owcm| / max |c_fcm|` over the mount channels (nine for three mounts), imperfect
-    /// engine.
+    /// Per order: `max |c_fcm − c_owcm| / max |c_fcm|` over the mount channels (nine for
+    /// three mounts), imperfect engine.
     fcm_owcm_max_difference: BTreeMap<String, f64>,
     /// The same for the perfect engine.
     fcm_owcm_max_difference_perfect: BTreeMap<String, f64>,
