@@ -26,6 +26,7 @@
 //! moments all cancel; the three's forces cancel, its first-order couple does not.
 
 use engine_models::block::Block;
+use engine_models::crank_train::CrankTrain;
 use engine_models::gas::{GaussianPressure, PressureTrace};
 use engine_models::mounted::MountedEngineSpec;
 use engine_models::mounted::block_loads::FixedBlockLoads;
@@ -43,10 +44,32 @@ const FOUR_RON: &str = include_str!(concat!(
 /// Samples per revolution (the orders up to 6 are resolved many times over).
 const PER_REV: usize = 180;
 
-/// The block load `[F, M]` (global axes, moment about the reference point) at crank angles
-/// `2π k / PER_REV` over the second of two revolutions at `omega`: as the OWCM records it,
-/// and in closed form; and the largest gas force, N.
-fn block_loads(spec: &MountedEngineSpec, omega: f64) -> (Vec<[Vec3; 2]>, Vec<[Vec3; 2]>, f64) {
+/// The block loads of a run of [`block_loads`].
+struct Loads {
+    /// The crank train run.
+    ct: CrankTrain,
+    /// `[F, M]` as the OWCM records it (global axes, moment about the reference point), N and
+    /// N m, at crank angles `2π k / PER_REV` over the second of two revolutions.
+    framework: Vec<[Vec3; 2]>,
+    /// Largest difference from the closed form of the forces, N.
+    force_error: f64,
+    /// Largest difference from the closed form of the moments M_y, M_z, N m.
+    moment_error: f64,
+}
+
+/// The pin height above the crank axis `h = r cos a + √(l² − r² sin² a)` and `h'' = d²h/da²`
+/// at crank angle `a` (module docs), m.
+fn pin_height(r: f64, l: f64, a: f64) -> (f64, f64) {
+    let (s, c) = a.sin_cos();
+    let d = (l * l - r * r * s * s).sqrt();
+    let h2 = -r * c - r * r * (c * c - s * s) / d - r.powi(4) * s * s * c * c / d.powi(3);
+    (r * c + d, h2)
+}
+
+/// The crank train of `spec` on a fixed block at exactly `omega`, every cylinder firing (the
+/// gas forces checked present: above 10 kN): the block loads as the OWCM records them and
+/// their differences from the closed form.
+fn block_loads(spec: &MountedEngineSpec, omega: f64) -> Loads {
     let ct = spec.crank_train(Block::Ground, omega);
     let n = ct.n_cylinders();
     // The closed form below reads the crank train; it is the description's.
@@ -114,10 +137,7 @@ fn block_loads(spec: &MountedEngineSpec, omega: f64) -> (Vec<[Vec3; 2]>, Vec<[Ve
         for c in 0..n {
             let a = theta + ct.throw[c];
             let (s, co) = a.sin_cos();
-            let d = (l * l - r * r * s * s).sqrt();
-            let h = r * co + d;
-            let h2 =
-                -r * co - r * r * (co * co - s * s) / d - r.powi(4) * s * s * co * co / d.powi(3);
+            let (h, h2) = pin_height(r, l, a);
             let x = ct.pin_x[c];
             let pin = Vec3::new(x, 0.0, h);
             let pin_acc = Vec3::new(0.0, 0.0, omega * omega * h2);
@@ -132,7 +152,23 @@ fn block_loads(spec: &MountedEngineSpec, omega: f64) -> (Vec<[Vec3; 2]>, Vec<[Ve
         }
         exact.push([fe, me]);
     }
-    (framework, exact, largest_gas)
+    // The gas forces are there, and far larger than the loads compared.
+    println!("largest gas force {largest_gas:.0} N");
+    assert!(largest_gas > 1.0e4, "{largest_gas}");
+    let diff = |i: usize, axes: &[usize]| {
+        framework
+            .iter()
+            .zip(&exact)
+            .flat_map(|(f, e)| axes.iter().map(move |&a| (f[i][a] - e[i][a]).abs()))
+            .fold(0.0f64, f64::max)
+    };
+    let (force_error, moment_error) = (diff(0, &[0, 1, 2]), diff(1, &[1, 2]));
+    Loads {
+        ct,
+        framework,
+        force_error,
+        moment_error,
+    }
 }
 
 /// The complex amplitude of `order` (per revolution) of the samples `v` over one revolution.
@@ -146,19 +182,6 @@ fn harmonic(v: &[f64], order: usize) -> f64 {
     2.0 * (re * re + im * im).sqrt() / v.len() as f64
 }
 
-/// Largest difference between the framework's and the closed-form loads: forces (N) and the
-/// moments M_y, M_z (N m).
-fn worst(framework: &[[Vec3; 2]], exact: &[[Vec3; 2]]) -> (f64, f64) {
-    let diff = |i: usize, axes: &[usize]| {
-        framework
-            .iter()
-            .zip(exact)
-            .flat_map(|(f, e)| axes.iter().map(move |&a| (f[i][a] - e[i][a]).abs()))
-            .fold(0.0f64, f64::max)
-    };
-    (diff(0, &[0, 1, 2]), diff(1, &[1, 2]))
-}
-
 /// `A_k`, the k-th harmonic of the piston acceleration over `r ω²` (the exact Fourier
 /// coefficient of `h''(a) / r`, trapezoid rule over 20 000 points: a periodic analytic
 /// integrand, so converged to round-off).
@@ -167,9 +190,7 @@ fn piston_harmonic(r: f64, l: f64, k: usize) -> f64 {
     let (mut re, mut im) = (0.0, 0.0);
     for j in 0..n {
         let a = 2.0 * PI * j as f64 / n as f64;
-        let (s, c) = a.sin_cos();
-        let d = (l * l - r * r * s * s).sqrt();
-        let h2 = -r * c - r * r * (c * c - s * s) / d - r.powi(4) * s * s * c * c / d.powi(3);
+        let h2 = pin_height(r, l, a).1;
         re += h2 * (k as f64 * a).cos();
         im += h2 * (k as f64 * a).sin();
     }
@@ -186,12 +207,12 @@ fn piston_harmonic(r: f64, l: f64, k: usize) -> f64 {
 fn the_flat_four_has_its_second_order_free_force() {
     let spec = MountedEngineSpec::from_ron(FOUR_RON, "inline_four_on_mounts.ron").unwrap();
     let omega = 1750.0 * PI / 30.0;
-    let (framework, exact, gas) = block_loads(&spec, omega);
-    // The gas forces are there, and far larger than the loads compared.
-    println!("largest gas force {gas:.0} N");
-    assert!(gas > 1.0e4, "{gas}");
-    let (ef, em) = worst(&framework, &exact);
-    let ct = spec.crank_train(Block::Ground, omega);
+    let Loads {
+        ct,
+        framework,
+        force_error: ef,
+        moment_error: em,
+    } = block_loads(&spec, omega);
     let (r, l) = (ct.crank_radius, ct.conrod_length);
     let lambda = r / l;
     let a2 = lambda + lambda.powi(3) / 4.0 + 15.0 * lambda.powi(5) / 128.0;
@@ -229,20 +250,21 @@ fn the_flat_four_has_its_second_order_free_force() {
 /// The six: the reactions give the closed-form load to 1e-8 of a single cylinder's
 /// first-order force `m_rec r ω²` (`m_rec` the piston and the conrod: the scale of the terms
 /// that cancel; measured 2e-9 with the gas forces of 44 kN), the moments M_y, M_z to 1e-8 of
-/// it times the engine's length; every force and moment of the first and second order cancels (below 1e-8 of it:
-/// the crank's symmetry, not the integration), and the sixth-order vertical force is
+/// it times the engine's length; every force and moment of the first and second order
+/// cancels (below 1e-8 of it: the crank's symmetry, not the integration), and the
+/// sixth-order vertical force is
 /// `6 m_osc r ω² A₆` with the exact `A₆` (1e-6; the λ⁵ term alone, `9λ⁵/128`, is 11 % short
 /// at λ = 0.30).
 #[test]
 fn the_inline_six_has_no_first_or_second_order_free_forces() {
     let spec = MountedEngineSpec::seed();
     let omega = 1200.0 * PI / 30.0;
-    let (framework, exact, gas) = block_loads(&spec, omega);
-    // The gas forces are there, and far larger than the loads compared.
-    println!("largest gas force {gas:.0} N");
-    assert!(gas > 1.0e4, "{gas}");
-    let (ef, em) = worst(&framework, &exact);
-    let ct = spec.crank_train(Block::Ground, omega);
+    let Loads {
+        ct,
+        framework,
+        force_error: ef,
+        moment_error: em,
+    } = block_loads(&spec, omega);
     let (r, l) = (ct.crank_radius, ct.conrod_length);
     let single = (ct.piston_mass + ct.conrod_mass) * r * omega * omega;
     let length = ct.pin_x.iter().fold(0.0f64, |a, x| a.max(x.abs()));
@@ -312,12 +334,12 @@ fn three() -> MountedEngineSpec {
 fn the_inline_three_has_its_first_order_couple() {
     let spec = three();
     let omega = 1750.0 * PI / 30.0;
-    let (framework, exact, gas) = block_loads(&spec, omega);
-    // The gas forces are there, and far larger than the loads compared.
-    println!("largest gas force {gas:.0} N");
-    assert!(gas > 1.0e4, "{gas}");
-    let (ef, em) = worst(&framework, &exact);
-    let ct = spec.crank_train(Block::Ground, omega);
+    let Loads {
+        ct,
+        framework,
+        force_error: ef,
+        moment_error: em,
+    } = block_loads(&spec, omega);
     let r = ct.crank_radius;
     let single = (ct.piston_mass + ct.conrod_mass) * r * omega * omega;
     let length = ct.pin_x.iter().fold(0.0f64, |a, x| a.max(x.abs()));
